@@ -336,3 +336,26 @@ fn envelope_separates_geometry_from_numerics() {
     );
     assert!(large.nonlinear.aggregate < large.analytic.aggregate / 5.0);
 }
+
+#[test]
+fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numerics() {
+    // Issue 7's target on the bump at its own 0.05 m. If the nonlinear build carries the same
+    // mechanics as rapier, their disagreement is rapier's first-order error in h_sub alone: it
+    // halves with the substep, and at 400 substeps (h_sub 2.5e-6 s) it is below a fifth of the
+    // linear model's, whose geometric part (roll ~2e-4 relative) no step removes.
+    let scenario = short_bump("");
+    let at = |substeps| {
+        study::envelope(&scenario, &[0.05], 0.01, Some(substeps))
+            .expect("study runs")
+            .points[0]
+            .clone()
+    };
+    let (coarse, fine) = (at(200), at(400));
+    let halving = coarse.nonlinear.aggregate / fine.nonlinear.aggregate;
+    assert!(
+        (1.8..2.2).contains(&halving),
+        "nonlinear vs multibody fell ×{halving} when h_sub halved"
+    );
+    let ratio = fine.analytic.aggregate / fine.nonlinear.aggregate;
+    assert!(ratio >= 5.0, "only ×{ratio} closer: {fine:?}");
+}

@@ -522,14 +522,15 @@ impl Engine for MultibodyEngine {
     }
 
     /// Steps at the physics dt, m = inputs' dt / physics dt steps per input sample, with the road
-    /// linearly interpolated between samples (and continued one sample past the last at its last
-    /// rate, which the acceleration at the last sample needs). Outputs are taken at the input
+    /// linearly interpolated between samples (and continued two samples past the last at its last
+    /// rate, which the derivatives at the last sample need). Outputs are taken at the input
     /// instants, which are physics instants, so none is interpolated.
     ///
-    /// Accelerations are second central differences of the output positions,
-    /// (x_{k+1} − 2x_k + x_{k−1})/Δ², centred on t_k: no lag, and an amplitude error of
-    /// −(ωΔ)²/12 (5e-4 at 12 Hz wheel hop with Δ = 1 ms). The car is at rest before t = 0, so
-    /// x_{−1} = x_0. Wheel velocities for the tyre damping force use the central first difference.
+    /// Accelerations and the wheel velocities in the tyre damping force are fourth-order central
+    /// differences of the output positions centred on t_k ([`second_difference`]): no lag, and an
+    /// amplitude error of (ωΔ)⁴/90 (2.6e-6 at 20 Hz with Δ = 1 ms) where the three-point quotient
+    /// had (ωΔ)²/12 (1.3e-3), which was the larger part of what separated rapier from the exact
+    /// builds over the bump. The car is at rest before t = 0, so x_{−2} = x_{−1} = x_0.
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
         let n = inputs.len();
         if n == 0 {
@@ -540,16 +541,19 @@ impl Engine for MultibodyEngine {
         let mut assembly = Assembly::new(vehicle, &self.settings, inputs.heights_at(0));
         let mut energy = EnergyWatch::default();
         let h = self.settings.dt;
-        let mut configs = Vec::with_capacity(n + 1);
+        let mut configs = Vec::with_capacity(n + STENCIL_REACH);
         configs.push(assembly.check(0.0)?);
-        for k in 0..n {
-            let from = inputs.heights_at(k);
-            let to = if k + 1 < n {
-                inputs.heights_at(k + 1)
-            } else {
-                let rates = inputs.rates_at(k);
-                [0, 1, 2, 3].map(|i| from[i] + rates[i] * inputs.dt)
-            };
+        // The road past the last sample continues at its last rate.
+        let road_at = |j: usize| {
+            if j < n {
+                return inputs.heights_at(j);
+            }
+            let (last, rates) = (inputs.heights_at(n - 1), inputs.rates_at(n - 1));
+            let ahead = (j + 1 - n) as f64 * inputs.dt;
+            [0, 1, 2, 3].map(|i| last[i] + rates[i] * ahead)
+        };
+        for k in 0..n + STENCIL_REACH - 1 {
+            let (from, to) = (road_at(k), road_at(k + 1));
             for j in 1..=m {
                 let s = j as f64 / m as f64;
                 assembly.set_road([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
@@ -593,7 +597,21 @@ fn check_inputs(inputs: &WheelInputs) -> Result<(), BuildError> {
     Ok(())
 }
 
-/// The channels at the n input instants from the n + 1 configurations at t_0 … t_n.
+/// How many output instants past t_k the central differences reach.
+const STENCIL_REACH: usize = 2;
+
+/// The fourth-order central second difference (−x₊₂ + 16x₊₁ − 30x₀ + 16x₋₁ − x₋₂)/(12Δ²) of
+/// `x = [x_{k−2}, …, x_{k+2}]`: error −Δ⁴x⁽⁶⁾/90.
+fn second_difference(x: [f64; 5], dt: f64) -> f64 {
+    (-(x[4] + x[0]) + 16.0 * (x[3] + x[1]) - 30.0 * x[2]) / (12.0 * dt * dt)
+}
+
+/// The fourth-order central first difference (−x₊₂ + 8x₊₁ − 8x₋₁ + x₋₂)/(12Δ): error Δ⁴x⁽⁵⁾/30.
+fn first_difference(x: [f64; 5], dt: f64) -> f64 {
+    (8.0 * (x[3] - x[1]) - (x[4] - x[0])) / (12.0 * dt)
+}
+
+/// The channels at the n input instants from the n + 2 configurations at t_0 … t_{n+1}.
 fn traces(
     vehicle: &Vehicle,
     statics: &StaticState,
@@ -605,10 +623,12 @@ fn traces(
     let mut traces = Traces::with_capacity(n);
     let road0 = inputs.heights_at(0);
     for k in 0..n {
-        let before = &configs[k.saturating_sub(1)];
+        // Before t = 0 the car stands in equilibrium: x_{−2} = x_{−1} = x_0.
+        let stencil = |i: usize| {
+            [-2, -1, 0, 1, 2].map(|o: isize| configs[(k as isize + o).max(0) as usize].q[i])
+        };
         let now = &configs[k];
-        let after = &configs[k + 1];
-        let second = |i: usize| (after.q[i] - 2.0 * now.q[i] + before.q[i]) / (dt * dt);
+        let second = |i: usize| second_difference(stencil(i), dt);
         let mut sample: Sample = [0.0; N_CHANNELS];
         sample[channels::HEAVE] = now.q[0];
         sample[channels::ROLL] = now.q[1];
@@ -622,7 +642,7 @@ fn traces(
             let i = corner.index();
             let w = wheel_dof(corner);
             let p = vehicle.corner(corner);
-            let wheel_rate = (after.q[w] - before.q[w]) / (2.0 * dt);
+            let wheel_rate = first_difference(stencil(w), dt);
             sample[channels::wheel(corner)] = now.q[w];
             sample[channels::susp(corner)] = now.suspension[i];
             sample[channels::tyre(corner)] = statics.corners[i].tyre_load
@@ -645,6 +665,33 @@ mod tests {
             "/scenarios/vehicles/sedan.toml"
         ))
         .unwrap()
+    }
+
+    #[test]
+    fn the_differences_are_exact_to_fifth_degree_and_fourth_order_on_a_sine() {
+        // Exact on polynomials up to x⁵, where the error terms Δ⁴x⁽⁶⁾ and Δ⁴x⁽⁵⁾ vanish for
+        // the second and the first difference (x⁵'s fifth derivative is not zero: the first
+        // difference is checked up to x⁴).
+        let dt = 0.01;
+        let at =
+            |f: &dyn Fn(f64) -> f64, t: f64| [-2.0, -1.0, 0.0, 1.0, 2.0].map(|o| f(t + o * dt));
+        let t = 0.3;
+        let quintic =
+            |x: f64| 1.0 - 2.0 * x + 3.0 * x * x - x.powi(3) + 0.5 * x.powi(4) + x.powi(5);
+        let quintic_second = 6.0 - 6.0 * t + 6.0 * t * t + 20.0 * t.powi(3);
+        assert!((second_difference(at(&quintic, t), dt) - quintic_second).abs() < 1e-9);
+        let quartic = |x: f64| 1.0 - 2.0 * x + 3.0 * x * x - x.powi(3) + 0.5 * x.powi(4);
+        let quartic_first = -2.0 + 6.0 * t - 3.0 * t * t + 2.0 * t.powi(3);
+        assert!((first_difference(at(&quartic, t), dt) - quartic_first).abs() < 1e-11);
+        // On sin ωt the amplitude factors are 1 − (ωΔ)⁴/90 and 1 − (ωΔ)⁴/30 to leading order.
+        let (omega, dt) = (2.0 * std::f64::consts::PI * 20.0, 1e-3);
+        let u = omega * dt;
+        let at = |t: f64| [-2.0, -1.0, 0.0, 1.0, 2.0].map(|o| (omega * (t + o * dt)).sin());
+        let t = 0.25 / 20.0; // the sine's crest, where its second derivative is −ω²
+        let second = second_difference(at(t), dt) / -(omega * omega);
+        assert!((1.0 - second - u.powi(4) / 90.0).abs() < 0.05 * u.powi(4) / 90.0);
+        let first = first_difference(at(0.0), dt) / omega;
+        assert!((1.0 - first - u.powi(4) / 30.0).abs() < 0.05 * u.powi(4) / 30.0);
     }
 
     #[test]
