@@ -111,13 +111,12 @@ impl<const N: usize> Moments<N> {
     fn add(&mut self, dt: f64, values: &[f64; N]) {
         self.duration += dt;
         self.samples += 1;
+        // Branch-free, so the channels go through in vector registers.
         for (c, &v) in values.iter().enumerate() {
             let a = v.abs();
             self.sum_sq[c] += v * v * dt;
             self.sum_abs[c] += a * dt;
-            if a > self.max_abs[c] {
-                self.max_abs[c] = a;
-            }
+            self.max_abs[c] = self.max_abs[c].max(a);
         }
     }
 
@@ -284,7 +283,10 @@ impl<const N: usize> IntervalAccumulator<N> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(IntervalError::InvalidTimeStep { sample, dt });
         }
-        if let Some(channel) = values.iter().position(|v| !v.is_finite()) {
+        // v·0 is 0 for a finite v and NaN otherwise: one vector sum tests every channel, and
+        // only a failing sample pays for finding which.
+        if values.iter().map(|v| v * 0.0).sum::<f64>() != 0.0 {
+            let channel = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(IntervalError::NonFiniteValue {
                 sample,
                 channel,
@@ -362,6 +364,16 @@ mod tests {
                 ..
             })
         ));
+        for infinite in [f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(matches!(
+                acc.push(2.0, 0.1, &[infinite, -1.0]),
+                Err(IntervalError::NonFiniteValue {
+                    sample: 1,
+                    channel: 0,
+                    ..
+                })
+            ));
+        }
         assert!(matches!(
             acc.push(0.5, 0.1, &[0.0, 0.0]),
             Err(IntervalError::PositionDecreased { sample: 1, .. })
