@@ -145,7 +145,10 @@ impl Indexer {
 
     /// One sample at CG position `x_cg`; returns the interval it closed. Intervals before the
     /// origin (the car rolling onto the profile) are dropped.
-    #[inline]
+    ///
+    /// Always inlined, with the bank's and the accumulator's pushes: LLVM declined to inline them
+    /// into callers in other crates (the benchmarks), which then ran the indexing 30 % slower.
+    #[inline(always)]
     pub fn push(
         &mut self,
         x_cg: f64,
