@@ -60,11 +60,10 @@ fn main() {
     println!(
         "ride pipeline, {SAMPLES} two-path profile samples, sedan at 80 km/h, best of {REPEATS}"
     );
-    // 0.05 m gives 444 Hz, one step per sample; 0.1 m gives 222 Hz, below MIN_FILTER_RATE, so
-    // the car takes two steps per sample.
+    // 0.05 m gives 444 Hz and 0.1 m 222 Hz: one step per sample each at the default min_rate.
     for spacing in [0.05, 0.1] {
         let profile = rows(spacing);
-        let steps = (ride::MIN_FILTER_RATE * spacing / speed).ceil().max(1.0);
+        let steps = settings.steps_per_sample(speed / spacing) as f64;
         let drive = best(|| {
             let mut n = 0usize;
             ride::drive(

@@ -180,47 +180,111 @@ fn a_symmetric_car_on_identical_paths_does_not_roll() {
 }
 
 /// The streamed pipeline against the analytic build's own run over the same profile at the same
-/// instants, both indexed by the same `Indexer`: at 80 km/h and 0.1 m the pipeline steps twice
-/// per sample to keep the weighting filters above 250 Hz, and the wheelbase is 27 samples, so the
-/// instants and rear-wheel positions coincide exactly.
+/// instants, both indexed by the same `Indexer`: at 80 km/h and 0.1 m (222 Hz) the pipeline
+/// steps once per sample by default and twice with `min_rate` 250 Hz; the wheelbase is 27
+/// samples, so the instants and rear-wheel positions coincide exactly either way.
 #[test]
 fn the_stream_agrees_with_the_analytic_build() {
     let vehicle = sedan();
     let speed = 80.0 / 3.6;
     let dx = 0.1;
     let profile_rows = rows(3001, dx, rough, |x| rough(x + 1.1));
-    let settings = Settings::default();
     let pair = Pair::new("sedan", vehicle.clone(), speed);
-    let streamed = drive(profile_rows.clone(), &pair, &settings);
+    for (min_rate, steps) in [(200.0, 1), (250.0, 2)] {
+        let settings = Settings {
+            min_rate,
+            ..Settings::default()
+        };
+        assert_eq!(settings.steps_per_sample(speed / dx), steps);
+        let streamed = drive(profile_rows.clone(), &pair, &settings);
 
-    let profile = Profile {
-        distance: profile_rows.iter().map(|r| r.distance).collect(),
-        left: profile_rows.iter().map(|r| r.left).collect(),
-        right: profile_rows.iter().map(|r| r.right).collect(),
+        let profile = Profile {
+            distance: profile_rows.iter().map(|r| r.distance).collect(),
+            left: profile_rows.iter().map(|r| r.left).collect(),
+            right: profile_rows.iter().map(|r| r.right).collect(),
+        };
+        let dt = dx / speed / steps as f64;
+        let n = steps * (profile_rows.len() - 1) + 1;
+        let inputs = WheelInputs::sample(&profile, &vehicle, speed, dt, n);
+        let traces = Analytic::default().run(&vehicle, &inputs).unwrap();
+        let reference = index_traces(
+            &traces,
+            &settings,
+            0.0,
+            speed,
+            vehicle.body.cg_to_front_axle,
+        )
+        .unwrap();
+        let reference: Vec<_> = reference.into_iter().filter(|i| i.index >= 0).collect();
+        assert_eq!(streamed.len(), reference.len());
+        for (s, r) in streamed.iter().zip(&reference) {
+            let s = s.pairs[0].unwrap();
+            for k in 0..ride::N_INDICES {
+                let (a, b) = (s.values[k], r.values[k]);
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
+                    "{steps} step(s): interval {}, value {k}: {a} vs {b}",
+                    r.index
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn each_sample_takes_the_fewest_steps_that_reach_the_rate_and_exceed_the_filters_bound() {
+    let at = |min_rate: f64, sample_rate: f64| {
+        Settings {
+            min_rate,
+            ..Settings::default()
+        }
+        .steps_per_sample(sample_rate)
     };
-    let dt = dx / speed / 2.0;
-    let n = 2 * (profile_rows.len() - 1) + 1;
-    let inputs = WheelInputs::sample(&profile, &vehicle, speed, dt, n);
-    let traces = Analytic::default().run(&vehicle, &inputs).unwrap();
-    let reference = index_traces(
-        &traces,
-        &settings,
-        0.0,
-        speed,
-        vehicle.body.cg_to_front_axle,
-    )
-    .unwrap();
-    let reference: Vec<_> = reference.into_iter().filter(|i| i.index >= 0).collect();
-    assert_eq!(streamed.len(), reference.len());
-    for (s, r) in streamed.iter().zip(&reference) {
-        let s = s.pairs[0].unwrap();
-        for k in 0..ride::N_INDICES {
-            let (a, b) = (s.values[k], r.values[k]);
-            assert!(
-                (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
-                "interval {}, value {k}: {a} vs {b}",
-                r.index
-            );
+    assert_eq!(at(200.0, 222.2), 1);
+    assert_eq!(at(200.0, 444.4), 1);
+    // Exactly 200 Hz would put the 100 Hz band limit on Nyquist: one more step.
+    assert_eq!(at(200.0, 200.0), 2);
+    assert_eq!(at(200.0, 150.0), 2);
+    assert_eq!(at(200.0, 100.0), 3);
+    assert_eq!(at(250.0, 222.2), 2);
+    assert_eq!(at(1000.0, 222.2), 5);
+    // A low min_rate never takes the filters below their bound.
+    assert_eq!(at(1.0, 150.0), 2);
+}
+
+/// The weighting filters at 222 Hz (the default for a 0.1 m profile at 80 km/h) against ten
+/// steps per sample on a rough two-track road. The bilinear map shifts a section's response from
+/// f to f·tan(πf/fs)/(πf/fs), a relative error of about (πf/fs)²/3 where the weighting slopes:
+/// 0.4 % at 8 Hz, 1 % at the 12 Hz wheel hop, and the weighted accelerations' power lies below
+/// that, so the weighted RMS must agree within 1 %. Maxima are of samples, not of the signal,
+/// and the raw signals keep content near 100 Hz: they may differ more, bounded here by 3 %.
+#[test]
+fn indices_at_the_filters_bound_agree_with_a_ten_times_finer_step() {
+    let speed = 80.0 / 3.6;
+    let road = || rows(10001, 0.1, rough, |x| rough(x + 3.0) + 0.5 * rough(2.3 * x));
+    let pair = Pair::new("sedan", sedan(), speed);
+    let run = |min_rate| {
+        let settings = Settings {
+            interval: 100.0,
+            min_rate,
+            ..Settings::default()
+        };
+        drive(road(), &pair, &settings)
+    };
+    let (coarse, fine) = (run(200.0), run(2222.3));
+    assert_eq!(coarse.len(), fine.len());
+    for (c, f) in coarse.iter().zip(&fine).filter(|(c, _)| c.complete) {
+        let (c, f) = (c.pairs[0].unwrap(), f.pairs[0].unwrap());
+        for s in 0..4 {
+            for (t, tolerance) in [(0, 0.03), (1, 0.03), (2, 0.01), (3, 0.01)] {
+                let (a, b) = (value(&c, s, t), value(&f, s, t));
+                assert!(
+                    (a / b - 1.0).abs() < tolerance,
+                    "signal {s} statistic {} at {}: {a} vs {b}",
+                    STATISTICS[t],
+                    c.start
+                );
+            }
         }
     }
 }

@@ -40,6 +40,10 @@ pub struct Args {
     /// Point of the combined vertical acceleration, `X,Y` in vehicle axes from the CG, m.
     #[arg(long, value_parser = parse_point, default_value = "0,0.4")]
     point: [f64; 2],
+    /// Slowest rate the car is stepped and the ISO 2631-1 filters run at, Hz: each profile sample
+    /// takes the fewest steps that reach it (and exceed the filters' own 200 Hz bound).
+    #[arg(long, default_value_t = Settings::default().min_rate)]
+    min_rate: f64,
     /// Zero-phase filter applied to both paths first (repeatable, in order): `high-pass:λ[:order]`,
     /// `low-pass:λ[:order]`, `band-pass:λlong:λshort[:order]`, `moving-average:length` (m). The
     /// profile is then held in memory.
@@ -132,7 +136,14 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let settings = Settings {
         interval: args.interval,
         point: args.point,
+        min_rate: args.min_rate,
     };
+    if !(settings.min_rate.is_finite() && settings.min_rate > 0.0) {
+        bail!(
+            "--min-rate must be positive and finite, got {}",
+            settings.min_rate
+        );
+    }
     if !(settings.interval.is_finite() && settings.interval > 0.0) {
         bail!(
             "--interval must be positive and finite, got {}",

@@ -38,10 +38,6 @@ pub const STATISTICS: [&str; 4] = ["rms", "max", "wrms", "vdv"];
 /// Number of index values per pair and interval.
 pub const N_INDICES: usize = SIGNALS.len() * STATISTICS.len();
 
-/// Slowest sample rate the weighting filters are run at: above twice their 100 Hz band limit
-/// with margin, so the bilinear transform's warping stays near 1 % at 25 Hz.
-pub const MIN_FILTER_RATE: f64 = 250.0;
-
 /// One vehicle driven at one speed.
 #[derive(Debug, Clone)]
 pub struct Pair {
@@ -86,6 +82,9 @@ pub struct Settings {
     pub interval: f64,
     /// Point of the combined vertical acceleration in vehicle axes (x forward, y left), m.
     pub point: [f64; 2],
+    /// Slowest rate the car is stepped and the weighting filters are run at, Hz; they also
+    /// always run above twice their band limit ([`Settings::steps_per_sample`]).
+    pub min_rate: f64,
 }
 
 impl Default for Settings {
@@ -93,7 +92,27 @@ impl Default for Settings {
         Settings {
             interval: 10.0,
             point: [0.0, 0.4],
+            // The filters' own bound: a 0.1 m profile at 80 km/h (222 Hz) runs one step per
+            // sample. docs/indices.md measures what a higher rate changes (≤ 0.25 % on the
+            // weighted RMS, ≤ 1.3 % on the maxima at 222 Hz against 2.2 kHz).
+            min_rate: 200.0,
         }
+    }
+}
+
+impl Settings {
+    /// Steps per profile sample at `sample_rate` Hz: the fewest that reach `min_rate` and exceed
+    /// twice the weightings' 100 Hz band limit, below which the filters cannot be built.
+    /// Sub-stepping is exact, not an approximation: between samples the road is linear, and the
+    /// first-order-hold recurrence is exact for a linear road.
+    pub fn steps_per_sample(&self, sample_rate: f64) -> usize {
+        let band_limit = WEIGHTINGS
+            .iter()
+            .map(|c| 2.0 * c.parameters().f2)
+            .fold(0.0, f64::max);
+        let to_reach = (self.min_rate / sample_rate).ceil();
+        let to_exceed = (band_limit / sample_rate).floor() + 1.0;
+        to_reach.max(to_exceed).max(1.0) as usize
     }
 }
 
@@ -539,9 +558,7 @@ fn rows(rx: std::sync::mpsc::Receiver<Block>) -> impl Iterator<Item = Row> {
 /// Drives one pair with the exact recurrence over `rows` (uniformly spaced at `spacing`, the first
 /// being `first`) and hands each finished interval to `sink`, which returns false to stop.
 ///
-/// The car takes `substeps` steps per sample so that the weighting filters run at
-/// [`MIN_FILTER_RATE`] or faster. Sub-sampling is exact, not an approximation: between samples
-/// the road is linear, and the first-order-hold recurrence is exact for a linear road. The rear
+/// The car takes [`Settings::steps_per_sample`] steps per sample. The rear
 /// wheels see the front wheels' heights (a+b)/v earlier: a ring of the front heights at every
 /// step, interpolated linearly between the two steps the delay falls between, which is exact
 /// because profile samples lie on the step grid. Before the profile starts they see its first
@@ -589,7 +606,7 @@ fn drive_with(
 ) -> anyhow::Result<()> {
     let v = &pair.vehicle;
     let dt_sample = spacing / pair.speed;
-    let substeps = (MIN_FILTER_RATE * dt_sample).ceil().max(1.0) as usize;
+    let substeps = settings.steps_per_sample(1.0 / dt_sample);
     let dt = dt_sample / substeps as f64;
     let step_length = spacing / substeps as f64;
     let system = LinearSystem::new(v, None);
