@@ -361,7 +361,7 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.csv");
     std::fs::write(&good, "distance,left,right\n0,0,0\n0.1,0,0\n").unwrap();
-    let cases: [(&str, &str, Vec<String>, Vec<&str>); 4] = [
+    let cases: [(&str, &str, Vec<String>, Vec<&str>); 5] = [
         (
             "bare-speed",
             "",
@@ -379,6 +379,12 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
             "distance,left,right\n0,0,0\n0.1,0,0\n0.1,0,0\n",
             vec!["--speed".into(), "80 km/h".into()],
             vec!["order.csv", "line 4", "must increase"],
+        ),
+        (
+            "rate",
+            "",
+            vec!["--speed".into(), "80 km/h".into(), "--min-rate=0".into()],
+            vec!["--min-rate", "positive"],
         ),
         (
             "runs",
