@@ -183,7 +183,7 @@ fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
     let lag = (pair.vehicle.wheelbase() / 0.05).round() as usize;
     let mut out = vec![[0.0; 3]; profile.len()];
     let recurrence = best(|| {
-        let mut stepper = FusedStepper::new(&disc, &acc, start);
+        let mut stepper = FusedStepper::new(&system, &disc, &acc, start);
         for k in 1..profile.len() {
             let rear = &profile[k.saturating_sub(lag)];
             out[k - 1] = stepper.step([profile[k].left, profile[k].right, rear.left, rear.right]);

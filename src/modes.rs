@@ -205,8 +205,11 @@ fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Vec<Damped> {
 }
 
 /// The q-part of the eigenvector for λ: the null vector of λ²M + λC + K, from its smallest
-/// singular value.
-fn quadratic_null_vector(model: &Model, l: Complex<f64>) -> SMatrix<Complex<f64>, NQ, 1> {
+/// singular value. The state eigenvector of the first-order form is [q; λq].
+pub(crate) fn quadratic_null_vector(
+    model: &Model,
+    l: Complex<f64>,
+) -> SMatrix<Complex<f64>, NQ, 1> {
     let c = |m: &MatQ| m.map(Complex::from);
     let p = c(&model.mass) * (l * l) + c(&model.damping) * l + c(&model.stiffness);
     let svd = p.svd(false, true);

@@ -3,19 +3,21 @@
 //! balance, and the symmetries of a symmetric car.
 
 use nalgebra::Complex;
+use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::f64::consts::PI;
 use twincar::channels::{self, Traces};
 use twincar::engine::analytic::{
-    Analytic, Discretisation, Fault, Integrator, LinearSystem, Step, Stepper,
+    Analytic, Discretisation, Fault, FusedStepper, Integrator, LinearSystem, OutputMap, Step,
+    Stepper,
 };
 use twincar::engine::external::{External, ExternalSettings};
 use twincar::engine::{BuildError, Engine};
 use twincar::frf::{wheel_response, Frf, INPUTS};
 use twincar::model::{Model, StaticState, VecQ, NQ, NX};
 use twincar::road::WheelInputs;
-use twincar::vehicle::{Corner, Vehicle};
+use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 
 fn vehicle(name: &str) -> Vehicle {
     Vehicle::load(format!(
@@ -607,4 +609,161 @@ fn analytic_agrees_with_the_independent_python_build() {
     let (channel, worst) = worst_relative_difference(&reference, &independent);
     // RK4 at 0.1 ms leaves about T·ρ⁵h⁴/120 ≈ 1e-9 of the response.
     assert!(worst < 1e-8, "{channel}: relative difference {worst:e}");
+}
+
+/// The fused stepper (modal or dense) against the plain recurrence `Stepper` with the three
+/// acceleration rows of `OutputMap` evaluated on its state, over `steps` steps of a random road
+/// (a random walk of 1 mm steps per wheel from uneven starting heights). Returns whether the
+/// stepper was modal and the largest difference of each state component and each output, relative
+/// to that quantity's largest magnitude over the run.
+fn fused_against_plain(car: &Vehicle, dt: f64, steps: usize, seed: u64) -> (bool, f64, f64) {
+    let system = LinearSystem::new(car, None);
+    let disc = Discretisation::exact(&system.state_space, dt);
+    let start = [0.3, -0.2, 0.1, 0.05];
+    let rows = OutputMap::new(&system, &system.static_state(start)).rows([
+        channels::HEAVE_ACC,
+        channels::ROLL_ACC,
+        channels::PITCH_ACC,
+    ]);
+    let mut fused = FusedStepper::new(&system, &disc, &rows, start);
+    let mut plain = Stepper::new(&disc, start);
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut heights = start;
+    let (mut states, mut outputs) = (Vec::new(), Vec::new());
+    for _ in 0..steps {
+        let d: [f64; 4] = std::array::from_fn(|i| heights[i] - start[i]);
+        for h in &mut heights {
+            *h += rng.random_range(-1e-3..1e-3);
+        }
+        let rate: [f64; 4] = std::array::from_fn(|i| (heights[i] - start[i] - d[i]) / dt);
+        let expected = rows.eval(plain.state(), &d, &rate);
+        let got = fused.step(heights);
+        let x = *plain.step(heights);
+        outputs.push((got, expected));
+        states.push((fused.state(), x));
+    }
+    fn worst<const N: usize>(pairs: &[([f64; N], [f64; N])]) -> f64 {
+        (0..N)
+            .map(|c| {
+                let scale = pairs.iter().fold(0.0f64, |m, (_, b)| m.max(b[c].abs()));
+                let diff = pairs
+                    .iter()
+                    .fold(0.0f64, |m, (a, b)| m.max((a[c] - b[c]).abs()));
+                diff / scale
+            })
+            .fold(0.0, f64::max)
+    }
+    (fused.is_modal(), worst(&states), worst(&outputs))
+}
+
+/// The ride pipeline's step at 0.05 m and 80 km/h, and two finer ones.
+const FUSED_STEPS: [f64; 3] = [0.05 / (80.0 / 3.6), 1e-3, 1e-4];
+
+#[test]
+fn the_modal_stepper_is_the_exact_recurrence_for_the_shipped_vehicles() {
+    for name in ["sedan", "suv", "truck"] {
+        for (seed, dt) in FUSED_STEPS.into_iter().enumerate() {
+            let (modal, state, output) = fused_against_plain(&vehicle(name), dt, 4000, seed as u64);
+            assert!(modal, "{name} at dt {dt}: fell back to the dense form");
+            assert!(
+                state <= 1e-9 && output <= 1e-9,
+                "{name} at dt {dt}: state {state:e}, outputs {output:e}"
+            );
+        }
+    }
+}
+
+/// Dampers far beyond critical (ζ ≈ 6 for the body on its springs): the body modes become pairs
+/// of real eigenvalues, which share the modal blocks.
+#[test]
+fn the_modal_stepper_handles_real_eigenvalues() {
+    let mut car = vehicle("sedan");
+    for c in &mut car.corners {
+        c.damping = 30000.0;
+    }
+    let eigenvalues = LinearSystem::new(&car, None)
+        .state_space
+        .a
+        .complex_eigenvalues();
+    assert!(eigenvalues.iter().filter(|l| l.im == 0.0).count() >= 2);
+    let (modal, state, output) = fused_against_plain(&car, FUSED_STEPS[0], 4000, 7);
+    assert!(modal);
+    assert!(
+        state <= 1e-9 && output <= 1e-9,
+        "state {state:e}, outputs {output:e}"
+    );
+}
+
+/// Identical corners and tracks decouple the warp mode (front tramp against rear tramp) from the
+/// body: m_u ẅ + (cs + ct) ẇ + (ks + kt) w = 0. With (cs + ct)² = 4 m_u (ks + kt) exactly
+/// (4000² = 4·25·160 000) it is critically damped and A is defective: it has no eigenbasis, the
+/// computed one is ill-conditioned, and the stepper falls back to the dense form.
+#[test]
+fn a_defective_model_falls_back_to_the_dense_recurrence() {
+    let mut car = vehicle("truck");
+    car.body.track_rear = car.body.track_front;
+    for c in &mut car.corners {
+        c.unsprung_mass = 25.0;
+        c.spring_stiffness = 20_000.0;
+        c.tyre_stiffness = 140_000.0;
+        c.damping = 3000.0;
+        c.tyre_damping = 1000.0;
+    }
+    let (modal, state, output) = fused_against_plain(&car, FUSED_STEPS[0], 4000, 11);
+    assert!(!modal, "a defective A should not pass the modal check");
+    assert!(
+        state <= 1e-12 && output <= 1e-12,
+        "state {state:e}, outputs {output:e}"
+    );
+}
+
+fn arb_corner() -> impl Strategy<Value = CornerParams> {
+    (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0).prop_map(|(mu, ks, cs, kt, ct)| {
+        CornerParams {
+            unsprung_mass: mu,
+            spring_stiffness: ks,
+            damping: cs,
+            tyre_stiffness: kt,
+            tyre_damping: ct,
+        }
+    })
+}
+
+/// Well-formed vehicles with every corner different.
+fn arb_vehicle() -> impl Strategy<Value = Vehicle> {
+    (
+        (300.0..5000.0, 100.0..3000.0, 300.0..8000.0),
+        (0.4..3.0, 0.4..3.0, 0.8..2.2, 0.8..2.2),
+        [arb_corner(), arb_corner(), arb_corner(), arb_corner()],
+    )
+        .prop_map(|((mass, ixx, iyy), (a, b, tf, tr), corners)| Vehicle {
+            name: "random".to_string(),
+            gravity: 9.81,
+            body: Body {
+                mass,
+                roll_inertia: ixx,
+                pitch_inertia: iyy,
+                yaw_inertia: ixx + iyy,
+                cg_to_front_axle: a,
+                cg_to_rear_axle: b,
+                track_front: tf,
+                track_rear: tr,
+            },
+            corners,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Random cars, including undamped corners and overdamped ones: whichever form the stepper
+    /// takes, it is the exact recurrence.
+    #[test]
+    fn the_fused_stepper_is_the_exact_recurrence_for_random_vehicles(
+        car in arb_vehicle(),
+        dt in prop::sample::select(FUSED_STEPS.to_vec()),
+    ) {
+        let (modal, state, output) = fused_against_plain(&car, dt, 3000, 3);
+        prop_assert!(state <= 1e-9 && output <= 1e-9, "modal {}: state {:e}, outputs {:e}", modal, state, output);
+    }
 }

@@ -15,7 +15,7 @@ use crate::engine::{BuildError, Engine};
 use crate::model::{wheel_dof, MatX, MatXW, Model, StateSpace, StaticState, VecX, NQ, NX};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Complex, SMatrix, SVector};
 use std::borrow::Cow;
 
 /// How the build advances the state from one sample to the next.
@@ -409,87 +409,339 @@ impl Step for Stepper<'_> {
     }
 }
 
-/// Rows of the fused recurrence: the state's NX, then three output channels, padded to a
+/// Rows of the dense fused recurrence: the state's NX, then three output channels, padded to a
 /// multiple of four.
 const FUSED_ROWS: usize = 20;
 
-/// The exact recurrence with three output channels appended. The outputs at t_k are affine in x_k,
-/// d_k and the step's rate (d_{k+1} − d_k)/Δt, that is in the very vector [d_k; d_{k+1}; x_k] the
-/// recurrence multiplies, so one pass gives x_{k+1} and the outputs at t_k: the ride indices' hot
-/// loop pays for one matrix-vector product per step, not two.
+/// Largest entry of V⁻¹ΦV outside its 2×2 diagonal blocks, relative to its largest entry, for
+/// which the modal form is used. With an accurate, well-conditioned V those entries are rounding:
+/// about 1e-15, up to a few 1e-13 for cars with two modes of nearly the same frequency. A
+/// nearly defective A (a mode near critical damping with no coupling to break the tie) gives an
+/// ill-conditioned V and 1e-8. The modal form drops them, which perturbs Φ by that much; over a
+/// run a mode sums what they couple into it for up to 1/|e^{λ_a Δt} − e^{λ_b Δt}| steps, and the
+/// two forms agree to 1e-10 on the worst random cars of the tests.
+const MODAL_TOLERANCE: f64 = 1e-12;
+
+/// The exact recurrence with three output channels evaluated in the same pass. The outputs at t_k
+/// are affine in x_k, d_k and the step's rate (d_{k+1} − d_k)/Δt, so one pass per step gives the
+/// state at t_{k+1} and the outputs at t_k.
+///
+/// The pass runs in the modal coordinates of A ([`Modal`]), which costs a fraction of the dense
+/// product; when A has no well-conditioned real eigenbasis (a defective or nearly defective A)
+/// it multiplies the dense [Γ₀ | Γ₁ | Φ] with the output rows appended instead. Both are the same
+/// exact recurrence and agree to rounding.
 pub struct FusedStepper {
-    packed: Box<[[f64; FUSED_ROWS]; COLS]>,
+    form: Form,
     fma: bool,
-    x: [f64; NX],
-    offset: [f64; 3],
+    offset: [f64; 4],
     reference: [f64; 4],
     d: [f64; 4],
 }
 
+enum Form {
+    Modal(Box<Modal>),
+    Dense(Box<Dense>),
+}
+
+/// Three output channels over the inputs of one step: y_k = C x_k + E d_k + F d_{k+1}, the rate
+/// of the step ahead being (d_{k+1} − d_k)/Δt.
+struct OutputRows {
+    state: SMatrix<f64, 3, NX>,
+    now: SMatrix<f64, 3, 4>,
+    next: SMatrix<f64, 3, 4>,
+}
+
+impl OutputRows {
+    fn new(rows: &AccRows, dt: f64) -> OutputRows {
+        let inv_dt = 1.0 / dt;
+        OutputRows {
+            state: SMatrix::from_fn(|c, j| rows.columns[j][c]),
+            now: SMatrix::from_fn(|c, i| {
+                rows.columns[NX + i][c] - rows.columns[NX + 4 + i][c] * inv_dt
+            }),
+            next: SMatrix::from_fn(|c, i| rows.columns[NX + 4 + i][c] * inv_dt),
+        }
+    }
+}
+
 impl FusedStepper {
-    /// At rest in static equilibrium on a road with `heights` under the wheels; `rows` are the
-    /// three channels evaluated at each instant, with the rate of the step ahead.
-    pub fn new(disc: &Discretisation, rows: &AccRows, heights: [f64; 4]) -> FusedStepper {
-        let mut packed = Box::new([[0.0; FUSED_ROWS]; COLS]);
-        for (j, column) in disc.packed.iter().enumerate() {
-            packed[j][..ROWS].copy_from_slice(column);
-        }
-        let inv_dt = 1.0 / disc.dt;
-        for c in 0..3 {
-            let row = ROWS + c;
-            for j in 0..NX {
-                packed[8 + j][row] = rows.columns[j][c];
-            }
-            for i in 0..4 {
-                let (height, rate) = (rows.columns[NX + i][c], rows.columns[NX + 4 + i][c]);
-                packed[i][row] = height - rate * inv_dt;
-                packed[4 + i][row] = rate * inv_dt;
-            }
-        }
+    /// At rest in static equilibrium on a road with `heights` under the wheels; `disc` is the
+    /// discretisation of `system` and `rows` are the three channels evaluated at each instant,
+    /// with the rate of the step ahead.
+    pub fn new(
+        system: &LinearSystem,
+        disc: &Discretisation,
+        rows: &AccRows,
+        heights: [f64; 4],
+    ) -> FusedStepper {
+        let outputs = OutputRows::new(rows, disc.dt);
+        let form = match Modal::new(system, disc, &outputs) {
+            Some(modal) => Form::Modal(Box::new(modal)),
+            None => Form::Dense(Box::new(Dense::new(disc, &outputs))),
+        };
         FusedStepper {
-            packed,
+            form,
             fma: has_avx2_fma(),
-            x: [0.0; NX],
-            offset: [rows.offset[0], rows.offset[1], rows.offset[2]],
+            offset: [rows.offset[0], rows.offset[1], rows.offset[2], 0.0],
             reference: heights,
             d: [0.0; 4],
         }
     }
 
-    /// Advances to the absolute road `heights` at t_{k+1}; returns the three channels at t_k.
-    #[inline]
-    pub fn step(&mut self, heights: [f64; 4]) -> [f64; 3] {
-        if self.fma {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `fma` is true only when the CPU reports AVX2 and FMA.
-            unsafe {
-                return self.advance_avx2_fma(heights);
-            }
-        }
-        self.advance::<false>(heights)
+    /// Whether the stepper runs in modal coordinates (false: the dense fallback).
+    pub fn is_modal(&self) -> bool {
+        matches!(self.form, Form::Modal(_))
     }
 
-    pub fn state(&self) -> &[f64; NX] {
-        &self.x
+    /// Advances to the absolute road `heights` at t_{k+1}; returns the three channels at t_k.
+    /// Called from code compiled for AVX2 and FMA, the modal step inlines into the caller's loop.
+    #[inline(always)]
+    pub fn step(&mut self, heights: [f64; 4]) -> [f64; 3] {
+        let next = std::array::from_fn(|i| heights[i] - self.reference[i]);
+        let y = match &mut self.form {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `fma` is true only when the CPU reports AVX2 and FMA.
+            Form::Modal(modal) if self.fma => unsafe { modal.advance_avx2_fma(&self.d, &next) },
+            Form::Modal(modal) => modal.advance::<false>(&self.d, &next),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Form::Dense(dense) if self.fma => unsafe { dense.advance_avx2_fma(&self.d, &next) },
+            Form::Dense(dense) => dense.advance::<false>(&self.d, &next),
+        };
+        self.d = next;
+        std::array::from_fn(|c| y[c] + self.offset[c])
+    }
+
+    /// The state deviation x at the current instant.
+    pub fn state(&self) -> [f64; NX] {
+        match &self.form {
+            Form::Dense(dense) => dense.x,
+            Form::Modal(modal) => modal.state(&self.d),
+        }
+    }
+}
+
+/// [Γ₀ | Γ₁ | Φ] with the output rows appended below the state's, over [d_k; d_{k+1}; x_k].
+struct Dense {
+    packed: [[f64; FUSED_ROWS]; COLS],
+    x: [f64; NX],
+}
+
+impl Dense {
+    fn new(disc: &Discretisation, outputs: &OutputRows) -> Dense {
+        let mut packed = [[0.0; FUSED_ROWS]; COLS];
+        for (j, column) in disc.packed.iter().enumerate() {
+            packed[j][..ROWS].copy_from_slice(column);
+        }
+        for c in 0..3 {
+            let row = ROWS + c;
+            for i in 0..4 {
+                packed[i][row] = outputs.now[(c, i)];
+                packed[4 + i][row] = outputs.next[(c, i)];
+            }
+            for j in 0..NX {
+                packed[8 + j][row] = outputs.state[(c, j)];
+            }
+        }
+        Dense {
+            packed,
+            x: [0.0; NX],
+        }
     }
 
     #[inline(always)]
-    fn advance<const FMA: bool>(&mut self, heights: [f64; 4]) -> [f64; 3] {
+    fn advance<const FMA: bool>(&mut self, d: &[f64; 4], next: &[f64; 4]) -> [f64; 4] {
         let mut z = [0.0; COLS];
-        z[..4].copy_from_slice(&self.d);
-        self.d = std::array::from_fn(|i| heights[i] - self.reference[i]);
-        z[4..8].copy_from_slice(&self.d);
+        z[..4].copy_from_slice(d);
+        z[4..8].copy_from_slice(next);
         z[8..].copy_from_slice(&self.x);
         let y = recurrence::<FMA, FUSED_ROWS>(&self.packed, &z);
         self.x.copy_from_slice(&y[..NX]);
-        std::array::from_fn(|c| y[ROWS + c] + self.offset[c])
+        [y[ROWS], y[ROWS + 1], y[ROWS + 2], y[ROWS + 3]]
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn advance_avx2_fma(&mut self, heights: [f64; 4]) -> [f64; 3] {
-        self.advance::<true>(heights)
+    #[inline]
+    fn advance_avx2_fma(&mut self, d: &[f64; 4], next: &[f64; 4]) -> [f64; 4] {
+        self.advance::<true>(d, next)
     }
+}
+
+/// The recurrence in the real modal coordinates of A.
+///
+/// With A V = V Λ, Λ real block diagonal (a 2×2 block per complex pair, a real pair of
+/// eigenvalues sharing one), T = V⁻¹ΦV = exp(ΛΔt) is block diagonal too. In z = V⁻¹x the
+/// recurrence is z_{k+1} = T z_k + G₀ d_k + G₁ d_{k+1} (G = V⁻¹Γ); in ζ_k = z_k − G₁ d_k it
+/// needs d_k alone, ζ_{k+1} = T ζ_k + (T G₁ + G₀) d_k, and T ζ is two lane-wise multiply-adds,
+/// p⊙ζ + q⊙swap(ζ), with swap exchanging the two coordinates of each block. With
+/// x_k = V(ζ_k + G₁ d_k) the outputs C x_k + E d_k + F d_{k+1} are
+/// (C V) ζ_k + (C V G₁ + E) d_k + F d_{k+1}. Nothing is approximated: it is the exact recurrence in
+/// another basis.
+struct Modal {
+    /// Row r of T ζ is p_r ζ_r + q_r ζ_{r^1}: the diagonal and the off-diagonal of each block.
+    p: [f64; ROWS],
+    q: [f64; ROWS],
+    /// Columns of T G₁ + G₀.
+    input: [[f64; ROWS]; 4],
+    /// The output rows over [ζ_k; d_k; d_{k+1}], column-major, three rows padded to four.
+    output: [[f64; 4]; NX + 8],
+    /// V and G₁, to give back x.
+    basis: MatX,
+    lift: MatXW,
+    zeta: [f64; ROWS],
+}
+
+impl Modal {
+    /// None when A has no real eigenbasis in which Φ is block diagonal to [`MODAL_TOLERANCE`].
+    fn new(system: &LinearSystem, disc: &Discretisation, outputs: &OutputRows) -> Option<Modal> {
+        let basis = real_eigenbasis(system)?;
+        let inverse = basis.try_inverse()?;
+        let t = block_part(&(inverse * disc.phi * basis))?;
+        let lift = inverse * disc.gamma1;
+        let input = t * lift + inverse * disc.gamma0;
+        let state_out = outputs.state * basis;
+        let now = state_out * lift + outputs.now;
+        let mut modal = Modal {
+            p: [0.0; ROWS],
+            q: [0.0; ROWS],
+            input: [[0.0; ROWS]; 4],
+            output: [[0.0; 4]; NX + 8],
+            basis,
+            lift,
+            zeta: [0.0; ROWS],
+        };
+        for r in 0..NX {
+            modal.p[r] = t[(r, r)];
+            modal.q[r] = t[(r, r ^ 1)];
+            for i in 0..4 {
+                modal.input[i][r] = input[(r, i)];
+            }
+        }
+        for c in 0..3 {
+            for j in 0..NX {
+                modal.output[j][c] = state_out[(c, j)];
+            }
+            for i in 0..4 {
+                modal.output[NX + i][c] = now[(c, i)];
+                modal.output[NX + 4 + i][c] = outputs.next[(c, i)];
+            }
+        }
+        Some(modal)
+    }
+
+    /// x = V(ζ + G₁ d) at road-height deviation `d`.
+    fn state(&self, d: &[f64; 4]) -> [f64; NX] {
+        let zeta = VecX::from_fn(|r, _| self.zeta[r]);
+        let x = self.basis * (zeta + self.lift * SVector::from(*d));
+        x.into()
+    }
+
+    /// Advances ζ from d_k to d_{k+1} and gives the outputs at t_k in four lanes, the fourth
+    /// zero: with only three live the compiler splits the evaluation into a pair and a scalar.
+    #[inline(always)]
+    fn advance<const FMA: bool>(&mut self, d: &[f64; 4], next: &[f64; 4]) -> [f64; 4] {
+        let zeta = &self.zeta;
+        // Two accumulators halve the chain of multiply-adds through each output.
+        let (mut even, mut odd) = ([0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            even = madd::<FMA, 4>(&self.output[NX + i], &[d[i]; 4], even);
+            odd = madd::<FMA, 4>(&self.output[NX + 4 + i], &[next[i]; 4], odd);
+        }
+        for j in (0..NX).step_by(2) {
+            even = madd::<FMA, 4>(&self.output[j], &[zeta[j]; 4], even);
+            odd = madd::<FMA, 4>(&self.output[j + 1], &[zeta[j + 1]; 4], odd);
+        }
+        // The input terms first, so that only p⊙ζ + q⊙swap(ζ) lies on the chain from one step to
+        // the next.
+        let mut w = [0.0; ROWS];
+        for (column, &di) in self.input.iter().zip(d) {
+            w = madd::<FMA, ROWS>(column, &[di; ROWS], w);
+        }
+        let swapped = std::array::from_fn(|r| zeta[r ^ 1]);
+        w = madd::<FMA, ROWS>(&self.q, &swapped, w);
+        self.zeta = madd::<FMA, ROWS>(&self.p, zeta, w);
+        std::array::from_fn(|r| even[r] + odd[r])
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn advance_avx2_fma(&mut self, d: &[f64; 4], next: &[f64; 4]) -> [f64; 4] {
+        self.advance::<true>(d, next)
+    }
+}
+
+/// A real basis V with A V = V Λ, Λ block diagonal in 2×2 blocks: for each complex pair σ ± iω
+/// with eigenvector v, the columns Re v and Im v (A Re v = σ Re v − ω Im v,
+/// A Im v = ω Re v + σ Im v); then the eigenvectors of the real eigenvalues in ascending order, an
+/// even number of them, two to a block. None if an eigenvalue is not finite or an eigenvector
+/// cannot be found.
+fn real_eigenbasis(system: &LinearSystem) -> Option<MatX> {
+    let eigenvalues = system.state_space.a.complex_eigenvalues();
+    // The real Schur form gives conjugate pairs exactly and real eigenvalues with Im = 0.
+    let mut reals: Vec<f64> = eigenvalues
+        .iter()
+        .filter(|l| l.im == 0.0)
+        .map(|l| l.re)
+        .collect();
+    reals.sort_by(f64::total_cmp);
+    let mut columns = Vec::with_capacity(NX);
+    for &l in eigenvalues.iter().filter(|l| l.im > 0.0) {
+        let v = eigenvector(system, l)?;
+        columns.push(v.map(|c| c.re).normalize());
+        columns.push(v.map(|c| c.im).normalize());
+    }
+    for l in reals {
+        columns.push(
+            eigenvector(system, Complex::from(l))?
+                .map(|c| c.re)
+                .normalize(),
+        );
+    }
+    (columns.len() == NX).then(|| MatX::from_columns(&columns))
+}
+
+/// The eigenvector of A for λ, turned in the complex plane so that its real and imaginary parts
+/// are orthogonal (for a real λ the imaginary part then vanishes): each part can then be scaled to
+/// unit length and a pair's block is as well conditioned as its eigenvector. The start is [q; λq]
+/// with q the null vector of λ²M + λC + K; two steps of inverse iteration on A − λI then bring
+/// it to A's own rounding (V⁻¹AV off its blocks falls from about 1e-13 to 1e-15 of its largest
+/// entry). None if A − λI has an exactly zero pivot.
+fn eigenvector(system: &LinearSystem, l: Complex<f64>) -> Option<SVector<Complex<f64>, NX>> {
+    let q = crate::modes::quadratic_null_vector(&system.model, l);
+    let mut v =
+        SVector::<Complex<f64>, NX>::from_fn(|r, _| if r < NQ { q[r] } else { l * q[r - NQ] });
+    let shifted = system.state_space.a.map(Complex::from) - MatX::identity().map(Complex::from) * l;
+    let lu = shifted.lu();
+    for _ in 0..2 {
+        v = lu.solve(&v)?;
+        v.unscale_mut(v.norm());
+    }
+    // Turning v by e^{iθ} turns vᵀv (no conjugate) by e^{2iθ}; its imaginary part is
+    // 2 Re v · Im v.
+    let s: Complex<f64> = v.iter().map(|c| c * c).sum();
+    Some(v * Complex::from_polar(1.0, -s.arg() / 2.0))
+}
+
+/// The 2×2 diagonal blocks of `t`, or None if an entry outside them exceeds [`MODAL_TOLERANCE`]
+/// of the largest entry (or is not finite).
+fn block_part(t: &MatX) -> Option<MatX> {
+    if !t.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let bound = MODAL_TOLERANCE * t.abs().max();
+    let mut blocks = MatX::zeros();
+    for r in 0..NX {
+        for c in 0..NX {
+            if r / 2 == c / 2 {
+                blocks[(r, c)] = t[(r, c)];
+            } else if t[(r, c)].abs() > bound {
+                return None;
+            }
+        }
+    }
+    Some(blocks)
 }
 
 fn has_avx2_fma() -> bool {
@@ -503,6 +755,20 @@ fn has_avx2_fma() -> bool {
     }
 }
 
+/// y + a⊙x lane by lane, the multiply-add fused when FMA.
+#[inline(always)]
+fn madd<const FMA: bool, const N: usize>(a: &[f64; N], x: &[f64; N], y: [f64; N]) -> [f64; N] {
+    let mut out = y;
+    for r in 0..N {
+        out[r] = if FMA {
+            a[r].mul_add(x[r], y[r])
+        } else {
+            y[r] + a[r] * x[r]
+        };
+    }
+    out
+}
+
 /// x_new = Σ_j p_j z_j in two interleaved accumulators, which halves the dependency chain of
 /// multiply-adds through each output.
 #[inline(always)]
@@ -510,16 +776,8 @@ fn recurrence<const FMA: bool, const R: usize>(p: &[[f64; R]; COLS], z: &[f64; C
     let mut even = [0.0; R];
     let mut odd = [0.0; R];
     for j in (0..COLS).step_by(2) {
-        let (ze, zo) = (z[j], z[j + 1]);
-        for r in 0..R {
-            if FMA {
-                even[r] = p[j][r].mul_add(ze, even[r]);
-                odd[r] = p[j + 1][r].mul_add(zo, odd[r]);
-            } else {
-                even[r] += p[j][r] * ze;
-                odd[r] += p[j + 1][r] * zo;
-            }
-        }
+        even = madd::<FMA, R>(&p[j], &[z[j]; R], even);
+        odd = madd::<FMA, R>(&p[j + 1], &[z[j + 1]; R], odd);
     }
     std::array::from_fn(|r| even[r] + odd[r])
 }
@@ -689,6 +947,27 @@ impl Analytic {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_modal_check_keeps_the_blocks_and_refuses_coupling_between_them() {
+        let mut t = MatX::from_fn(|r, c| {
+            if r / 2 == c / 2 {
+                0.9 + 0.01 * (r + c) as f64
+            } else {
+                0.0
+            }
+        });
+        let blocks = block_part(&t).expect("block diagonal");
+        assert_eq!(blocks, t);
+        // Rounding-sized coupling is dropped; coupling above the tolerance is refused.
+        t[(0, 5)] = 0.1 * MODAL_TOLERANCE;
+        assert_eq!(block_part(&t).expect("within tolerance")[(0, 5)], 0.0);
+        t[(0, 5)] = 10.0 * MODAL_TOLERANCE;
+        assert!(block_part(&t).is_none());
+        t[(0, 5)] = 0.0;
+        t[(3, 3)] = f64::NAN;
+        assert!(block_part(&t).is_none());
+    }
 
     #[test]
     fn one_channel_is_that_channel_of_the_full_sample() {
