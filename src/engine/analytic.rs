@@ -642,15 +642,15 @@ impl Modal {
     #[inline(always)]
     fn advance<const FMA: bool>(&mut self, d: &[f64; 4], next: &[f64; 4]) -> [f64; 4] {
         let zeta = &self.zeta;
-        // Two accumulators halve the chain of multiply-adds through each output.
-        let (mut even, mut odd) = ([0.0; 4], [0.0; 4]);
+        // Four accumulators quarter the chain of multiply-adds through each output, which the
+        // indexing waits on.
+        let mut acc = [[0.0; 4]; 4];
         for i in 0..4 {
-            even = madd::<FMA, 4>(&self.output[NX + i], &[d[i]; 4], even);
-            odd = madd::<FMA, 4>(&self.output[NX + 4 + i], &[next[i]; 4], odd);
+            acc[i] = madd::<FMA, 4>(&self.output[NX + i], &[d[i]; 4], acc[i]);
+            acc[i] = madd::<FMA, 4>(&self.output[NX + 4 + i], &[next[i]; 4], acc[i]);
         }
-        for j in (0..NX).step_by(2) {
-            even = madd::<FMA, 4>(&self.output[j], &[zeta[j]; 4], even);
-            odd = madd::<FMA, 4>(&self.output[j + 1], &[zeta[j + 1]; 4], odd);
+        for j in 0..NX {
+            acc[j % 4] = madd::<FMA, 4>(&self.output[j], &[zeta[j]; 4], acc[j % 4]);
         }
         // The input terms first, so that only p⊙ζ + q⊙swap(ζ) lies on the chain from one step to
         // the next.
@@ -661,7 +661,7 @@ impl Modal {
         let swapped = std::array::from_fn(|r| zeta[r ^ 1]);
         w = madd::<FMA, ROWS>(&self.q, &swapped, w);
         self.zeta = madd::<FMA, ROWS>(&self.p, zeta, w);
-        std::array::from_fn(|r| even[r] + odd[r])
+        std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]))
     }
 
     #[cfg(target_arch = "x86_64")]
