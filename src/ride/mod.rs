@@ -552,20 +552,18 @@ pub fn drive(
     sink: impl FnMut(RideInterval) -> bool,
 ) -> anyhow::Result<()> {
     #[cfg(target_arch = "x86_64")]
-    if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU reports AVX2 and FMA.
+    if is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU reports AVX2.
         return unsafe { drive_avx2(pair, settings, first, spacing, rows, sink) };
     }
     drive_with(pair, settings, first, spacing, rows, sink)
 }
 
 /// [`drive`] compiled for AVX2, so the weighting bank's four lanes and the accumulator's eight
-/// channels take one or two vector operations, and for FMA, so the stepper's own AVX2+FMA copy
-/// inlines into the loop instead of being called once per step (about a third of the step's
-/// time). The indexing fuses no multiply-add (Rust never contracts `a * b + c`), so both copies
-/// give the same bits.
+/// channels take one or two vector operations. No multiply-add is fused (Rust never contracts
+/// `a * b + c`), so both copies give the same bits.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2")]
 unsafe fn drive_avx2(
     pair: &Pair,
     settings: &Settings,
