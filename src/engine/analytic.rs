@@ -494,10 +494,7 @@ impl FusedStepper {
     }
 
     /// Advances to the absolute road `heights` at t_{k+1}; returns the three channels at t_k.
-    /// Inlined so that the caller forms d_{k+1} in a vector register and hands it over as one
-    /// store: built from scalar stores and reloaded as a vector in the call, it would stall on
-    /// store forwarding (about a third of the step's time).
-    #[inline(always)]
+    #[inline]
     pub fn step(&mut self, heights: [f64; 4]) -> [f64; 3] {
         let next = std::array::from_fn(|i| heights[i] - self.reference[i]);
         let y = match &mut self.form {
