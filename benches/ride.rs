@@ -166,8 +166,9 @@ fn reference(pair: &Pair, spacing: f64, drive_seconds: f64, dir: &std::path::Pat
     }
 }
 
-/// Where one step's time goes: the recurrence with the three output rows, and the indexing
-/// (four weighting filters and the interval accumulator) of precomputed accelerations.
+/// Where one step's time goes: the stepper with its three output rows (in the modal form unless
+/// the car's eigenbasis is refused), and the indexing (four weighting filters and the interval
+/// accumulator) of precomputed accelerations.
 fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
     use twincar::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
     let dt = 0.05 / pair.speed;
@@ -182,6 +183,11 @@ fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
     let acc = OutputMap::new(&system, &system.static_state(start)).rows([3, 4, 5]);
     let lag = (pair.vehicle.wheelbase() / 0.05).round() as usize;
     let mut out = vec![[0.0; 3]; profile.len()];
+    let form = if FusedStepper::new(&system, &disc, &acc, start).is_modal() {
+        "modal"
+    } else {
+        "dense"
+    };
     let recurrence = best(|| {
         let mut stepper = FusedStepper::new(&system, &disc, &acc, start);
         for k in 1..profile.len() {
@@ -200,7 +206,7 @@ fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
     });
     let m = |t: f64| profile.len() as f64 / t / 1e6;
     println!(
-        "  split at one step/sample: fused recurrence + 3 output rows {:.1} M steps/s; indexing (4 weighting filters, interval sums) {:.1} M steps/s",
+        "  split at one step/sample: {form} recurrence + 3 output rows {:.1} M steps/s; indexing (4 weighting filters, interval sums) {:.1} M steps/s",
         m(recurrence),
         m(indexing)
     );
