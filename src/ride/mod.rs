@@ -618,7 +618,7 @@ fn drive_with(
         crate::channels::ROLL_ACC,
         crate::channels::PITCH_ACC,
     ]);
-    let mut stepper = FusedStepper::new(&disc, &acc, start);
+    let mut stepper = FusedStepper::new(&system, &disc, &acc, start);
     let mut indexer = Indexer::new(settings, first.distance, 1.0 / dt)?;
     // Rear-wheel delay in steps: whole steps `lag` plus the fraction `frac` of one more.
     let delay = v.wheelbase() / step_length;
