@@ -369,7 +369,7 @@ impl WeightingBank {
     }
 
     /// Filters one sample of each channel (starting from rest) into one weighted sample each.
-    #[inline(always)]
+    #[inline]
     pub fn push(&mut self, x: [f64; 4]) -> [f64; 4] {
         let mut y: [f64; 4] = std::array::from_fn(|c| self.gain[c] * x[c]);
         for s in &mut self.sections {

@@ -107,7 +107,7 @@ impl<const N: usize> Default for Moments<N> {
 }
 
 impl<const N: usize> Moments<N> {
-    #[inline(always)]
+    #[inline]
     fn add(&mut self, dt: f64, values: &[f64; N]) {
         self.duration += dt;
         self.samples += 1;
@@ -269,7 +269,7 @@ impl<const N: usize> IntervalAccumulator<N> {
     }
 
     /// Adds one sample; returns the interval it closed, if any.
-    #[inline(always)]
+    #[inline]
     pub fn push(
         &mut self,
         position: f64,

@@ -164,10 +164,7 @@ impl Indexer {
 
     /// One sample at CG position `x_cg`; returns the interval it closed. Intervals before the
     /// origin (the car rolling onto the profile) are dropped.
-    ///
-    /// Always inlined, with the bank's and the accumulator's pushes: LLVM declined to inline them
-    /// into callers in other crates (the benchmarks), which then ran the indexing 30 % slower.
-    #[inline(always)]
+    #[inline]
     pub fn push(
         &mut self,
         x_cg: f64,
