@@ -55,13 +55,18 @@ fn main() {
     .unwrap();
     let speed = 80.0 / 3.6;
     let pair = Pair::new("sedan", sedan, speed);
-    let settings = Settings::default();
     let dir = tempfile::tempdir().unwrap();
     println!(
         "ride pipeline, {SAMPLES} two-path profile samples, sedan at 80 km/h, best of {REPEATS}"
     );
-    // 0.05 m gives 444 Hz and 0.1 m 222 Hz: one step per sample each at the default min_rate.
-    for spacing in [0.05, 0.1] {
+    // 0.05 m gives 444 Hz and 0.1 m 222 Hz: one step per sample each at the default min_rate;
+    // 0.1 m at min_rate 250 Hz takes two.
+    for (spacing, min_rate) in [(0.05, None), (0.1, None), (0.1, Some(250.0))] {
+        let defaults = Settings::default();
+        let settings = Settings {
+            min_rate: min_rate.unwrap_or(defaults.min_rate),
+            ..defaults
+        };
         let profile = rows(spacing);
         let steps = settings.steps_per_sample(speed / spacing) as f64;
         let drive = best(|| {
@@ -115,7 +120,8 @@ fn main() {
         });
         let m = |t: f64| SAMPLES as f64 / t / 1e6;
         println!(
-            "dx {spacing} m ({steps} step(s)/sample): simulation+indexing {:.1} M samples/s ({:.1} M steps/s) on one core; end to end {:.1} M samples/s",
+            "dx {spacing} m, min_rate {} Hz ({steps} step(s)/sample): simulation+indexing {:.1} M samples/s ({:.1} M steps/s) on one core; end to end {:.1} M samples/s",
+            settings.min_rate,
             m(drive),
             m(drive) * steps,
             m(end_to_end)
