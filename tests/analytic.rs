@@ -17,7 +17,10 @@ use twincar::engine::{BuildError, Engine};
 use twincar::frf::{wheel_response, Frf, INPUTS};
 use twincar::model::{Model, StaticState, VecQ, NQ, NX};
 use twincar::road::WheelInputs;
-use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
+use twincar::vehicle::{Corner, Vehicle};
+
+mod common;
+use common::arb_vehicle;
 
 fn vehicle(name: &str) -> Vehicle {
     Vehicle::load(format!(
@@ -715,42 +718,6 @@ fn a_defective_model_falls_back_to_the_dense_recurrence() {
         state <= 1e-12 && output <= 1e-12,
         "state {state:e}, outputs {output:e}"
     );
-}
-
-fn arb_corner() -> impl Strategy<Value = CornerParams> {
-    (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0).prop_map(|(mu, ks, cs, kt, ct)| {
-        CornerParams {
-            unsprung_mass: mu,
-            spring_stiffness: ks,
-            damping: cs,
-            tyre_stiffness: kt,
-            tyre_damping: ct,
-        }
-    })
-}
-
-/// Well-formed vehicles with every corner different.
-fn arb_vehicle() -> impl Strategy<Value = Vehicle> {
-    (
-        (300.0..5000.0, 100.0..3000.0, 300.0..8000.0),
-        (0.4..3.0, 0.4..3.0, 0.8..2.2, 0.8..2.2),
-        [arb_corner(), arb_corner(), arb_corner(), arb_corner()],
-    )
-        .prop_map(|((mass, ixx, iyy), (a, b, tf, tr), corners)| Vehicle {
-            name: "random".to_string(),
-            gravity: 9.81,
-            body: Body {
-                mass,
-                roll_inertia: ixx,
-                pitch_inertia: iyy,
-                yaw_inertia: ixx + iyy,
-                cg_to_front_axle: a,
-                cg_to_rear_axle: b,
-                track_front: tf,
-                track_rear: tr,
-            },
-            corners,
-        })
 }
 
 proptest! {

@@ -7,6 +7,9 @@ use twincar::model::{MatQ, Model, StaticState};
 use twincar::modes::modes;
 use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 
+mod common;
+use common::arb_vehicle;
+
 fn vehicle(name: &str) -> Vehicle {
     Vehicle::load(format!(
         "{}/scenarios/vehicles/{name}.toml",
@@ -239,33 +242,6 @@ fn is_symmetric(m: &MatQ, rel: f64) -> bool {
 fn min_eigenvalue_ratio(m: &MatQ) -> f64 {
     let e = SymmetricEigen::new(*m).eigenvalues;
     e.min() / e.abs().max()
-}
-
-fn arb_corner() -> impl Strategy<Value = CornerParams> {
-    (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0).prop_map(|(mu, ks, cs, kt, ct)| {
-        CornerParams {
-            unsprung_mass: mu,
-            spring_stiffness: ks,
-            damping: cs,
-            tyre_stiffness: kt,
-            tyre_damping: ct,
-        }
-    })
-}
-
-fn arb_vehicle() -> impl Strategy<Value = Vehicle> {
-    (
-        (300.0..5000.0, 100.0..3000.0, 300.0..8000.0),
-        (0.4..3.0, 0.4..3.0, 0.8..2.2, 0.8..2.2),
-        [arb_corner(), arb_corner(), arb_corner(), arb_corner()],
-    )
-        .prop_map(|((m, ixx, iyy), (a, b, tf, tr), corners)| {
-            let mut bd = body(a, b, tf, tr);
-            bd.mass = m;
-            bd.roll_inertia = ixx;
-            bd.pitch_inertia = iyy;
-            car(bd, corners)
-        })
 }
 
 proptest! {
