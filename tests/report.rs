@@ -198,6 +198,16 @@ fn scenario_html_shows_every_channel_with_a_plot() {
     assert!(!heave_row.contains("class=\"bad\""));
 }
 
+/// The trimmed contents of an SVG document's `text` elements.
+fn svg_texts(svg: &str) -> Vec<String> {
+    roxmltree::Document::parse(svg)
+        .unwrap()
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect()
+}
+
 #[test]
 fn plots_render_text_and_reject_unplottable_data() {
     let x: Vec<f64> = (1..=200).map(|i| i as f64 * 0.1).collect();
@@ -218,14 +228,9 @@ fn plots_render_text_and_reject_unplottable_data() {
         }],
     )
     .unwrap();
-    let doc = roxmltree::Document::parse(&svg).unwrap();
-    let texts: Vec<&str> = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .filter_map(|n| n.text().map(str::trim))
-        .collect();
+    let texts = svg_texts(&svg);
     for label in ["FRF heave", "frequency [Hz]", "gain [-]", "analytic"] {
-        assert!(texts.contains(&label), "{label} not in {texts:?}");
+        assert!(texts.iter().any(|t| t == label), "{label} not in {texts:?}");
     }
 
     // NaN breaks the line instead of failing the plot; nothing plottable is an error.
@@ -311,13 +316,11 @@ fn overlay_difference_panel_is_candidate_minus_reference() {
         },
     )
     .unwrap();
-    let doc = roxmltree::Document::parse(&svg).unwrap();
-    let texts: Vec<&str> = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .filter_map(|n| n.text().map(str::trim))
-        .collect();
-    assert!(texts.contains(&"multibody − analytic"), "{texts:?}");
+    let texts = svg_texts(&svg);
+    assert!(
+        texts.iter().any(|t| t == "multibody − analytic"),
+        "{texts:?}"
+    );
     // Linear interpolation of sin(6t) at 0.02 spacing errs by at most (6·0.02)²/8 = 1.8e-3, so
     // the difference stays within 0.25 ± 0.002 and its tick labels sit between 0.2375 and 0.2625.
     let ticks: Vec<f64> = texts.iter().filter_map(|t| t.parse().ok()).collect();

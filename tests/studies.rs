@@ -88,14 +88,13 @@ fn levels_near_the_floor_are_not_judged() {
 
 /// The shipped bump (0.05 m × 0.5 m half-cosine under the left wheels) 2 m after the start, so a
 /// 1.5 s run covers both axles crossing it and the response after.
-fn short_bump(convergence: &str) -> Scenario {
-    let text = format!(
+fn short_bump_text(vehicle: &str) -> String {
+    format!(
         r#"
-vehicle = "vehicles/sedan.toml"
+vehicle = {vehicle:?}
 speed = "10 m/s"
 duration = 1.5
 builds = ["analytic", "multibody"]
-{convergence}
 
 [road]
 lead_in = 2.0
@@ -108,13 +107,20 @@ height = 0.05
 length = 0.5
 path = "left"
 "#
-    );
-    Scenario::from_toml(&text, &root().join("scenarios/short-bump.toml")).expect("scenario parses")
+    )
+}
+
+fn short_bump() -> Scenario {
+    Scenario::from_toml(
+        &short_bump_text("vehicles/sedan.toml"),
+        &root().join("scenarios/short-bump.toml"),
+    )
+    .expect("scenario parses")
 }
 
 #[test]
 fn multibody_over_the_bump_converges_at_first_order() {
-    let scenario = short_bump("");
+    let scenario = short_bump();
     let c = study::converge(&scenario, &[1, 2, 4, 8]).expect("study runs");
     // Rapier's implicit joint motors add numerical damping ω·h_sub/2: first order in h_sub
     // (docs/multibody.md). At these coarse steps the error is well above the geometric floor.
@@ -218,7 +224,7 @@ fn scaled_road_scales_heights_and_slopes_only() {
 
 #[test]
 fn bump_amplitude_is_its_height() {
-    let scenario = short_bump("");
+    let scenario = short_bump();
     let (_, inputs) = study::prepare(&scenario).unwrap();
     // The half-cosine peaks at exactly 0.05 m at its middle; the 1 kHz sampling at 10 m/s passes
     // within 5 mm of it, where cos deviates from 1 by (π·0.005/0.5)²/2 ≈ 5e-4 relative.
@@ -251,26 +257,8 @@ fn twincar(args: &[&str]) -> std::process::Output {
 fn short_bump_file(dir: &Path, band: &str) -> PathBuf {
     let vehicle = root().join("scenarios/vehicles/sedan.toml");
     let text = format!(
-        r#"
-vehicle = {vehicle:?}
-speed = "10 m/s"
-duration = 1.5
-builds = ["analytic", "multibody"]
-
-[road]
-lead_in = 2.0
-lead_out = 20.0
-
-[[road.layer]]
-kind = "bump"
-shape = "half-cosine"
-height = 0.05
-length = 0.5
-path = "left"
-
-[convergence]
-order = {band}
-"#
+        "{}\n[convergence]\norder = {band}\n",
+        short_bump_text(vehicle.to_str().unwrap())
     );
     let path = dir.join("bump.toml");
     std::fs::write(&path, text).unwrap();
@@ -323,7 +311,7 @@ fn envelope_separates_geometry_from_numerics() {
     // error is at least first order in the angles, i.e. relative error ∝ amplitude: doubling the
     // bump at least doubles the analytic build's NRMSE. The nonlinear build keeps finite rotations
     // like rapier: only the numerical error is left, which does not grow with the amplitude.
-    let scenario = short_bump("");
+    let scenario = short_bump();
     let e = study::envelope(&scenario, &[0.1, 0.2], 0.01, Some(80)).expect("study runs");
     assert!((e.native_amplitude - 0.05).abs() < 1e-4);
     let [small, large] = [&e.points[0], &e.points[1]];
@@ -343,7 +331,7 @@ fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numeric
     // mechanics as rapier, their disagreement is rapier's first-order error in h_sub alone: it
     // halves with the substep, and at 400 substeps (h_sub 2.5e-6 s) it is below a fifth of the
     // linear model's, whose geometric part (roll ~2e-4 relative) no step removes.
-    let scenario = short_bump("");
+    let scenario = short_bump();
     let at = |substeps| {
         study::envelope(&scenario, &[0.05], 0.01, Some(substeps))
             .expect("study runs")
