@@ -3,7 +3,7 @@
 //! the analytic build (mutation self-test) and the road amplitude (linearity envelope). The
 //! commands in `cli::{converge, selftest, envelope}` print and plot what these functions return.
 
-use crate::channels::Traces;
+use crate::channels::{self, Traces};
 use crate::compare::{self, CompareError, Signal, Status, Tolerances};
 use crate::engine::analytic::Fault;
 use crate::engine::BuildError;
@@ -16,14 +16,8 @@ use rayon::prelude::*;
 
 /// The body channels whose worst NRMSE is a study's aggregate error: the motions a ride engineer
 /// reads first, and the ones both builds compute without a model of the tyre contact.
-pub const BODY_CHANNELS: [&str; 6] = [
-    "heave",
-    "roll",
-    "pitch",
-    "heave_acc",
-    "roll_acc",
-    "pitch_acc",
-];
+/// The first six of [`channels::NAMES`].
+pub const BODY_CHANNELS: &[&str] = channels::NAMES.split_at(6).0;
 
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {

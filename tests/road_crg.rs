@@ -78,20 +78,14 @@ fn compact_text_form_reads_like_the_binary() {
 /// lines; NaN cells as a non-numeric field) must read back to the same surface.
 #[test]
 fn text_form_reads_like_the_binary() {
-    let bytes = std::fs::read(data().join("belgian_block.crg")).unwrap();
-    let start = bytes
-        .windows(73)
-        .position(|w| w[..72].iter().all(|&b| b == b'$') && w[72] == b'\n')
-        .unwrap()
-        + 73;
+    let (bytes, start, values) = binary_values();
     let header = String::from_utf8_lossy(&bytes[..start]).replace("#:KRBI", "#:LRFI");
     let mut text = header;
     let per_record = 342;
     for r in 0..1001 {
         let mut line = String::new();
         for c in 0..per_record {
-            let o = start + 4 * (r * per_record + c);
-            let v = f32::from_be_bytes(bytes[o..o + 4].try_into().unwrap());
+            let v = values[r * per_record + c];
             let field = if v.is_nan() {
                 "       NaN".to_string()
             } else {
