@@ -136,6 +136,12 @@ impl WeightingCurve {
     pub fn magnitude(self, frequency: f64) -> f64 {
         self.response(frequency).norm()
     }
+
+    /// The digital filter needs a sample rate above this, Hz: twice the band-limiting frequency
+    /// `f2` (the low pass cannot be placed otherwise).
+    pub fn rate_bound(self) -> f64 {
+        2.0 * self.parameters().f2
+    }
 }
 
 /// `(n0 + n1·s + n2·s²) / (d0 + d1·s + d2·s²)`, with the frequency (Hz) at
@@ -238,11 +244,11 @@ pub struct Weighting {
 }
 
 impl Weighting {
-    /// Filter for `curve` at `sample_rate` Hz; the rate must exceed twice the
-    /// band-limiting frequency `f2` (the low pass cannot be placed otherwise).
+    /// Filter for `curve` at `sample_rate` Hz; the rate must exceed
+    /// [`WeightingCurve::rate_bound`].
     pub fn new(curve: WeightingCurve, sample_rate: f64) -> Result<Self, ComfortError> {
         let p = curve.parameters();
-        let minimum = 2.0 * p.f2;
+        let minimum = curve.rate_bound();
         if !(sample_rate.is_finite() && sample_rate > minimum) {
             return Err(ComfortError::SampleRateTooLow {
                 curve,

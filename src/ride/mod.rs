@@ -94,10 +94,18 @@ impl Default for Settings {
             point: [0.0, 0.4],
             // The filters' own bound: a 0.1 m profile at 80 km/h (222 Hz) runs one step per
             // sample. docs/indices.md measures what a higher rate changes (≤ 0.25 % on the
-            // weighted RMS, ≤ 1.3 % on the maxima at 222 Hz against 2.2 kHz).
-            min_rate: 200.0,
+            // weighted RMS, ≤ 1.3 % on the maxima at 222 Hz against 2.7 kHz).
+            min_rate: filter_rate_bound(),
         }
     }
+}
+
+/// The rate the weighting filters must exceed, Hz (200: twice their 100 Hz band limit).
+fn filter_rate_bound() -> f64 {
+    WEIGHTINGS
+        .iter()
+        .map(|c| c.rate_bound())
+        .fold(0.0, f64::max)
 }
 
 impl Settings {
@@ -106,13 +114,9 @@ impl Settings {
     /// Sub-stepping is exact, not an approximation: between samples the road is linear, and the
     /// first-order-hold recurrence is exact for a linear road.
     pub fn steps_per_sample(&self, sample_rate: f64) -> usize {
-        let band_limit = WEIGHTINGS
-            .iter()
-            .map(|c| 2.0 * c.parameters().f2)
-            .fold(0.0, f64::max);
         let to_reach = (self.min_rate / sample_rate).ceil();
-        let to_exceed = (band_limit / sample_rate).floor() + 1.0;
-        to_reach.max(to_exceed).max(1.0) as usize
+        let to_exceed = (filter_rate_bound() / sample_rate).floor() + 1.0;
+        to_reach.max(to_exceed) as usize
     }
 }
 
