@@ -242,35 +242,26 @@ fn write(out: &Path, scenario: &Scenario, c: &Convergence) -> Result<(), ReportE
         what: "convergence plot",
         message: e.to_string(),
     })?;
-    let mut csv = csv::Writer::from_writer(Vec::new());
-    let names: Vec<String> = c.levels[0]
+    let names = c.levels[0]
         .agreement
         .channels
         .iter()
-        .map(|(n, _)| n.clone())
-        .collect();
-    let csv_error = |e: csv::Error| ReportError::Csv {
-        path: out.join("convergence.csv"),
-        source: e,
-    };
+        .map(|(n, _)| n.clone());
     let mut header = vec!["substeps".to_string(), "h_sub".to_string()];
-    header.extend(names.iter().cloned());
+    header.extend(names);
     header.push("aggregate".into());
-    csv.write_record(&header).map_err(csv_error)?;
     let rows = c
         .levels
         .iter()
         .map(|l| (l.substeps.to_string(), l.h_sub.to_string(), &l.agreement))
-        .chain([("richardson".into(), "0".into(), &c.extrapolated)]);
-    for (substeps, h_sub, a) in rows {
-        let mut record = vec![substeps, h_sub];
-        record.extend(a.channels.iter().map(|(_, x)| x.to_string()));
-        record.push(a.aggregate.to_string());
-        csv.write_record(&record).map_err(csv_error)?;
-    }
-    let csv = csv
-        .into_inner()
-        .map_err(|e| csv_error(e.into_error().into()))?;
+        .chain([("richardson".into(), "0".into(), &c.extrapolated)])
+        .map(|(substeps, h_sub, a)| {
+            let mut record = vec![substeps, h_sub];
+            record.extend(a.channels.iter().map(|(_, x)| x.to_string()));
+            record.push(a.aggregate.to_string());
+            record
+        });
+    let csv = report::csv_text(&out.join("convergence.csv"), &header, rows)?;
     write_atomically(out, |dir| {
         report::write_file(&dir.join("convergence.svg"), &svg)?;
         report::write_file(&dir.join("convergence.csv"), &csv)

@@ -123,12 +123,6 @@ fn write(out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Resul
         what: "envelope plot",
         message: err.to_string(),
     })?;
-    let path = out.join("envelope.csv");
-    let csv_error = |source: csv::Error| ReportError::Csv {
-        path: path.clone(),
-        source,
-    };
-    let mut csv = csv::Writer::from_writer(Vec::new());
     let names: Vec<&str> = e.points[0]
         .analytic
         .channels
@@ -140,18 +134,15 @@ fn write(out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Resul
         header.extend(names.iter().map(|n| format!("{build}_{n}")));
         header.push(format!("{build}_aggregate"));
     }
-    csv.write_record(&header).map_err(csv_error)?;
-    for p in &e.points {
+    let rows = e.points.iter().map(|p| {
         let mut record = vec![p.amplitude.to_string()];
         for agreement in [&p.analytic, &p.nonlinear] {
             record.extend(agreement.channels.iter().map(|(_, x)| x.to_string()));
             record.push(agreement.aggregate.to_string());
         }
-        csv.write_record(&record).map_err(csv_error)?;
-    }
-    let csv = csv
-        .into_inner()
-        .map_err(|err| csv_error(err.into_error().into()))?;
+        record
+    });
+    let csv = report::csv_text(&out.join("envelope.csv"), &header, rows)?;
     write_atomically(out, |dir| {
         report::write_file(&dir.join("envelope.svg"), &svg)?;
         report::write_file(&dir.join("envelope.csv"), &csv)

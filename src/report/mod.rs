@@ -51,6 +51,26 @@ pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), ReportE
     fs::write(path, contents).map_err(io_error(path))
 }
 
+/// A small table rendered as CSV in memory, to be written with the rest of a report; `path` is
+/// where it is going, for the error.
+pub fn csv_text(
+    path: &Path,
+    header: &[String],
+    records: impl IntoIterator<Item = Vec<String>>,
+) -> Result<Vec<u8>, ReportError> {
+    let csv_error = |source| ReportError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(header).map_err(csv_error)?;
+    for record in records {
+        csv.write_record(&record).map_err(csv_error)?;
+    }
+    csv.into_inner()
+        .map_err(|e| csv_error(e.into_error().into()))
+}
+
 /// Everything the report of one scenario shows.
 pub struct ScenarioReport<'a> {
     pub verdict: &'a ScenarioVerdict,
