@@ -53,6 +53,22 @@ pub fn tyre(corner: Corner) -> usize {
     14 + corner.index()
 }
 
+/// The SI unit of a channel by name.
+pub fn unit_of(name: &str) -> Option<&'static str> {
+    index_of(name).map(|i| UNITS[i])
+}
+
+/// A CSV column header that carries its unit, `heave_acc [m/s^2]`: every CSV twincar writes names
+/// its columns this way, so that a reader never has to look the unit up. Dimensionless columns
+/// (counts, flags, names) are written bare.
+pub fn column_header(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
 /// Index of a channel by name.
 pub fn index_of(name: &str) -> Option<usize> {
     NAMES.iter().position(|n| *n == name)
