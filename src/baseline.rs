@@ -153,7 +153,7 @@ pub fn compute(scenario: &Scenario, overrides: &Overrides) -> Result<Run, Baseli
         });
     }
     let (vehicle, road) = harness::load_inputs(scenario)?;
-    let inputs = harness::wheel_inputs(scenario, &vehicle, road.as_ref());
+    let inputs = harness::wheel_inputs(scenario, &vehicle, road.as_ref())?;
     let build_error = |source| BaselineError::Build {
         scenario: scenario.name.clone(),
         source,
@@ -172,6 +172,12 @@ pub fn compute(scenario: &Scenario, overrides: &Overrides) -> Result<Run, Baseli
         dt: stored(scenario.dt),
         static_tyre_load: statics.tyre_loads().map(stored),
         mode: modes(&system.model)
+            .map_err(|e| {
+                build_error(BuildError::Failed {
+                    build: BUILD.into(),
+                    message: e.to_string(),
+                })
+            })?
             .into_iter()
             .map(|m| ModeFigures {
                 name: m.name.into(),

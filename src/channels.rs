@@ -123,43 +123,102 @@ impl Traces {
         index_of(name).map(|i| self.columns[i].as_slice())
     }
 
-    /// Records a warning for every corner whose total tyre load goes below zero: the wheel would
-    /// leave the road, which a linear tyre cannot represent. One warning per corner, at the first
-    /// time it happens, with the count of samples affected.
+    /// Records a warning for every corner whose total tyre load goes below zero (see
+    /// [`LiftOff`]).
     pub fn warn_on_lift_off(&mut self) {
-        for corner in Corner::ALL {
-            let col = &self.columns[tyre(corner)];
-            let below: Vec<usize> = (0..col.len()).filter(|&k| col[k] < 0.0).collect();
-            if let Some(&first) = below.first() {
-                self.warnings.push(Warning {
-                    time: self.time[first],
-                    channel: NAMES[tyre(corner)].to_string(),
-                    message: format!(
-                        "tyre load below zero at {} samples from t = {:.4} s (min {:.1} N): the wheel \
-                         would leave the road, which the linear tyre cannot represent",
-                        below.len(),
-                        self.time[first],
-                        below.iter().map(|&k| col[k]).fold(f64::INFINITY, f64::min)
-                    ),
-                });
+        let mut lift_off = LiftOff::default();
+        let mut sample = [0.0; N_CHANNELS];
+        for k in 0..self.len() {
+            for (v, col) in sample.iter_mut().zip(&self.columns) {
+                *v = col[k];
             }
+            lift_off.push(self.time[k], &sample);
         }
+        self.warnings.extend(lift_off.warnings());
     }
 
     /// Writes `time` and every channel as CSV.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
-        let mut w = csv::Writer::from_writer(out);
+        let mut w = CsvWriter::new(out)?;
+        let mut sample = [0.0; N_CHANNELS];
+        for k in 0..self.len() {
+            for (v, col) in sample.iter_mut().zip(&self.columns) {
+                *v = col[k];
+            }
+            w.row(self.time[k], &sample)?;
+        }
+        w.finish()
+    }
+}
+
+/// Tyres leaving the road, gathered sample by sample so that a streamed run warns as a stored one
+/// does: one warning per corner whose total tyre load goes below zero (the wheel would leave the
+/// road, which a linear tyre cannot represent), at the first time it happens, with the count of
+/// samples affected and the lowest load.
+#[derive(Debug, Clone, Default)]
+pub struct LiftOff {
+    /// Per corner: first time, samples below zero, lowest load.
+    corners: [Option<(f64, usize, f64)>; 4],
+}
+
+impl LiftOff {
+    pub fn push(&mut self, time: f64, sample: &Sample) {
+        for corner in Corner::ALL {
+            let load = sample[tyre(corner)];
+            if load < 0.0 {
+                let c = self.corners[corner.index()].get_or_insert((time, 0, f64::INFINITY));
+                c.1 += 1;
+                c.2 = c.2.min(load);
+            }
+        }
+    }
+
+    pub fn warnings(&self) -> Vec<Warning> {
+        Corner::ALL
+            .iter()
+            .filter_map(|&corner| {
+                let (time, count, min) = self.corners[corner.index()]?;
+                Some(Warning {
+                    time,
+                    channel: NAMES[tyre(corner)].to_string(),
+                    message: format!(
+                        "tyre load below zero at {count} samples from t = {time:.4} s (min {min:.1} N): the wheel \
+                         would leave the road, which the linear tyre cannot represent",
+                    ),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Channel CSV written row by row: `time`, then every channel, a stored run's and a streamed
+/// run's files alike.
+pub struct CsvWriter<W: std::io::Write> {
+    writer: csv::Writer<W>,
+    row: Vec<String>,
+}
+
+impl<W: std::io::Write> CsvWriter<W> {
+    pub fn new(out: W) -> csv::Result<Self> {
+        let mut writer = csv::Writer::from_writer(out);
         let mut header = vec!["time"];
         header.extend(NAMES);
-        w.write_record(&header)?;
-        let mut row: Vec<String> = Vec::with_capacity(N_CHANNELS + 1);
-        for k in 0..self.len() {
-            row.clear();
-            row.push(format_number(self.time[k]));
-            row.extend(self.columns.iter().map(|c| format_number(c[k])));
-            w.write_record(&row)?;
-        }
-        w.flush()?;
+        writer.write_record(&header)?;
+        Ok(CsvWriter {
+            writer,
+            row: Vec::with_capacity(N_CHANNELS + 1),
+        })
+    }
+
+    pub fn row(&mut self, time: f64, sample: &Sample) -> csv::Result<()> {
+        self.row.clear();
+        self.row.push(format_number(time));
+        self.row.extend(sample.iter().map(|&v| format_number(v)));
+        self.writer.write_record(&self.row)
+    }
+
+    pub fn finish(mut self) -> csv::Result<()> {
+        self.writer.flush()?;
         Ok(())
     }
 }

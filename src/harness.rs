@@ -9,6 +9,9 @@ use crate::engine::multibody::{MultibodyEngine, MultibodySettings};
 use crate::engine::nonlinear::Nonlinear;
 use crate::engine::{BuildError, Engine};
 use crate::error::InputError;
+use crate::limits;
+use crate::model::Model;
+use crate::modes;
 use crate::road::{Road, WheelInputs};
 use crate::scenario::{RoadRef, Scenario};
 use crate::vehicle::Vehicle;
@@ -71,12 +74,51 @@ pub fn load_inputs(scenario: &Scenario) -> Result<(Vehicle, Box<dyn Road>), Inpu
     Ok((vehicle, road))
 }
 
-/// The per-wheel inputs every build of the scenario consumes.
-pub fn wheel_inputs(scenario: &Scenario, vehicle: &Vehicle, road: &dyn Road) -> WheelInputs {
+/// The per-wheel inputs every build of the scenario consumes, once the run is known to fit: its
+/// sample count within [`limits::MAX_SAMPLES`] and the car's fastest mode sampled by the step
+/// (see [`check_vehicle`]).
+pub fn wheel_inputs(
+    scenario: &Scenario,
+    vehicle: &Vehicle,
+    road: &dyn Road,
+) -> Result<WheelInputs, InputError> {
+    check_vehicle(scenario, vehicle)?;
     let (x0, x1) = road.extent();
-    let duration = scenario.duration.unwrap_or((x1 - x0) / scenario.speed);
-    let n = (duration / scenario.dt + 1e-9).floor() as usize + 1;
-    WheelInputs::sample(road, vehicle, scenario.speed, scenario.dt, n)
+    let (duration, key) = match scenario.duration {
+        Some(d) => (d, "duration"),
+        None => ((x1 - x0) / scenario.speed, "dt"),
+    };
+    let n = limits::sample_count((duration / scenario.dt + 1e-9).floor() + 1.0, limits::MAX_SAMPLES)
+        .map_err(|rule| {
+            InputError::new(
+                &scenario.file,
+                format!("key `{key}`"),
+                format!("{duration} s at a step of {} s {rule}", scenario.dt),
+            )
+        })?;
+    Ok(WheelInputs::sample(road, vehicle, scenario.speed, scenario.dt, n))
+}
+
+/// The vehicle's fastest mode, max |λ|/2π of its linear model, must lie below the Nyquist
+/// frequency of the scenario's step, 1/(2·dt): above it no build samples the motion, the explicit
+/// builds diverge and the comparison is of aliases. The error names both files.
+pub fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), InputError> {
+    let nyquist = 0.5 / scenario.dt;
+    let vehicle_file = scenario.vehicle.display();
+    let fastest = modes::fastest_hz(&Model::new(vehicle))
+        .map_err(|e| InputError::new(&scenario.file, "key `vehicle`", format!("{vehicle_file}: {e}")))?;
+    if fastest >= nyquist {
+        return Err(InputError::new(
+            &scenario.file,
+            "key `dt`",
+            format!(
+                "the fastest mode of {vehicle_file} is {fastest:.4e} Hz, at or above the Nyquist \
+                 frequency of dt = {} s ({nyquist:.4e} Hz): use a smaller dt or a softer car",
+                scenario.dt
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Makes the named build with the scenario's settings.
@@ -132,7 +174,7 @@ pub fn h_sub(scenario: &Scenario, overrides: &Overrides) -> f64 {
 /// Runs every build of `scenario` and compares them.
 pub fn run(scenario: &Scenario, overrides: &Overrides) -> Result<Outcome, InputError> {
     let (vehicle, road) = load_inputs(scenario)?;
-    Ok(run_vehicle(scenario, &vehicle, road.as_ref(), overrides))
+    run_vehicle(scenario, &vehicle, road.as_ref(), overrides)
 }
 
 /// Runs every build of `scenario` with `vehicle` in place of the scenario's own over the loaded
@@ -142,8 +184,8 @@ pub fn run_vehicle(
     vehicle: &Vehicle,
     road: &dyn Road,
     overrides: &Overrides,
-) -> Outcome {
-    let inputs = wheel_inputs(scenario, vehicle, road);
+) -> Result<Outcome, InputError> {
+    let inputs = wheel_inputs(scenario, vehicle, road)?;
     let runs: Vec<(String, Result<Traces, BuildError>)> = scenario
         .builds
         .iter()
@@ -168,13 +210,13 @@ pub fn run_vehicle(
     for v in &mut verdicts {
         v.warnings.extend(warnings.iter().cloned());
     }
-    Outcome {
+    Ok(Outcome {
         scenario: scenario.clone(),
         inputs,
         runs,
         verdicts,
         warnings,
-    }
+    })
 }
 
 /// The pairs compared: the reference against each other build, then the remaining pairs.

@@ -64,11 +64,15 @@ pub const STARTUP_LENGTH: f64 = 11.0;
 /// rounding in files) before it counts as non-uniform spacing.
 pub const STATION_TOLERANCE: f64 = 0.01;
 
+/// The finest spacing the start-up buffer of [`STARTUP_LENGTH`] can hold within
+/// [`crate::limits::MAX_SAMPLES`].
+pub const MIN_SPACING: f64 = STARTUP_LENGTH / crate::limits::MAX_SAMPLES as f64;
+
 /// Bad input to the IRI computation; `sample` is the 0-based profile sample.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IriError {
     #[error(
-        "profile spacing must be positive, finite and at most {STARTUP_LENGTH} m, got {spacing} m"
+        "profile spacing must be at least {MIN_SPACING:e} m and at most {STARTUP_LENGTH} m, got {spacing} m"
     )]
     InvalidSpacing { spacing: f64 },
     #[error("sample {sample} at station {station} m: elevation {elevation} is not finite")]
@@ -164,7 +168,8 @@ impl IriStream {
     /// Profile starting at station `first_station` (m) with samples every
     /// `spacing` m, reported over intervals of `interval_length` m.
     pub fn new(first_station: f64, spacing: f64, interval_length: f64) -> Result<Self, IriError> {
-        if !(spacing.is_finite() && spacing > 0.0 && spacing <= STARTUP_LENGTH) {
+        // At least the spacing that keeps the start-up buffer within the sample limit.
+        if !(spacing >= MIN_SPACING && spacing <= STARTUP_LENGTH) {
             return Err(IriError::InvalidSpacing { spacing });
         }
         let intervals = IntervalAccumulator::new(first_station, interval_length)?;

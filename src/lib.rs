@@ -12,6 +12,7 @@ pub mod frf;
 pub mod harness;
 pub mod interval;
 pub mod iri;
+pub mod limits;
 pub mod model;
 pub mod modes;
 pub mod report;

@@ -5,8 +5,9 @@
 //! overlap of its eigenvector with the undamped shape, so that "the pitch mode" means the same
 //! motion in both columns. Every mode is named by the motion that holds most of its kinetic energy.
 
-use crate::model::{MatQ, Model, VecQ, NQ};
-use nalgebra::{Complex, SMatrix, SymmetricEigen};
+use crate::limits::MAX_SOLVER_ITERATIONS;
+use crate::model::{MatQ, MatX, Model, VecQ, NQ, NX};
+use nalgebra::{Complex, SMatrix, SVector, Schur, SymmetricEigen, SVD};
 use std::f64::consts::PI;
 
 /// The generalised coordinates a mode shape lists, in order, with their units.
@@ -64,12 +65,19 @@ pub struct Mode {
     pub shape: [f64; NQ],
 }
 
+/// An eigen- or singular-value iteration that did not converge within
+/// [`MAX_SOLVER_ITERATIONS`]: the model's matrices are not finite or are scaled beyond what f64
+/// resolves (the vehicle limits keep a loaded file away from this).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the eigen-analysis of the linear model did not converge within {MAX_SOLVER_ITERATIONS} iterations (its matrices are not finite or badly scaled)")]
+pub struct NotConverged;
+
 /// The seven modes in order of undamped frequency. Requires symmetric M (positive definite) and K,
 /// as [`Model::new`] builds them.
-pub fn modes(model: &Model) -> Vec<Mode> {
-    let undamped = undamped_modes(model);
+pub fn modes(model: &Model) -> Result<Vec<Mode>, NotConverged> {
+    let undamped = undamped_modes(model)?;
     let names = name_modes(model, &undamped);
-    let damped = match_damped(model, &undamped);
+    let damped = match_damped(model, &undamped)?;
     let mut modes: Vec<Mode> = (0..NQ)
         .map(|j| {
             let (omega, shape) = &undamped[j];
@@ -90,23 +98,49 @@ pub fn modes(model: &Model) -> Vec<Mode> {
         })
         .collect();
     modes.sort_by(|a, b| a.undamped_hz.total_cmp(&b.undamped_hz));
-    modes
+    Ok(modes)
+}
+
+/// The eigenvalues of a state matrix (real Schur form, so conjugate pairs come exactly and real
+/// eigenvalues with Im = 0), or [`NotConverged`] instead of iterating forever.
+pub fn eigenvalues(a: &MatX) -> Result<SVector<Complex<f64>, NX>, NotConverged> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(NotConverged);
+    }
+    Schur::try_new(*a, f64::EPSILON, MAX_SOLVER_ITERATIONS)
+        .map(|s| s.complex_eigenvalues())
+        .ok_or(NotConverged)
+}
+
+/// The fastest rate of the linear model, max |λ|/2π over the state matrix's eigenvalues, Hz: a
+/// step must sample it above its Nyquist rate.
+pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
+    Ok(eigenvalues(&model.state_space().a)?
+        .iter()
+        .map(|l| l.norm() / (2.0 * PI))
+        .fold(0.0, f64::max))
 }
 
 /// (ω, φ) with φ M-normalised.
-fn undamped_modes(model: &Model) -> Vec<(f64, VecQ)> {
-    let l = model.mass.cholesky().expect("M is positive definite").l();
-    let l_inv = l
-        .try_inverse()
-        .expect("L is triangular with a positive diagonal");
+fn undamped_modes(model: &Model) -> Result<Vec<(f64, VecQ)>, NotConverged> {
+    let l = model.mass.cholesky().ok_or(NotConverged)?.l();
+    let l_inv = l.try_inverse().ok_or(NotConverged)?;
     let symmetric: MatQ = l_inv * model.stiffness * l_inv.transpose();
-    let eigen = SymmetricEigen::new((symmetric + symmetric.transpose()) / 2.0);
-    (0..NQ)
+    if !symmetric.iter().all(|v| v.is_finite()) {
+        return Err(NotConverged);
+    }
+    let eigen = SymmetricEigen::try_new(
+        (symmetric + symmetric.transpose()) / 2.0,
+        f64::EPSILON,
+        MAX_SOLVER_ITERATIONS,
+    )
+    .ok_or(NotConverged)?;
+    Ok((0..NQ)
         .map(|j| {
             let omega = eigen.eigenvalues[j].max(0.0).sqrt();
             (omega, l_inv.transpose() * eigen.eigenvectors.column(j))
         })
-        .collect()
+        .collect())
 }
 
 fn kinetic_shares(model: &Model, shape: &VecQ) -> [f64; NQ] {
@@ -140,30 +174,29 @@ fn name_modes(model: &Model, undamped: &[(f64, VecQ)]) -> Vec<usize> {
 type Damped = (f64, f64, f64);
 
 /// The damped mode matched to each undamped one.
-fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Vec<Damped> {
-    let eigenvalues = model.state_space().a.complex_eigenvalues();
-    // The real Schur form gives conjugate pairs exactly and real eigenvalues with Im = 0.
+fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Result<Vec<Damped>, NotConverged> {
+    let eigenvalues = eigenvalues(&model.state_space().a)?;
     let pairs: Vec<Complex<f64>> = eigenvalues.iter().copied().filter(|l| l.im > 0.0).collect();
     let reals: Vec<Complex<f64>> = eigenvalues
         .iter()
         .copied()
         .filter(|l| l.im == 0.0)
         .collect();
-    let overlap = |l: &Complex<f64>| -> Vec<f64> {
-        let v = quadratic_null_vector(model, *l);
+    let overlap = |l: &Complex<f64>| -> Result<Vec<f64>, NotConverged> {
+        let v = quadratic_null_vector(model, *l).ok_or(NotConverged)?;
         let m = model.mass.map(Complex::from);
         let vmv = (v.adjoint() * m * v)[0].re;
-        undamped
+        Ok(undamped
             .iter()
             .map(|(_, phi)| {
                 let phi = phi.map(Complex::from);
                 let o = (phi.transpose() * m * v)[0].norm_sqr();
                 -o / ((phi.transpose() * m * phi)[0].re * vmv)
             })
-            .collect()
+            .collect())
     };
-    let pair_cost: Vec<Vec<f64>> = pairs.iter().map(overlap).collect();
-    let real_cost: Vec<Vec<f64>> = reals.iter().map(overlap).collect();
+    let pair_cost: Vec<Vec<f64>> = pairs.iter().map(overlap).collect::<Result<_, _>>()?;
+    let real_cost: Vec<Vec<f64>> = reals.iter().map(overlap).collect::<Result<_, _>>()?;
     let overdamped = reals.len() / 2;
     // Choose which undamped modes are overdamped (few, so every choice is tried), then assign the
     // complex pairs to the rest and the real eigenvalues two to each overdamped mode.
@@ -201,23 +234,28 @@ fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Vec<Damped> {
         }
         best = Some((total, out));
     }
-    best.expect("at least one subset").1
+    Ok(best.expect("at least one subset").1)
 }
 
 /// The q-part of the eigenvector for λ: the null vector of λ²M + λC + K, from its smallest
-/// singular value. The state eigenvector of the first-order form is [q; λq].
+/// singular value. The state eigenvector of the first-order form is [q; λq]. None when the matrix
+/// is not finite or the SVD does not converge within [`MAX_SOLVER_ITERATIONS`] (on a non-finite
+/// matrix the unbounded SVD never returns).
 pub(crate) fn quadratic_null_vector(
     model: &Model,
     l: Complex<f64>,
-) -> SMatrix<Complex<f64>, NQ, 1> {
+) -> Option<SMatrix<Complex<f64>, NQ, 1>> {
     let c = |m: &MatQ| m.map(Complex::from);
     let p = c(&model.mass) * (l * l) + c(&model.damping) * l + c(&model.stiffness);
-    let svd = p.svd(false, true);
+    if !p.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+        return None;
+    }
+    let svd = SVD::try_new(p, false, true, f64::EPSILON, MAX_SOLVER_ITERATIONS)?;
     let v_t = svd.v_t.expect("requested");
     let smallest = (0..NQ)
         .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
         .expect("NQ > 0");
-    v_t.row(smallest).adjoint()
+    Some(v_t.row(smallest).adjoint())
 }
 
 /// All k-element subsets of 0..n.

@@ -4,6 +4,7 @@ use crate::compare::Tolerances;
 use crate::engine::analytic::Integrator;
 use crate::engine::external::ExternalSettings;
 use crate::error::{toml_error, InputError};
+use crate::limits;
 use crate::speed::parse_speed;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -97,17 +98,35 @@ impl Scenario {
         let err = |key: &str, rule: String| InputError::new(path, format!("key `{key}`"), rule);
         let dir = path.parent().unwrap_or(Path::new("."));
         let speed = parse_speed(&raw.speed).map_err(|e| err("speed", e))?;
+        let dt = limits::TIME_STEP
+            .check(raw.dt.unwrap_or(DEFAULT_DT))
+            .map_err(|rule| err("dt", rule))?;
         if let Some(d) = raw.duration {
-            if !(d.is_finite() && d > 0.0) {
+            // At least one step, so that every build has a step to take; at most the samples a
+            // run may hold (a duration taken from the road is checked when the road is read).
+            if !(d.is_finite() && d >= dt) {
                 return Err(err(
                     "duration",
-                    format!("must be positive and finite, got {d}"),
+                    format!("must be at least one step (dt = {dt} s), got {}", limits::number(d)),
                 ));
             }
+            limits::sample_count((d / dt + 1e-9).floor() + 1.0, limits::MAX_SAMPLES)
+                .map_err(|rule| err("duration", format!("{d} s at a step of {dt} s {rule}")))?;
         }
-        let dt = raw.dt.unwrap_or(DEFAULT_DT);
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(err("dt", format!("must be positive and finite, got {dt}")));
+        raw.multibody
+            .check()
+            .map_err(|(key, rule)| err(&format!("multibody.{key}"), rule))?;
+        if raw.builds.iter().any(|b| b == "multibody") {
+            raw.multibody.steps_per_sample(dt).map_err(|_| {
+                err(
+                    "dt",
+                    format!(
+                        "must be a whole multiple of the multibody step `multibody.dt` = {} s, got {dt} s \
+                         (the multibody build outputs at its physics instants and interpolates none)",
+                        raw.multibody.dt
+                    ),
+                )
+            })?;
         }
         if raw.builds.len() < 2 {
             return Err(err(
@@ -143,6 +162,13 @@ impl Scenario {
                 .map(|s| s.to_string())
                 .collect(),
             Some(list) => {
+                if list.is_empty() {
+                    return Err(err(
+                        "channels",
+                        "name at least one channel to compare, or leave the key out for all of them"
+                            .into(),
+                    ));
+                }
                 for c in &list {
                     if crate::channels::index_of(c).is_none() {
                         return Err(err(

@@ -29,11 +29,9 @@ pub fn parse_speed(text: &str) -> Result<f64, String> {
             ))
         }
     };
-    let speed = value * factor;
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(format!("speed `{text}` must be positive and finite"));
-    }
-    Ok(speed)
+    crate::limits::SPEED
+        .check(value * factor)
+        .map_err(|rule| format!("speed `{text}` {rule}"))
 }
 
 #[cfg(test)]

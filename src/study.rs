@@ -122,7 +122,7 @@ pub fn agreement(
 /// The scenario's vehicle and its per-wheel inputs over the scenario's road.
 pub fn prepare(scenario: &Scenario) -> Result<(Vehicle, WheelInputs), StudyError> {
     let (vehicle, road) = harness::load_inputs(scenario)?;
-    let inputs = harness::wheel_inputs(scenario, &vehicle, road.as_ref());
+    let inputs = harness::wheel_inputs(scenario, &vehicle, road.as_ref())?;
     Ok((vehicle, inputs))
 }
 
@@ -624,7 +624,7 @@ pub fn envelope(
         )));
     }
     let (vehicle, road) = harness::load_inputs(scenario)?;
-    let native = input_amplitude(&harness::wheel_inputs(scenario, &vehicle, road.as_ref()));
+    let native = input_amplitude(&harness::wheel_inputs(scenario, &vehicle, road.as_ref())?);
     if native == 0.0 {
         return Err(StudyError::Input(InputError::whole_file(
             &scenario.file,
@@ -642,7 +642,7 @@ pub fn envelope(
                 road: road.as_ref(),
                 factor: amplitude / native,
             };
-            let inputs = harness::wheel_inputs(scenario, &vehicle, &scaled);
+            let inputs = harness::wheel_inputs(scenario, &vehicle, &scaled)?;
             let run = |b| run_build(scenario, b, &overrides, &vehicle, &inputs);
             let multibody = run("multibody")?;
             let (channels, tol) = (&scenario.channels, &scenario.tolerance);

@@ -21,6 +21,7 @@
 use crate::channels::{self, Traces};
 use crate::compare::Status;
 use crate::error::{toml_error, InputError};
+use crate::limits::MAX_SWEEP_POINTS;
 use crate::harness::{self, Outcome, Overrides};
 use crate::model::Model;
 use crate::modes::{self, modes};
@@ -210,6 +211,17 @@ impl Sweep {
             let levels = levels(&v).map_err(|rule| err(at.clone(), rule))?;
             vary.push(Vary { key: v.key, levels });
         }
+        // The grid's size before anything is allocated for it (a product of counts overflows).
+        let points: f64 = match raw.mode {
+            Combine::Grid => vary.iter().map(|v| v.levels.len() as f64).product(),
+            Combine::Zip => vary[0].levels.len() as f64,
+        };
+        if points > MAX_SWEEP_POINTS as f64 {
+            return Err(err(
+                "key `vary`".into(),
+                format!("the sweep has {points} points, more than the limit of {MAX_SWEEP_POINTS}"),
+            ));
+        }
         if raw.mode == Combine::Zip {
             let n = vary[0].levels.len();
             if let Some(v) = vary.iter().find(|v| v.levels.len() != n) {
@@ -248,11 +260,14 @@ impl Sweep {
             plot,
             hash: format!("{:016x}", fnv1a(&hashed)),
         };
-        // Every point's vehicle is valid, or the sweep is refused before anything runs.
+        // Every point's vehicle is valid and sampled by the scenario's step, or the sweep is
+        // refused before anything runs.
         for p in 0..sweep.len() {
-            sweep
+            let vehicle = sweep
                 .vehicle(&base, p)
                 .map_err(|rule| err(format!("point {p}"), rule))?;
+            harness::check_vehicle(&sweep.scenario, &vehicle)
+                .map_err(|e| err(format!("point {p}"), e.to_string()))?;
         }
         Ok(sweep)
     }
@@ -336,6 +351,12 @@ fn levels(v: &RawVary) -> Result<Vec<Level>, String> {
     let spread = |s: &Steps, name: &str| -> Result<Vec<f64>, String> {
         if !(s.from.is_finite() && s.to.is_finite()) {
             return Err(format!("`{name}` needs finite `from` and `to`"));
+        }
+        if s.steps > MAX_SWEEP_POINTS {
+            return Err(format!(
+                "`{name}.steps` = {} is more than the {MAX_SWEEP_POINTS} points a sweep may have",
+                s.steps
+            ));
         }
         match s.steps {
             0 => Err(format!("`{name}.steps` must be at least 1")),
@@ -722,15 +743,20 @@ pub fn run_points(
             let vehicle = sweep
                 .vehicle(&base, p)
                 .map_err(|rule| InputError::new(&sweep.file, format!("point {p}"), rule))?;
-            let row = row(sweep, p, &vehicle, road.as_ref());
+            let row = row(sweep, p, &vehicle, road.as_ref())?;
             progress();
             Ok(row)
         })
         .collect()
 }
 
-fn row(sweep: &Sweep, point: usize, vehicle: &Vehicle, road: &dyn Road) -> Vec<String> {
-    let outcome = harness::run_vehicle(&sweep.scenario, vehicle, road, &Overrides::default());
+fn row(
+    sweep: &Sweep,
+    point: usize,
+    vehicle: &Vehicle,
+    road: &dyn Road,
+) -> Result<Vec<String>, InputError> {
+    let outcome = harness::run_vehicle(&sweep.scenario, vehicle, road, &Overrides::default())?;
     let num = |x: f64| channels::format_number(x);
     let mut row = vec![point.to_string()];
     for level in sweep.point(point) {
@@ -754,8 +780,12 @@ fn row(sweep: &Sweep, point: usize, vehicle: &Vehicle, road: &dyn Road) -> Vec<S
         Ok(traces) => row.extend(figures(traces).map(num)),
         Err(_) => row.extend(FIGURES.map(|_| String::new())),
     }
-    let model = Model::new(vehicle);
-    let m = modes(&model);
+    // Loading checked that every point's model can be analysed; a point that still cannot shows
+    // empty mode columns and the reason.
+    let m = modes(&Model::new(vehicle)).unwrap_or_else(|e| {
+        errors.push(e.to_string());
+        Vec::new()
+    });
     let by_name = |n: &str| m.iter().find(|x| x.name == n);
     for n in modes::NAMES {
         row.push(by_name(n).map_or(String::new(), |x| num(x.natural_hz)));
@@ -769,7 +799,7 @@ fn row(sweep: &Sweep, point: usize, vehicle: &Vehicle, road: &dyn Road) -> Vec<S
         }
     }
     row.push(errors.join("; "));
-    row
+    Ok(row)
 }
 
 /// The verdict over all compared pairs and the worst NRMSE with its channel. Channels whose

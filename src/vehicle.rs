@@ -2,6 +2,7 @@
 //! build shares. The equations of motion live in [`crate::model`].
 
 use crate::error::{toml_error, InputError};
+use crate::limits::{vehicle as limits, Domain};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -227,31 +228,11 @@ struct RawOverride {
     tyre_damping: Option<f64>,
 }
 
-/// The two rules every number obeys.
-#[derive(Clone, Copy)]
-enum Rule {
-    PositiveFinite,
-    NonNegativeFinite,
-}
-
-fn check(file: &Path, key: &str, value: f64, rule: Rule) -> Result<f64, InputError> {
-    let ok = match rule {
-        Rule::PositiveFinite => value.is_finite() && value > 0.0,
-        Rule::NonNegativeFinite => value.is_finite() && value >= 0.0,
-    };
-    if ok {
-        Ok(value)
-    } else {
-        let wanted = match rule {
-            Rule::PositiveFinite => "must be positive and finite",
-            Rule::NonNegativeFinite => "must be finite and non-negative",
-        };
-        Err(InputError::new(
-            file,
-            format!("key `{key}`"),
-            format!("{wanted}, got {value}"),
-        ))
-    }
+/// Checks a value against its domain; the error names the key and the allowed range.
+fn check(file: &Path, key: &str, value: f64, domain: Domain) -> Result<f64, InputError> {
+    domain
+        .check(value)
+        .map_err(|rule| InputError::new(file, format!("key `{key}`"), rule))
 }
 
 impl RawVehicle {
@@ -263,19 +244,19 @@ impl RawVehicle {
             file,
             "gravity",
             self.gravity.unwrap_or(DEFAULT_GRAVITY),
-            Rule::PositiveFinite,
+            limits::GRAVITY,
         )?;
         let b = &self.body;
-        let pos = |key: &str, v: f64| check(file, &format!("body.{key}"), v, Rule::PositiveFinite);
+        let body_key = |key: &str, v: f64, domain: Domain| check(file, &format!("body.{key}"), v, domain);
         let body = Body {
-            mass: pos("mass", b.mass)?,
-            roll_inertia: pos("roll_inertia", b.roll_inertia)?,
-            pitch_inertia: pos("pitch_inertia", b.pitch_inertia)?,
-            yaw_inertia: pos("yaw_inertia", b.yaw_inertia)?,
-            cg_to_front_axle: pos("cg_to_front_axle", b.cg_to_front_axle)?,
-            cg_to_rear_axle: pos("cg_to_rear_axle", b.cg_to_rear_axle)?,
-            track_front: pos("track_front", b.track_front)?,
-            track_rear: pos("track_rear", b.track_rear)?,
+            mass: body_key("mass", b.mass, limits::BODY_MASS)?,
+            roll_inertia: body_key("roll_inertia", b.roll_inertia, limits::INERTIA)?,
+            pitch_inertia: body_key("pitch_inertia", b.pitch_inertia, limits::INERTIA)?,
+            yaw_inertia: body_key("yaw_inertia", b.yaw_inertia, limits::INERTIA)?,
+            cg_to_front_axle: body_key("cg_to_front_axle", b.cg_to_front_axle, limits::LENGTH)?,
+            cg_to_rear_axle: body_key("cg_to_rear_axle", b.cg_to_rear_axle, limits::LENGTH)?,
+            track_front: body_key("track_front", b.track_front, limits::LENGTH)?,
+            track_rear: body_key("track_rear", b.track_rear, limits::LENGTH)?,
         };
         let front = self.front.validate(file, "front")?;
         let rear = self.rear.validate(file, "rear")?;
@@ -291,23 +272,28 @@ impl RawVehicle {
                 over.apply(file, corner, &mut corners[corner.index()])?;
             }
         }
-        Ok(Vehicle {
+        let vehicle = Vehicle {
             name: self.name,
             gravity,
             body,
             corners,
-        })
+        };
+        // Within the limits the model's matrices are finite and its eigen-analysis converges;
+        // checked once here so that no later command meets a model it cannot analyse.
+        crate::modes::fastest_hz(&crate::model::Model::new(&vehicle))
+            .map_err(|e| InputError::whole_file(file, e.to_string()))?;
+        Ok(vehicle)
     }
 }
 
-/// The five corner keys with the rule each obeys; one list so that the axle sections and the
+/// The five corner keys with the domain of each; one list so that the axle sections and the
 /// per-corner overrides cannot drift apart.
-const CORNER_KEYS: [(&str, Rule); 5] = [
-    ("unsprung_mass", Rule::PositiveFinite),
-    ("spring_stiffness", Rule::PositiveFinite),
-    ("damping", Rule::NonNegativeFinite),
-    ("tyre_stiffness", Rule::PositiveFinite),
-    ("tyre_damping", Rule::NonNegativeFinite),
+const CORNER_KEYS: [(&str, Domain); 5] = [
+    ("unsprung_mass", limits::UNSPRUNG_MASS),
+    ("spring_stiffness", limits::STIFFNESS),
+    ("damping", limits::DAMPING),
+    ("tyre_stiffness", limits::STIFFNESS),
+    ("tyre_damping", limits::DAMPING),
 ];
 
 fn corner_fields(c: &mut CornerParams) -> [&mut f64; 5] {

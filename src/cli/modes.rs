@@ -17,7 +17,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let vehicle = Vehicle::load(&args.vehicle)?;
     let model = Model::new(&vehicle);
-    let found = modes(&model);
+    let found = modes(&model).map_err(|e| anyhow::anyhow!("{}: {e}", args.vehicle.display()))?;
     let statics = StaticState::solve(&vehicle, &model, [0.0; 4]);
     if args.json {
         let corners: Vec<_> = Corner::ALL

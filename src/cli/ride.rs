@@ -138,11 +138,8 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         point: args.point,
         min_rate: args.min_rate,
     };
-    if !(settings.min_rate.is_finite() && settings.min_rate > 0.0) {
-        bail!(
-            "--min-rate must be positive and finite, got {}",
-            settings.min_rate
-        );
+    if let Err(rule) = crate::limits::STEP_RATE.check(settings.min_rate) {
+        bail!("--min-rate {rule}");
     }
     if !(settings.interval.is_finite() && settings.interval > 0.0) {
         bail!(

@@ -3,8 +3,10 @@
 use crate::engine::analytic::{Analytic, Integrator};
 use crate::engine::multibody::{JointFlavour, MultibodyEngine, MultibodySettings};
 use crate::engine::nonlinear::Nonlinear;
-use crate::engine::Engine;
-use crate::road::{Profile, Road, WheelInputs};
+use crate::channels::CsvWriter;
+use crate::engine::{BuildError, Engine};
+use crate::limits;
+use crate::road::{Profile, Road, RoadUnderWheels, WheelInputs};
 use crate::speed::parse_speed;
 use crate::vehicle::Vehicle;
 use anyhow::{bail, Context};
@@ -57,6 +59,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let vehicle = Vehicle::load(&args.vehicle)?;
+    let road_name = args.profile.as_ref().or(args.road.as_ref()).cloned().unwrap_or_default();
     let (road, natural_dt): (Box<dyn Road>, Option<f64>) = match (&args.profile, &args.road) {
         (Some(path), _) => {
             let profile = Profile::read_csv(path)?;
@@ -72,31 +75,59 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
         (None, EngineChoice::Multibody) => multibody_dt,
         (None, _) => natural_dt.unwrap_or(multibody_dt),
     };
-    if !(dt.is_finite() && dt > 0.0) {
-        bail!("--dt must be positive and finite, got {dt}");
+    if let Err(rule) = limits::TIME_STEP.check(dt) {
+        bail!("--dt {rule}");
     }
     let (start, end) = road.extent();
     let duration = args.duration.unwrap_or((end - start) / args.speed);
     if !(duration.is_finite() && duration >= 0.0) {
         bail!("--duration must be finite and non-negative, got {duration}");
     }
-    // The last instant at or before the duration (with a tolerance for the rounding of t/dt).
-    let n = (duration / dt * (1.0 + 1e-12)).floor() as usize + 1;
-    let inputs = WheelInputs::sample(road.as_ref(), &vehicle, args.speed, dt, n);
-    let build: Box<dyn Engine> = match args.engine {
-        EngineChoice::Analytic => Box::new(Analytic::new(args.integrator)),
-        EngineChoice::Multibody => Box::new(MultibodyEngine::new(MultibodySettings {
-            dt,
-            substeps: args.substeps,
-            joints: args.joints,
-        })?),
-        EngineChoice::Nonlinear => Box::new(Nonlinear::matching_multibody()),
+    // The analytic build streams its rows to the file; the others hold the run in memory.
+    let limit = match args.engine {
+        EngineChoice::Analytic => limits::MAX_STREAMED_SAMPLES,
+        _ => limits::MAX_SAMPLES,
     };
-    let traces = build.run(&vehicle, &inputs)?;
-    for w in &traces.warnings {
+    // The last instant at or before the duration (with a tolerance for the rounding of t/dt).
+    let n = limits::sample_count((duration / dt * (1.0 + 1e-12)).floor() + 1.0, limit)
+        .map_err(|rule| anyhow::anyhow!("--duration {duration} s at --dt {dt} s {rule}"))?;
+    let build_error = |e: BuildError| {
+        anyhow::anyhow!("{e} (vehicle {}, road {})", args.vehicle.display(), road_name.display())
+    };
+    let warnings = if args.engine == EngineChoice::Analytic {
+        let under = RoadUnderWheels::new(road.as_ref(), &vehicle, args.speed, dt);
+        let build = Analytic::new(args.integrator);
+        let mut warnings = Vec::new();
+        write_atomically(&args.out, |file| {
+            let mut w = CsvWriter::new(std::io::BufWriter::with_capacity(1 << 16, file))?;
+            let mut written = Ok(());
+            warnings = build
+                .stream(&vehicle, &under, n, |t, sample| {
+                    written = w.row(t, sample);
+                    written.is_ok()
+                })
+                .map_err(build_error)?;
+            written?;
+            Ok(w.finish()?)
+        })?;
+        warnings
+    } else {
+        let inputs = WheelInputs::sample(road.as_ref(), &vehicle, args.speed, dt, n);
+        let build: Box<dyn Engine> = match args.engine {
+            EngineChoice::Multibody => Box::new(MultibodyEngine::new(MultibodySettings {
+                dt,
+                substeps: args.substeps,
+                joints: args.joints,
+            })?),
+            _ => Box::new(Nonlinear::matching_multibody()),
+        };
+        let traces = build.run(&vehicle, &inputs).map_err(build_error)?;
+        write_atomically(&args.out, |file| Ok(traces.write_csv(file)?))?;
+        traces.warnings
+    };
+    for w in &warnings {
         eprintln!("warning: {}: {}", w.channel, w.message);
     }
-    write_atomically(&args.out, |file| Ok(traces.write_csv(file)?))?;
     Ok(super::Outcome::Success)
 }
 

@@ -13,10 +13,9 @@
 use crate::channels::{self, Sample, Traces, N_CHANNELS};
 use crate::engine::{BuildError, Engine};
 use crate::model::{wheel_dof, MatX, MatXW, Model, StateSpace, StaticState, VecX, NQ, NX};
-use crate::road::WheelInputs;
+use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{Complex, SMatrix, SVector};
-use std::borrow::Cow;
 
 /// How the build advances the state from one sample to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Deserialize)]
@@ -83,21 +82,19 @@ impl Analytic {
         self.fault
     }
 
-    /// The inputs the build actually feeds its model: the given ones, or, with
+    /// What the build feeds its model at one sample: the given heights and rates, or, with
     /// [`Fault::RearDelayOmitted`], the rear wheels given the front wheel of their side.
-    fn fed<'a>(&self, inputs: &'a WheelInputs) -> Cow<'a, WheelInputs> {
-        if self.fault != Some(Fault::RearDelayOmitted) {
-            return Cow::Borrowed(inputs);
+    fn fed(&self, (mut h, mut r): ([f64; 4], [f64; 4])) -> ([f64; 4], [f64; 4]) {
+        if self.fault == Some(Fault::RearDelayOmitted) {
+            for (rear, front) in [
+                (Corner::RearLeft, Corner::FrontLeft),
+                (Corner::RearRight, Corner::FrontRight),
+            ] {
+                h[rear.index()] = h[front.index()];
+                r[rear.index()] = r[front.index()];
+            }
         }
-        let mut fed = inputs.clone();
-        for (rear, front) in [
-            (Corner::RearLeft, Corner::FrontLeft),
-            (Corner::RearRight, Corner::FrontRight),
-        ] {
-            fed.height[rear.index()] = inputs.height[front.index()].clone();
-            fed.rate[rear.index()] = inputs.rate[front.index()].clone();
-        }
-        Cow::Owned(fed)
+        (h, r)
     }
 }
 
@@ -677,8 +674,7 @@ impl Modal {
 /// even number of them, two to a block. None if an eigenvalue is not finite or an eigenvector
 /// cannot be found.
 fn real_eigenbasis(system: &LinearSystem) -> Option<MatX> {
-    let eigenvalues = system.state_space.a.complex_eigenvalues();
-    // The real Schur form gives conjugate pairs exactly and real eigenvalues with Im = 0.
+    let eigenvalues = crate::modes::eigenvalues(&system.state_space.a).ok()?;
     let mut reals: Vec<f64> = eigenvalues
         .iter()
         .filter(|l| l.im == 0.0)
@@ -708,7 +704,7 @@ fn real_eigenbasis(system: &LinearSystem) -> Option<MatX> {
 /// it to A's own rounding (V⁻¹AV off its blocks falls from about 1e-13 to 1e-15 of its largest
 /// entry). None if A − λI has an exactly zero pivot.
 fn eigenvector(system: &LinearSystem, l: Complex<f64>) -> Option<SVector<Complex<f64>, NX>> {
-    let q = crate::modes::quadratic_null_vector(&system.model, l);
+    let q = crate::modes::quadratic_null_vector(&system.model, l)?;
     let mut v =
         SVector::<Complex<f64>, NX>::from_fn(|r, _| if r < NQ { q[r] } else { l * q[r - NQ] });
     let shifted = system.state_space.a.map(Complex::from) - MatX::identity().map(Complex::from) * l;
@@ -880,7 +876,6 @@ impl Engine for Analytic {
         if inputs.is_empty() {
             return Err(failed("no input samples".to_string()));
         }
-        let inputs = self.fed(inputs);
         for corner in Corner::ALL {
             let (h, r) = (&inputs.height[corner.index()], &inputs.rate[corner.index()]);
             if let Some(k) = (0..inputs.len()).find(|&k| !(h[k].is_finite() && r[k].is_finite())) {
@@ -891,55 +886,102 @@ impl Engine for Analytic {
                 )));
             }
         }
-        let system = LinearSystem::new(vehicle, self.fault);
-        let start = inputs.heights_at(0);
-        let outputs = OutputMap::new(&system, &system.static_state(start));
-        match self.integrator {
-            Integrator::Exact => {
-                let disc = Discretisation::exact(&system.state_space, inputs.dt);
-                self.drive(Stepper::new(&disc, start), &inputs, &outputs)
-            }
-            Integrator::RungeKutta => self.drive(
-                RungeKuttaStepper::new(&system.state_space, inputs.dt, start),
-                &inputs,
-                &outputs,
-            ),
-        }
+        let mut traces = Traces::with_capacity(inputs.len());
+        self.drive(
+            vehicle,
+            inputs.dt,
+            inputs.len(),
+            |k| (inputs.heights_at(k), inputs.rates_at(k)),
+            |t, sample| {
+                traces.push(t, sample);
+                true
+            },
+        )?;
+        traces.warn_on_lift_off();
+        Ok(traces)
     }
 }
 
 impl Analytic {
+    /// Runs over `n` samples of the road under the wheels without holding them: each sample's
+    /// channels go to `sink` as they are computed (it returns false to stop), so memory does not
+    /// grow with the run. Returns the lift-off warnings a stored run would carry.
+    pub fn stream(
+        &self,
+        vehicle: &Vehicle,
+        road: &RoadUnderWheels,
+        n: usize,
+        mut sink: impl FnMut(f64, &Sample) -> bool,
+    ) -> Result<Vec<channels::Warning>, BuildError> {
+        let mut lift_off = channels::LiftOff::default();
+        self.drive(vehicle, road.dt(), n, |k| road.sample(k), |t, sample| {
+            lift_off.push(t, sample);
+            sink(t, sample)
+        })?;
+        Ok(lift_off.warnings())
+    }
+
+    /// Steps the model over `n` samples at `dt`, `at(k)` giving the road's heights and rates,
+    /// handing every sample (from t = 0) to `sink` until it returns false.
     fn drive(
         &self,
+        vehicle: &Vehicle,
+        dt: f64,
+        n: usize,
+        at: impl Fn(usize) -> ([f64; 4], [f64; 4]),
+        sink: impl FnMut(f64, &Sample) -> bool,
+    ) -> Result<(), BuildError> {
+        let at = |k| self.fed(at(k));
+        let system = LinearSystem::new(vehicle, self.fault);
+        let start = at(0).0;
+        let outputs = OutputMap::new(&system, &system.static_state(start));
+        match self.integrator {
+            Integrator::Exact => {
+                let disc = Discretisation::exact(&system.state_space, dt);
+                self.step_all(Stepper::new(&disc, start), dt, n, at, &outputs, sink)
+            }
+            Integrator::RungeKutta => self.step_all(
+                RungeKuttaStepper::new(&system.state_space, dt, start),
+                dt,
+                n,
+                at,
+                &outputs,
+                sink,
+            ),
+        }
+    }
+
+    fn step_all(
+        &self,
         mut stepper: impl Step,
-        inputs: &WheelInputs,
+        dt: f64,
+        n: usize,
+        at: impl Fn(usize) -> ([f64; 4], [f64; 4]),
         outputs: &OutputMap,
-    ) -> Result<Traces, BuildError> {
-        let start = inputs.heights_at(0);
-        let deviation = |k: usize| {
-            let h = inputs.heights_at(k);
-            std::array::from_fn(|i| h[i] - start[i])
-        };
-        let mut traces = Traces::with_capacity(inputs.len());
-        traces.push(
-            0.0,
-            &outputs.sample(&[0.0; NX], &[0.0; 4], &inputs.rates_at(0)),
-        );
-        for k in 1..inputs.len() {
-            let x = stepper.step(inputs.heights_at(k));
+        mut sink: impl FnMut(f64, &Sample) -> bool,
+    ) -> Result<(), BuildError> {
+        let (start, rate0) = at(0);
+        if !sink(0.0, &outputs.sample(&[0.0; NX], &[0.0; 4], &rate0)) {
+            return Ok(());
+        }
+        for k in 1..n {
+            let (h, rate) = at(k);
+            let time = k as f64 * dt;
+            let x = stepper.step(h);
             if let Some(j) = x.iter().position(|v| !v.is_finite()) {
                 return Err(BuildError::Diverged {
                     build: self.name().to_string(),
-                    time: inputs.time(k),
+                    time,
                     body: "chassis".to_string(),
                     quantity: format!("state {} is {}", state_name(j), x[j]),
                 });
             }
-            let sample = outputs.sample(x, &deviation(k), &inputs.rates_at(k));
-            traces.push(inputs.time(k), &sample);
+            let deviation = std::array::from_fn(|i| h[i] - start[i]);
+            if !sink(time, &outputs.sample(x, &deviation, &rate)) {
+                return Ok(());
+            }
         }
-        traces.warn_on_lift_off();
-        Ok(traces)
+        Ok(())
     }
 }
 

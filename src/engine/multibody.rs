@@ -9,6 +9,7 @@
 
 use crate::channels::{self, Sample, Traces, N_CHANNELS};
 use crate::engine::{BuildError, Engine};
+use crate::limits;
 use crate::model::{wheel_dof, Model, StaticState, VecQ};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
@@ -43,6 +44,10 @@ pub enum JointFlavour {
     Multibody,
 }
 
+/// Solver substeps per physics step: 10 000 puts h_sub at 0.1 µs at the default step, a thousand
+/// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
+pub const MAX_SUBSTEPS: usize = 10_000;
+
 /// Physics step settings. In scenario files every key is optional (defaults below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -72,14 +77,19 @@ impl MultibodySettings {
     }
 
     pub fn validate(&self) -> Result<(), BuildError> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(failed(format!(
-                "dt must be positive and finite, got {}",
-                self.dt
-            )));
-        }
-        if self.substeps == 0 {
-            return Err(failed("substeps must be at least 1, got 0"));
+        self.check().map_err(|(key, rule)| failed(format!("{key} {rule}")))
+    }
+
+    /// The rules of the settings, as the key and the rule broken: scenario files report them at
+    /// their key, the build as its failure. The physics step is a [`limits::TIME_STEP`]; the
+    /// substeps at most [`MAX_SUBSTEPS`].
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        limits::TIME_STEP.check(self.dt).map_err(|rule| ("dt", rule))?;
+        if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
+            return Err((
+                "substeps",
+                format!("must be 1 to {MAX_SUBSTEPS}, got {}", self.substeps),
+            ));
         }
         Ok(())
     }

@@ -115,7 +115,11 @@ pub fn run(stretch: &Stretch, pairs: &[Pair], settings: &Settings) -> anyhow::Re
     let mut checks = Vec::with_capacity(pairs.len());
     for pair in pairs {
         let duration = (stretch.to - stretch.from) / pair.speed;
-        let n = (duration / dt * (1.0 + 1e-12)).floor() as usize + 1;
+        let n = crate::limits::sample_count(
+            (duration / dt * (1.0 + 1e-12)).floor() + 1.0,
+            crate::limits::MAX_SAMPLES,
+        )
+        .map_err(|rule| anyhow::anyhow!("the checked stretch, {duration} s at {dt} s, {rule}"))?;
         let inputs = WheelInputs::sample(&stretch.profile, &pair.vehicle, pair.speed, dt, n);
         let index = |traces: &Traces| {
             index_traces(

@@ -17,6 +17,7 @@
 
 use super::profile::Profile;
 use crate::error::InputError;
+use crate::limits;
 use std::path::Path;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -64,7 +65,7 @@ impl CrgSurface {
         let mut section = String::new();
         let mut road = std::collections::HashMap::<String, (f64, usize)>::new();
         let mut layout: Option<Layout> = None;
-        let mut u_def: Option<(f64, f64)> = None;
+        let mut u_def: Option<(f64, f64, usize)> = None;
         let mut defs: Vec<(usize, String)> = Vec::new();
         let data_start = loop {
             if pos >= bytes.len() {
@@ -97,9 +98,12 @@ impl CrgSurface {
                     let Some((k, v)) = line.split_once('=') else {
                         return Err(at(line_no, format!("expected `key = value`, got `{line}`")));
                     };
-                    let value: f64 = v.trim().parse().map_err(|_| {
-                        at(line_no, format!("`{}` is not a number", v.trim()))
-                    })?;
+                    let value: f64 = v
+                        .trim()
+                        .parse()
+                        .ok()
+                        .filter(|x: &f64| x.is_finite())
+                        .ok_or_else(|| at(line_no, format!("`{}` is not a finite number", v.trim())))?;
                     road.insert(k.trim().to_ascii_lowercase(), (value, line_no));
                 }
                 "KD_DEFINITION" => {
@@ -113,7 +117,9 @@ impl CrgSurface {
                             let first = parts[2].parse().ok();
                             let inc = parts[3].parse().ok();
                             match (first, inc) {
-                                (Some(a), Some(b)) => u_def = Some((a, b)),
+                                (Some(a), Some(b)) if f64::is_finite(a) && f64::is_finite(b) => {
+                                    u_def = Some((a, b, line_no))
+                                }
                                 _ => return Err(at(line_no, format!("cannot read the u start and increment in `{line}`"))),
                             }
                         }
@@ -158,8 +164,25 @@ impl CrgSurface {
                 }
             }
         }
+        // The `U:` line and `$ROAD_CRG` may both state the u grid; they must then agree, or which
+        // one the file means is a guess.
         let (u_start, u_increment) = match u_def {
-            Some(d) => d,
+            Some((start, increment, line)) => {
+                for (name, value) in [
+                    ("reference_line_start_u", start),
+                    ("reference_line_increment", increment),
+                ] {
+                    if let Some((stated, at_line)) = key(name) {
+                        if (stated - value).abs() > 1e-9 * value.abs().max(1.0) {
+                            return Err(at(
+                                at_line,
+                                format!("`{name}` = {stated} contradicts the `U:` line {line} ({value})"),
+                            ));
+                        }
+                    }
+                }
+                (start, increment)
+            }
             None => (
                 need("reference_line_start_u")?,
                 need("reference_line_increment")?,
@@ -175,8 +198,17 @@ impl CrgSurface {
                 "the grid needs u and v increments > 0, reference_line_end_u > start and v_left > v_right",
             ));
         }
-        let nu = ((u_end - u_start) / u_increment + 0.5) as usize + 1;
-        let nv = ((v_left - v_right) / v_increment + 0.5) as usize + 1;
+        // Counted before anything is allocated: a tiny increment would otherwise ask for more
+        // memory than the machine has.
+        let grid = ((u_end - u_start) / u_increment + 0.5).floor() + 1.0;
+        let across = ((v_left - v_right) / v_increment + 0.5).floor() + 1.0;
+        limits::sample_count(grid * across, limits::MAX_SAMPLES).map_err(|rule| {
+            InputError::whole_file(
+                path,
+                format!("the grid of {grid} × {across} cells (u × v) {rule}"),
+            )
+        })?;
+        let (nu, nv) = (grid as usize, across as usize);
         let mut channels = Vec::with_capacity(defs.len());
         for (line, d) in &defs {
             let name = d
@@ -245,8 +277,20 @@ impl CrgSurface {
         )?;
         let mut z = vec![f64::NAN; nu * nv];
         for (i, record) in records.chunks_exact(channels.len()).enumerate() {
-            for (c, &value) in channels.iter().zip(record) {
+            for (k, (c, &value)) in channels.iter().zip(record).enumerate() {
                 if let Channel::Z(j) = c {
+                    // NaN is a missing cell (filled below); an infinite height is no height.
+                    if value.is_infinite() {
+                        return Err(InputError::whole_file(
+                            path,
+                            format!(
+                                "record {} (u = {}), channel {}: the height is {value}",
+                                i + 1,
+                                u_start + i as f64 * u_increment,
+                                k + 1
+                            ),
+                        ));
+                    }
                     z[i * nv + *j] = value;
                 }
             }

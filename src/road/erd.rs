@@ -83,6 +83,18 @@ impl Erd {
         };
         let n_channels = count(0, "number of channels")?;
         let n_samples = count(1, "samples per channel")?;
+        // Checked before the channels are allocated: a damaged count would ask for more memory
+        // than the machine has.
+        crate::limits::sample_count(
+            n_samples as f64 * n_channels as f64,
+            crate::limits::MAX_SAMPLES,
+        )
+        .map_err(|rule| {
+            err(
+                2,
+                format!("{n_channels} channels of {n_samples} samples {rule}"),
+            )
+        })?;
         let interval: f64 = fields[5]
             .parse()
             .ok()

@@ -46,23 +46,14 @@ impl WheelInputs {
     /// and the rear axle a wheelbase behind it, so the rear wheels see the same path (a+b)/v later.
     /// Before the road's first distance the road keeps its first height (the road's own rule).
     pub fn sample(road: &dyn Road, vehicle: &Vehicle, speed: f64, dt: f64, n: usize) -> Self {
-        let (x0, _) = road.extent();
-        let mut height: [Vec<f64>; 4] = Default::default();
-        let mut rate: [Vec<f64>; 4] = Default::default();
-        for corner in Corner::ALL {
-            let side = Side::of(corner);
-            let behind = if corner.is_front() {
-                0.0
-            } else {
-                vehicle.wheelbase()
-            };
-            let (h, r) = (&mut height[corner.index()], &mut rate[corner.index()]);
-            h.reserve_exact(n);
-            r.reserve_exact(n);
-            for k in 0..n {
-                let x = x0 + speed * (k as f64 * dt) - behind;
-                h.push(road.height(side, x));
-                r.push(speed * road.slope(side, x));
+        let at = RoadUnderWheels::new(road, vehicle, speed, dt);
+        let mut height: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
+        let mut rate: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
+        for k in 0..n {
+            let (h, r) = at.sample(k);
+            for i in 0..4 {
+                height[i].push(h[i]);
+                rate[i].push(r[i]);
             }
         }
         WheelInputs {
@@ -92,5 +83,49 @@ impl WheelInputs {
 
     pub fn rates_at(&self, k: usize) -> [f64; 4] {
         [0, 1, 2, 3].map(|i| self.rate[i][k])
+    }
+}
+
+/// The road under each wheel at t_k = k·dt, computed when asked: the numbers
+/// [`WheelInputs::sample`] stores, for a run streamed to a file that should not hold them.
+pub struct RoadUnderWheels<'a> {
+    road: &'a dyn Road,
+    x0: f64,
+    speed: f64,
+    dt: f64,
+    wheelbase: f64,
+}
+
+impl<'a> RoadUnderWheels<'a> {
+    pub fn new(road: &'a dyn Road, vehicle: &Vehicle, speed: f64, dt: f64) -> Self {
+        RoadUnderWheels {
+            road,
+            x0: road.extent().0,
+            speed,
+            dt,
+            wheelbase: vehicle.wheelbase(),
+        }
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Heights and rates at sample `k`, by [`Corner::index`].
+    pub fn sample(&self, k: usize) -> ([f64; 4], [f64; 4]) {
+        let mut h = [0.0; 4];
+        let mut r = [0.0; 4];
+        for corner in Corner::ALL {
+            let behind = if corner.is_front() {
+                0.0
+            } else {
+                self.wheelbase
+            };
+            let x = self.x0 + self.speed * (k as f64 * self.dt) - behind;
+            let side = Side::of(corner);
+            h[corner.index()] = self.road.height(side, x);
+            r[corner.index()] = self.speed * self.road.slope(side, x);
+        }
+        (h, r)
     }
 }

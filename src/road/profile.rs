@@ -70,9 +70,14 @@ impl Profile {
         out.flush()
     }
 
-    /// Samples any road at `x0, x0 + dx, …` up to and including `x1` (within rounding).
-    pub fn sample(road: &dyn Road, x0: f64, x1: f64, dx: f64) -> Profile {
-        let n = ((x1 - x0) / dx + 1e-9).floor() as usize + 1;
+    /// Samples any road at `x0, x0 + dx, …` up to and including `x1` (within rounding), or the
+    /// rule broken when that is more than [`crate::limits::MAX_SAMPLES`] samples.
+    pub fn sample(road: &dyn Road, x0: f64, x1: f64, dx: f64) -> Result<Profile, String> {
+        let n = crate::limits::sample_count(
+            ((x1 - x0) / dx + 1e-9).floor() + 1.0,
+            crate::limits::MAX_SAMPLES,
+        )
+        .map_err(|rule| format!("{} m at a spacing of {dx} m {rule}", x1 - x0))?;
         let distance: Vec<f64> = (0..n).map(|k| x0 + k as f64 * dx).collect();
         let left = distance
             .iter()
@@ -82,11 +87,11 @@ impl Profile {
             .iter()
             .map(|&x| road.height(Side::Right, x))
             .collect();
-        Profile {
+        Ok(Profile {
             distance,
             left,
             right,
-        }
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -114,7 +119,7 @@ impl Profile {
     }
 
     /// Linear resampling onto `first, first + dx, …` within the profile.
-    pub fn resampled(&self, dx: f64) -> Profile {
+    pub fn resampled(&self, dx: f64) -> Result<Profile, String> {
         let (x0, x1) = self.extent();
         Profile::sample(self, x0, x1, dx)
     }

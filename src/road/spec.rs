@@ -10,6 +10,8 @@ use super::profile::Profile;
 use super::shapes::{Bump, BumpShape, Sine, Sweep, WheelPaths};
 use super::table::{unit_scale, Column, Table};
 use crate::error::{toml_error, InputError};
+use crate::limits::road::{self as road_limits, DISTANCE, HEIGHT};
+use crate::limits::{self, Domain};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -300,20 +302,44 @@ impl Check<'_> {
         InputError::new(self.file, self.at(key), rule)
     }
 
+    /// A length, spacing, wavelength or track: positive, at most [`limits::DISTANCE`]'s bound.
     fn positive(&self, key: &str, v: f64) -> Result<f64, InputError> {
-        if v.is_finite() && v > 0.0 {
+        if v > 0.0 && v <= DISTANCE.high {
             Ok(v)
         } else {
-            Err(self.err(key, format!("must be a positive number of metres, got {v}")))
+            Err(self.err(
+                key,
+                format!(
+                    "must be a positive number of metres up to {:e}, got {v:e}",
+                    DISTANCE.high
+                ),
+            ))
         }
     }
 
     fn non_negative(&self, key: &str, v: f64) -> Result<f64, InputError> {
-        if v.is_finite() && v >= 0.0 {
+        if v >= 0.0 && v <= DISTANCE.high {
             Ok(v)
         } else {
-            Err(self.err(key, format!("must be zero or more, got {v}")))
+            Err(self.err(
+                key,
+                format!("must be zero or more metres up to {:e}, got {v:e}", DISTANCE.high),
+            ))
         }
+    }
+
+    /// A position along the road (a start, an offset).
+    fn distance(&self, key: &str, v: f64) -> Result<f64, InputError> {
+        self.within(key, v, DISTANCE)
+    }
+
+    /// A shape's height or amplitude.
+    fn height(&self, key: &str, v: f64) -> Result<f64, InputError> {
+        self.within(key, v, HEIGHT)
+    }
+
+    fn within(&self, key: &str, v: f64, domain: Domain) -> Result<f64, InputError> {
+        domain.check(v).map_err(|rule| self.err(key, rule))
     }
 
     fn finite(&self, key: &str, v: f64) -> Result<f64, InputError> {
@@ -353,17 +379,13 @@ impl RoadSpec {
         let file = file.as_ref();
         let raw: RawRoad = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
         let whole = |key: &str, rule: String| InputError::new(file, format!("key `{key}`"), rule);
-        if !(raw.lead_in.is_finite() && raw.lead_in >= 0.0) {
-            return Err(whole(
-                "lead_in",
-                format!("must be zero or more metres, got {}", raw.lead_in),
-            ));
-        }
-        if !(raw.lead_out.is_finite() && raw.lead_out >= 0.0) {
-            return Err(whole(
-                "lead_out",
-                format!("must be zero or more metres, got {}", raw.lead_out),
-            ));
+        for (key, v) in [("lead_in", raw.lead_in), ("lead_out", raw.lead_out)] {
+            if !(v >= 0.0 && v <= DISTANCE.high) {
+                return Err(whole(
+                    key,
+                    format!("must be zero or more metres up to {:e}, got {v:e}", DISTANCE.high),
+                ));
+            }
         }
         if raw.layer.is_empty() {
             return Err(InputError::whole_file(
@@ -432,9 +454,9 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
             path,
         } => LayerSpec::Bump(Bump {
             shape,
-            height: c.finite("height", height)?,
+            height: c.height("height", height)?,
             length: c.positive("length", length)?,
-            start: c.finite("start", start)?,
+            start: c.distance("start", start)?,
             paths: path,
         }),
         RawLayer::Sine {
@@ -449,12 +471,12 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
             let length = c.positive("length", length)?;
             let (fade_in, fade_out) = c.fades(length, fade_in, fade_out)?;
             LayerSpec::Sine(Sine {
-                amplitude: c.finite("amplitude", amplitude)?,
+                amplitude: c.height("amplitude", amplitude)?,
                 sweep: Sweep::Fixed {
                     wavelength: c.positive("wavelength", wavelength)?,
                 },
                 phase: c.finite("phase", phase)?.to_radians(),
-                start: c.finite("start", start)?,
+                start: c.distance("start", start)?,
                 length,
                 fade_in,
                 fade_out,
@@ -475,13 +497,13 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
             let n1 = 1.0 / c.positive("wavelengths", wavelengths[0])?;
             let n2 = 1.0 / c.positive("wavelengths", wavelengths[1])?;
             LayerSpec::Sine(Sine {
-                amplitude: c.finite("amplitude", amplitude)?,
+                amplitude: c.height("amplitude", amplitude)?,
                 sweep: match sweep {
                     SweepLaw::Log => Sweep::Log { n1, n2 },
                     SweepLaw::Linear => Sweep::Linear { n1, n2 },
                 },
                 phase: c.finite("phase", phase)?.to_radians(),
-                start: c.finite("start", start)?,
+                start: c.distance("start", start)?,
                 length,
                 fade_in,
                 fade_out,
@@ -506,14 +528,7 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
                         .ok_or_else(|| c.err("class", format!("must be one of A–H, got `{k}`")))?
                         .mean
                 }
-                (None, Some(g)) => {
-                    if !(g.is_finite() && g > 0.0) {
-                        return Err(
-                            c.err("gd_n0", format!("must be a positive number of m³, got {g}"))
-                        );
-                    }
-                    g
-                }
+                (None, Some(g)) => c.within("gd_n0", g, road_limits::GD_N0)?,
                 _ => {
                     return Err(c.err(
                         "class",
@@ -521,14 +536,15 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
                     ))
                 }
             };
-            if !(waviness.is_finite() && waviness > 0.0) {
-                return Err(c.err("waviness", format!("must be positive, got {waviness}")));
-            }
+            c.within("waviness", waviness, road_limits::WAVINESS)?;
             let length = c.positive("length", length)?;
             let spacing = c.positive("spacing", spacing)?;
             if length < 4.0 * spacing {
                 return Err(c.err("length", "must be at least four spacings"));
             }
+            limits::sample_count((length / spacing).round(), limits::MAX_SAMPLES).map_err(|rule| {
+                c.err("spacing", format!("a length of {length} m at a spacing of {spacing} m {rule}"))
+            })?;
             let band = match band {
                 Some([lo, hi]) if lo > 0.0 && hi > lo && hi.is_finite() => (lo, hi),
                 Some([lo, hi]) => {
@@ -591,7 +607,7 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
                     band,
                     paths: relation,
                 },
-                start: c.finite("start", start)?,
+                start: c.distance("start", start)?,
             }
         }
         RawLayer::Measured(m) => LayerSpec::Measured(check_measured(m, c, base)?),
@@ -681,11 +697,11 @@ fn check_measured(m: RawMeasured, c: &Check, base: &Path) -> Result<Measured, In
         left: m.left.map(|l| l.list()),
         right: m.right.map(|r| r.list()),
         track: m.track,
-        offset: c.finite("offset", m.offset)?,
+        offset: c.distance("offset", m.offset)?,
         datum: m.datum,
         spacing: m.spacing,
         filters,
-        start: c.finite("start", m.start)?,
+        start: c.distance("start", m.start)?,
     })
 }
 
@@ -778,7 +794,7 @@ impl Measured {
                     format!("{dx} m is not shorter than the profile ({} m)", b - a),
                 ));
             }
-            profile = profile.resampled(dx);
+            profile = profile.resampled(dx).map_err(|rule| c.err("spacing", rule))?;
         }
         if !self.filters.is_empty() {
             let dx = profile.uniform_spacing().ok_or_else(|| {
@@ -880,12 +896,15 @@ pub fn profile_of(path: &Path, spacing: Option<f64>) -> Result<Profile, InputErr
     if is_toml {
         let road = RoadSpec::load(path)?.build()?;
         let (a, b) = road.extent();
-        Ok(Profile::sample(&road, a, b, spacing.unwrap_or(0.05)))
+        Profile::sample(&road, a, b, spacing.unwrap_or(0.05))
+            .map_err(|rule| InputError::whole_file(path, format!("sampled, the road's {rule}")))
     } else {
         let p = Measured::plain(path).read(path, 0)?;
-        Ok(match spacing {
-            Some(dx) => p.resampled(dx),
-            None => p,
-        })
+        match spacing {
+            Some(dx) => p
+                .resampled(dx)
+                .map_err(|rule| InputError::whole_file(path, format!("resampled, the profile's {rule}"))),
+            None => Ok(p),
+        }
     }
 }
