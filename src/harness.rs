@@ -186,11 +186,18 @@ pub fn run_vehicle(
     overrides: &Overrides,
 ) -> Result<Outcome, InputError> {
     let inputs = wheel_inputs(scenario, vehicle, road)?;
+    let context = format!(
+        "scenario {}, vehicle {}",
+        scenario.file.display(),
+        scenario.vehicle.display()
+    );
     let runs: Vec<(String, Result<Traces, BuildError>)> = scenario
         .builds
         .iter()
         .map(|name| {
-            let traces = engine(scenario, name, overrides).and_then(|e| e.run(vehicle, &inputs));
+            let traces = engine(scenario, name, overrides)
+                .and_then(|e| e.run(vehicle, &inputs))
+                .map_err(|e| e.within(&context));
             (name.clone(), traces)
         })
         .collect();

@@ -485,8 +485,8 @@ pub fn apply(vehicle: &Vehicle, key: &str, level: Level) -> Result<Vehicle, Stri
         };
     }
     let described = match level {
-        Level::Set(x) => format!("key `{key}` = {x}"),
-        Level::Scale(s) => format!("key `{key}` scaled by {s}"),
+        Level::Set(x) => format!("key `{key}` = {}", crate::limits::number(x)),
+        Level::Scale(s) => format!("key `{key}` scaled by {}", crate::limits::number(s)),
     };
     Vehicle::from_toml(&v.to_toml(), "swept vehicle")
         .map_err(|e| format!("{described} gives an invalid vehicle: {}", e.rule))

@@ -28,7 +28,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 #[test]
 fn sedan_modes_match_the_independent_measurement() {
     let car = vehicle("sedan");
-    let found = modes(&Model::new(&car));
+    let found = modes(&Model::new(&car)).expect("the sedan is analysable");
     let expected = [
         ("bounce", 1.189),
         ("pitch", 1.285),
@@ -210,7 +210,7 @@ fn decoupled_car_has_the_quarter_car_frequencies() {
     let front = corner(40.0, 20000.0, 200000.0);
     let rear = corner(35.0, 18000.0, 220000.0);
     let car = car(bd, [front, front, rear, rear]);
-    let found = modes(&Model::new(&car));
+    let found = modes(&Model::new(&car)).expect("the sedan is analysable");
     let hz = |name: &str| found.iter().find(|m| m.name == name).unwrap().undamped_hz;
     let m = bd.mass;
     let (f_low, f_high) = quarter_car_hz(m * b / (2.0 * (a + b)), 40.0, 20000.0, 200000.0);
@@ -275,7 +275,7 @@ fn overdamped_modes_are_pairs_of_real_eigenvalues() {
         c.damping = 30000.0;
     }
     let model = Model::new(&car);
-    let found = modes(&model);
+    let found = modes(&model).expect("the model is analysable");
     let overdamped: Vec<_> = found.iter().filter(|m| m.damping_ratio > 1.0).collect();
     assert!(!overdamped.is_empty(), "{found:#?}");
     let mut eigenvalues: Vec<nalgebra::Complex<f64>> = model

@@ -212,6 +212,7 @@ fn the_bounce_damping_ratio_scales_with_the_dampers() {
     let col = t.header.iter().position(|h| h == "zeta_bounce").unwrap();
     let model = Model::new(&sedan());
     let bounce = modes(&model)
+        .unwrap()
         .into_iter()
         .find(|m| m.name == "bounce")
         .unwrap();

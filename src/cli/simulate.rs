@@ -91,9 +91,8 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     // The last instant at or before the duration (with a tolerance for the rounding of t/dt).
     let n = limits::sample_count((duration / dt * (1.0 + 1e-12)).floor() + 1.0, limit)
         .map_err(|rule| anyhow::anyhow!("--duration {duration} s at --dt {dt} s {rule}"))?;
-    let build_error = |e: BuildError| {
-        anyhow::anyhow!("{e} (vehicle {}, road {})", args.vehicle.display(), road_name.display())
-    };
+    let context = format!("vehicle {}, road {}", args.vehicle.display(), road_name.display());
+    let build_error = |e: BuildError| e.within(&context);
     let warnings = if args.engine == EngineChoice::Analytic {
         let under = RoadUnderWheels::new(road.as_ref(), &vehicle, args.speed, dt);
         let build = Analytic::new(args.integrator);

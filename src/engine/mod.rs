@@ -28,6 +28,30 @@ pub enum BuildError {
     Failed { build: String, message: String },
 }
 
+impl BuildError {
+    /// The same error with where it happened appended (`scenario X, vehicle Y`): a build that
+    /// fails numerically is read by someone who must find the file at fault.
+    pub fn within(self, context: &str) -> BuildError {
+        match self {
+            BuildError::Diverged {
+                build,
+                time,
+                body,
+                quantity,
+            } => BuildError::Diverged {
+                build,
+                time,
+                body,
+                quantity: format!("{quantity} ({context})"),
+            },
+            BuildError::Failed { build, message } => BuildError::Failed {
+                build,
+                message: format!("{message} ({context})"),
+            },
+        }
+    }
+}
+
 pub trait Engine: Send + Sync {
     /// The build's name as used in scenarios, CSV column suffixes and reports.
     fn name(&self) -> &str;
