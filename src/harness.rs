@@ -88,15 +88,24 @@ pub fn wheel_inputs(
         Some(d) => (d, "duration"),
         None => ((x1 - x0) / scenario.speed, "dt"),
     };
-    let n = limits::sample_count((duration / scenario.dt + 1e-9).floor() + 1.0, limits::MAX_SAMPLES)
-        .map_err(|rule| {
-            InputError::new(
-                &scenario.file,
-                format!("key `{key}`"),
-                format!("{duration} s at a step of {} s {rule}", scenario.dt),
-            )
-        })?;
-    Ok(WheelInputs::sample(road, vehicle, scenario.speed, scenario.dt, n))
+    let n = limits::sample_count(
+        (duration / scenario.dt + 1e-9).floor() + 1.0,
+        limits::MAX_SAMPLES,
+    )
+    .map_err(|rule| {
+        InputError::new(
+            &scenario.file,
+            format!("key `{key}`"),
+            format!("{duration} s at a step of {} s {rule}", scenario.dt),
+        )
+    })?;
+    Ok(WheelInputs::sample(
+        road,
+        vehicle,
+        scenario.speed,
+        scenario.dt,
+        n,
+    ))
 }
 
 /// The vehicle's fastest mode, max |λ|/2π of its linear model, must lie below the Nyquist
@@ -105,8 +114,13 @@ pub fn wheel_inputs(
 pub fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), InputError> {
     let nyquist = 0.5 / scenario.dt;
     let vehicle_file = scenario.vehicle.display();
-    let fastest = modes::fastest_hz(&Model::new(vehicle))
-        .map_err(|e| InputError::new(&scenario.file, "key `vehicle`", format!("{vehicle_file}: {e}")))?;
+    let fastest = modes::fastest_hz(&Model::new(vehicle)).map_err(|e| {
+        InputError::new(
+            &scenario.file,
+            "key `vehicle`",
+            format!("{vehicle_file}: {e}"),
+        )
+    })?;
     if fastest >= nyquist {
         return Err(InputError::new(
             &scenario.file,

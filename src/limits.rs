@@ -128,7 +128,7 @@ pub fn sample_count(count: f64, limit: usize) -> Result<usize, String> {
         Ok(count as usize)
     } else {
         Err(format!(
-            "gives {count:.4e} samples, more than the limit of {limit} (see the limits in the docs)"
+            "gives {count:.4e} samples, more than the limit of {limit}"
         ))
     }
 }

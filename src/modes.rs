@@ -352,6 +352,26 @@ mod tests {
         assert_eq!(assign(&cost), vec![1, 0]);
     }
 
+    /// A model holding infinity or NaN used to spin forever in the SVD of λ²M + λC + K (and in the
+    /// Schur iteration); every solver now stops and says so.
+    #[test]
+    fn a_non_finite_model_is_an_error_not_a_spin() {
+        let car = crate::vehicle::Vehicle::from_toml(
+            include_str!("../scenarios/vehicles/sedan.toml"),
+            "sedan.toml",
+        )
+        .unwrap();
+        for bad in [f64::INFINITY, f64::NAN] {
+            let mut model = Model::new(&car);
+            model.stiffness[(0, 0)] = bad;
+            model.damping[(0, 0)] = bad;
+            assert_eq!(modes(&model), Err(NotConverged), "{bad}");
+            assert!(quadratic_null_vector(&model, Complex::new(-1.0, 10.0)).is_none());
+            assert_eq!(fastest_hz(&model), Err(NotConverged), "{bad}");
+        }
+        assert!(modes(&Model::new(&car)).is_ok());
+    }
+
     #[test]
     fn subsets_are_all_the_combinations() {
         assert_eq!(subsets(4, 2).len(), 6);

@@ -107,7 +107,10 @@ impl Scenario {
             if !(d.is_finite() && d >= dt) {
                 return Err(err(
                     "duration",
-                    format!("must be at least one step (dt = {dt} s), got {}", limits::number(d)),
+                    format!(
+                        "must be at least one step (dt = {dt} s), got {}",
+                        limits::number(d)
+                    ),
                 ));
             }
             limits::sample_count((d / dt + 1e-9).floor() + 1.0, limits::MAX_SAMPLES)

@@ -21,8 +21,8 @@
 use crate::channels::{self, Traces};
 use crate::compare::Status;
 use crate::error::{toml_error, InputError};
-use crate::limits::MAX_SWEEP_POINTS;
 use crate::harness::{self, Outcome, Overrides};
+use crate::limits::MAX_SWEEP_POINTS;
 use crate::model::Model;
 use crate::modes::{self, modes};
 use crate::road::Road;

@@ -247,7 +247,8 @@ impl RawVehicle {
             limits::GRAVITY,
         )?;
         let b = &self.body;
-        let body_key = |key: &str, v: f64, domain: Domain| check(file, &format!("body.{key}"), v, domain);
+        let body_key =
+            |key: &str, v: f64, domain: Domain| check(file, &format!("body.{key}"), v, domain);
         let body = Body {
             mass: body_key("mass", b.mass, limits::BODY_MASS)?,
             roll_inertia: body_key("roll_inertia", b.roll_inertia, limits::INERTIA)?,
@@ -315,8 +316,8 @@ impl RawAxle {
             tyre_stiffness: self.tyre_stiffness,
             tyre_damping: self.tyre_damping,
         };
-        for ((key, rule), field) in CORNER_KEYS.iter().zip(corner_fields(&mut c)) {
-            check(file, &format!("{section}.{key}"), *field, *rule)?;
+        for ((key, domain), field) in CORNER_KEYS.iter().zip(corner_fields(&mut c)) {
+            check(file, &format!("{section}.{key}"), *field, *domain)?;
         }
         Ok(c)
     }
@@ -331,9 +332,10 @@ impl RawOverride {
             self.tyre_stiffness,
             self.tyre_damping,
         ];
-        for (((key, rule), field), value) in CORNER_KEYS.iter().zip(corner_fields(c)).zip(values) {
+        for (((key, domain), field), value) in CORNER_KEYS.iter().zip(corner_fields(c)).zip(values)
+        {
             if let Some(v) = value {
-                *field = check(file, &format!("corners.{}.{key}", corner.key()), v, *rule)?;
+                *field = check(file, &format!("corners.{}.{key}", corner.key()), v, *domain)?;
             }
         }
         Ok(())

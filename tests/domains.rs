@@ -107,7 +107,10 @@ fn modes_on_a_1e308_vehicle_exits_2_instead_of_spinning() {
     std::fs::write(&file, sedan_with("mass", "1e308")).unwrap();
     let (code, err) = twincar(&["modes", file.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("big.toml") && err.contains("body.mass"), "{err}");
+    assert!(
+        err.contains("big.toml") && err.contains("body.mass"),
+        "{err}"
+    );
 }
 
 /// A sweep that sets a key to 1e308 used to reach the modes of every point (and spin there).
@@ -124,7 +127,10 @@ fn a_sweep_level_of_1e308_is_refused_at_load() {
     )
     .unwrap();
     let err = Sweep::load(&file).unwrap_err().to_string();
-    assert!(err.contains("sweep.toml") && err.contains("point 1"), "{err}");
+    assert!(
+        err.contains("sweep.toml") && err.contains("point 1"),
+        "{err}"
+    );
     assert!(err.contains("[10, 1e6] kg"), "{err}");
 }
 
@@ -136,7 +142,10 @@ fn a_mode_above_the_nyquist_frequency_of_dt_is_refused_naming_both_files() {
     let body = BUMP.replace("SEDAN", "stiff.toml");
     let (code, err, written) = check_scenario(&body, &[("stiff.toml", &stiff)]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("case.toml") && err.contains("stiff.toml"), "{err}");
+    assert!(
+        err.contains("case.toml") && err.contains("stiff.toml"),
+        "{err}"
+    );
     assert!(err.contains("key `dt`") && err.contains("Nyquist"), "{err}");
     assert!(!written);
 }
@@ -166,11 +175,8 @@ fn a_step_that_gives_too_many_samples_is_refused_before_any_build() {
 
 #[test]
 fn a_duration_that_gives_too_many_samples_is_refused_at_load() {
-    let err = Scenario::from_toml(
-        &format!("{BUMP}duration = 1e6\n"),
-        Path::new("case.toml"),
-    )
-    .unwrap_err();
+    let err = Scenario::from_toml(&format!("{BUMP}duration = 1e6\n"), Path::new("case.toml"))
+        .unwrap_err();
     assert_eq!(err.location, "key `duration`");
     assert!(err.rule.contains("limit of 5000000"), "{err}");
 }
@@ -214,7 +220,10 @@ fn road_generate_at_a_nanometre_spacing_is_refused_without_writing() {
         "1e-9",
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("bump-left.toml") && err.contains("limit"), "{err}");
+    assert!(
+        err.contains("bump-left.toml") && err.contains("limit"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -240,7 +249,10 @@ fn a_sweep_grid_beyond_the_point_limit_is_refused_at_load() {
     )
     .unwrap();
     let err = Sweep::load(&file).unwrap_err().to_string();
-    assert!(err.contains("sweep.toml") && err.contains("1000000 points"), "{err}");
+    assert!(
+        err.contains("sweep.toml") && err.contains("1000000 points"),
+        "{err}"
+    );
     assert!(err.contains(&limits::MAX_SWEEP_POINTS.to_string()), "{err}");
 }
 
@@ -280,7 +292,9 @@ fn ride_min_rate_beyond_its_range_is_refused() {
 
 #[test]
 fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
-    let err = twincar::iri::IriStream::new(0.0, 1e-300, 100.0).err().unwrap();
+    let err = twincar::iri::IriStream::new(0.0, 1e-300, 100.0)
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("at least"), "{err}");
 }
 
@@ -304,7 +318,10 @@ fn simulate_refuses_a_run_beyond_the_streamed_limit_without_writing() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--duration") && err.contains("1000000000"), "{err}");
+    assert!(
+        err.contains("--duration") && err.contains("1000000000"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -359,7 +376,10 @@ fn a_crg_increment_contradicting_the_u_line_is_refused() {
         let bytes = belgian_with(INCREMENT, &format!("reference_line_increment = {bad}"));
         let err = CrgSurface::parse(&bytes, Path::new("bb.crg")).unwrap_err();
         assert_eq!(err.location, "line 43", "{bad}: {err}");
-        assert!(err.rule.contains("contradicts the `U:` line"), "{bad}: {err}");
+        assert!(
+            err.rule.contains("contradicts the `U:` line"),
+            "{bad}: {err}"
+        );
     }
 }
 
@@ -399,7 +419,10 @@ fn an_infinite_crg_cell_is_refused() {
     bytes[start + 4..start + 8].copy_from_slice(&f32::INFINITY.to_be_bytes());
     let err = CrgSurface::parse(&bytes, Path::new("bb.crg")).unwrap_err();
     assert!(err.to_string().contains("bb.crg"), "{err}");
-    assert!(err.rule.contains("record 1") && err.rule.contains("inf"), "{err}");
+    assert!(
+        err.rule.contains("record 1") && err.rule.contains("inf"),
+        "{err}"
+    );
 }
 
 // ---- scenario settings that used to fail at build time, leaving a report -------------------
@@ -472,6 +495,12 @@ fn a_build_that_diverges_names_the_scenario_and_the_vehicle() {
     let scenario = Scenario::load(&file).unwrap();
     let outcome = twincar::harness::run(&scenario, &Default::default()).unwrap();
     let (_, multibody) = &outcome.runs[1];
-    let err = multibody.as_ref().expect_err("one substep diverges").to_string();
-    assert!(err.contains("case.toml") && err.contains("stiff.toml"), "{err}");
+    let err = multibody
+        .as_ref()
+        .expect_err("one substep diverges")
+        .to_string();
+    assert!(
+        err.contains("case.toml") && err.contains("stiff.toml"),
+        "{err}"
+    );
 }

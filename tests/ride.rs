@@ -384,7 +384,7 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
             "rate",
             "",
             vec!["--speed".into(), "80 km/h".into(), "--min-rate=0".into()],
-            vec!["--min-rate", "positive"],
+            vec!["--min-rate", "within [1, 100000] Hz"],
         ),
         (
             "runs",

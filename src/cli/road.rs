@@ -201,8 +201,12 @@ fn generate(road_file: &Path, out: &Path, spacing: f64) -> anyhow::Result<Outcom
     let spec = RoadSpec::load(road_file)?;
     let road = spec.build()?;
     let (a, b) = road.extent();
-    let profile = Profile::sample(&road, a, b, spacing)
-        .map_err(|rule| anyhow::anyhow!("{}: sampled at --spacing, the road's {rule}", road_file.display()))?;
+    let profile = Profile::sample(&road, a, b, spacing).map_err(|rule| {
+        anyhow::anyhow!(
+            "{}: sampled at --spacing, the road's {rule}",
+            road_file.display()
+        )
+    })?;
     let ext = out
         .extension()
         .and_then(|e| e.to_str())

@@ -1,9 +1,9 @@
 //! `twincar simulate`: one build over a road profile, every channel to CSV.
 
+use crate::channels::CsvWriter;
 use crate::engine::analytic::{Analytic, Integrator};
 use crate::engine::multibody::{JointFlavour, MultibodyEngine, MultibodySettings};
 use crate::engine::nonlinear::Nonlinear;
-use crate::channels::CsvWriter;
 use crate::engine::{BuildError, Engine};
 use crate::limits;
 use crate::road::{Profile, Road, RoadUnderWheels, WheelInputs};
@@ -59,7 +59,12 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let vehicle = Vehicle::load(&args.vehicle)?;
-    let road_name = args.profile.as_ref().or(args.road.as_ref()).cloned().unwrap_or_default();
+    let road_name = args
+        .profile
+        .as_ref()
+        .or(args.road.as_ref())
+        .cloned()
+        .unwrap_or_default();
     let (road, natural_dt): (Box<dyn Road>, Option<f64>) = match (&args.profile, &args.road) {
         (Some(path), _) => {
             let profile = Profile::read_csv(path)?;
@@ -91,7 +96,11 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     // The last instant at or before the duration (with a tolerance for the rounding of t/dt).
     let n = limits::sample_count((duration / dt * (1.0 + 1e-12)).floor() + 1.0, limit)
         .map_err(|rule| anyhow::anyhow!("--duration {duration} s at --dt {dt} s {rule}"))?;
-    let context = format!("vehicle {}, road {}", args.vehicle.display(), road_name.display());
+    let context = format!(
+        "vehicle {}, road {}",
+        args.vehicle.display(),
+        road_name.display()
+    );
     let build_error = |e: BuildError| e.within(&context);
     let warnings = if args.engine == EngineChoice::Analytic {
         let under = RoadUnderWheels::new(road.as_ref(), &vehicle, args.speed, dt);

@@ -914,10 +914,16 @@ impl Analytic {
         mut sink: impl FnMut(f64, &Sample) -> bool,
     ) -> Result<Vec<channels::Warning>, BuildError> {
         let mut lift_off = channels::LiftOff::default();
-        self.drive(vehicle, road.dt(), n, |k| road.sample(k), |t, sample| {
-            lift_off.push(t, sample);
-            sink(t, sample)
-        })?;
+        self.drive(
+            vehicle,
+            road.dt(),
+            n,
+            |k| road.sample(k),
+            |t, sample| {
+                lift_off.push(t, sample);
+                sink(t, sample)
+            },
+        )?;
         Ok(lift_off.warnings())
     }
 

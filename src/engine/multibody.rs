@@ -77,14 +77,17 @@ impl MultibodySettings {
     }
 
     pub fn validate(&self) -> Result<(), BuildError> {
-        self.check().map_err(|(key, rule)| failed(format!("{key} {rule}")))
+        self.check()
+            .map_err(|(key, rule)| failed(format!("{key} {rule}")))
     }
 
     /// The rules of the settings, as the key and the rule broken: scenario files report them at
     /// their key, the build as its failure. The physics step is a [`limits::TIME_STEP`]; the
     /// substeps at most [`MAX_SUBSTEPS`].
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        limits::TIME_STEP.check(self.dt).map_err(|rule| ("dt", rule))?;
+        limits::TIME_STEP
+            .check(self.dt)
+            .map_err(|rule| ("dt", rule))?;
         if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
             return Err((
                 "substeps",

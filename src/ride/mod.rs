@@ -630,12 +630,13 @@ fn drive_with(
         v.wheelbase()
     );
     // The ring below holds the delay's steps: counted before it is allocated.
-    let lag = crate::limits::sample_count(delay.floor(), crate::limits::MAX_SAMPLES).map_err(|rule| {
-        anyhow::anyhow!(
-            "the rear-wheel delay of {} at a step of {step_length} m {rule}",
-            v.name
-        )
-    })?;
+    let lag =
+        crate::limits::sample_count(delay.floor(), crate::limits::MAX_SAMPLES).map_err(|rule| {
+            anyhow::anyhow!(
+                "the rear-wheel delay of {} at a step of {step_length} m {rule}",
+                v.name
+            )
+        })?;
     let frac = delay - lag as f64;
     // Front heights of the last `lag + 1` steps and the current one; a power of two so the ring
     // index wraps with a mask.

@@ -323,7 +323,10 @@ impl Check<'_> {
         } else {
             Err(self.err(
                 key,
-                format!("must be zero or more metres up to {:e}, got {v:e}", DISTANCE.high),
+                format!(
+                    "must be zero or more metres up to {:e}, got {v:e}",
+                    DISTANCE.high
+                ),
             ))
         }
     }
@@ -383,7 +386,10 @@ impl RoadSpec {
             if !(v >= 0.0 && v <= DISTANCE.high) {
                 return Err(whole(
                     key,
-                    format!("must be zero or more metres up to {:e}, got {v:e}", DISTANCE.high),
+                    format!(
+                        "must be zero or more metres up to {:e}, got {v:e}",
+                        DISTANCE.high
+                    ),
                 ));
             }
         }
@@ -542,9 +548,14 @@ fn check_layer(raw: RawLayer, c: &Check, base: &Path) -> Result<LayerSpec, Input
             if length < 4.0 * spacing {
                 return Err(c.err("length", "must be at least four spacings"));
             }
-            limits::sample_count((length / spacing).round(), limits::MAX_SAMPLES).map_err(|rule| {
-                c.err("spacing", format!("a length of {length} m at a spacing of {spacing} m {rule}"))
-            })?;
+            limits::sample_count((length / spacing).round(), limits::MAX_SAMPLES).map_err(
+                |rule| {
+                    c.err(
+                        "spacing",
+                        format!("a length of {length} m at a spacing of {spacing} m {rule}"),
+                    )
+                },
+            )?;
             let band = match band {
                 Some([lo, hi]) if lo > 0.0 && hi > lo && hi.is_finite() => (lo, hi),
                 Some([lo, hi]) => {
@@ -794,7 +805,9 @@ impl Measured {
                     format!("{dx} m is not shorter than the profile ({} m)", b - a),
                 ));
             }
-            profile = profile.resampled(dx).map_err(|rule| c.err("spacing", rule))?;
+            profile = profile
+                .resampled(dx)
+                .map_err(|rule| c.err("spacing", rule))?;
         }
         if !self.filters.is_empty() {
             let dx = profile.uniform_spacing().ok_or_else(|| {
@@ -901,9 +914,9 @@ pub fn profile_of(path: &Path, spacing: Option<f64>) -> Result<Profile, InputErr
     } else {
         let p = Measured::plain(path).read(path, 0)?;
         match spacing {
-            Some(dx) => p
-                .resampled(dx)
-                .map_err(|rule| InputError::whole_file(path, format!("resampled, the profile's {rule}"))),
+            Some(dx) => p.resampled(dx).map_err(|rule| {
+                InputError::whole_file(path, format!("resampled, the profile's {rule}"))
+            }),
             None => Ok(p),
         }
     }
