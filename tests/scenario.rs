@@ -30,8 +30,8 @@ fn a_minimal_scenario_takes_its_defaults() {
 #[test]
 fn rules_name_the_key() {
     let cases = [
-        ("duration = -1.0", "key `duration`", "positive"),
-        ("dt = 0.0", "key `dt`", "positive"),
+        ("duration = -1.0", "key `duration`", "at least one step"),
+        ("dt = 0.0", "key `dt`", "must be within [1e-6, 1] s"),
         (
             "channels = [\"heave\", \"yaw\"]",
             "key `channels`",

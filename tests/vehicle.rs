@@ -79,7 +79,7 @@ fn to_toml_round_trips() {
 }
 
 #[test]
-fn positive_finite_rule_for_masses_inertias_lengths_stiffnesses() {
+fn range_rule_for_masses_inertias_lengths_stiffnesses() {
     let cases = [
         ("body", "mass"),
         ("body", "roll_inertia"),
@@ -101,7 +101,7 @@ fn positive_finite_rule_for_masses_inertias_lengths_stiffnesses() {
                 err.contains(&format!("key `{section}.{key}`")),
                 "{section}.{key} = {bad}: {err}"
             );
-            assert!(err.contains("must be positive and finite"), "{err}");
+            assert!(err.contains("must be within ["), "{err}");
         }
     }
 }
@@ -113,7 +113,7 @@ fn damping_must_be_finite_and_non_negative_but_may_be_zero() {
         for bad in ["-0.5", "nan", "-inf"] {
             let err = parse(&with(section, key, bad)).unwrap_err();
             assert!(err.contains(&format!("key `{section}.{key}`")), "{err}");
-            assert!(err.contains("must be finite and non-negative"), "{err}");
+            assert!(err.contains("must be within [0, 1e7] N s/m"), "{err}");
         }
     }
 }
@@ -122,7 +122,7 @@ fn damping_must_be_finite_and_non_negative_but_may_be_zero() {
 fn gravity_must_be_positive() {
     let err = parse(&SEDAN.replace("gravity = 9.81", "gravity = -9.81")).unwrap_err();
     assert!(
-        err.contains("key `gravity`") && err.contains("positive"),
+        err.contains("key `gravity`") && err.contains("must be within [0.1, 100] m/s^2"),
         "{err}"
     );
 }
@@ -135,7 +135,7 @@ fn override_values_obey_the_same_rules_and_name_the_corner() {
         err.contains("key `corners.front_right.spring_stiffness`"),
         "{err}"
     );
-    assert!(err.contains("must be positive and finite"), "{err}");
+    assert!(err.contains("must be within [1, 1e9] N/m, got -5"), "{err}");
 }
 
 #[test]
