@@ -161,7 +161,7 @@ fn temp_file(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 fn vehicle_files() {
     for name in ["sedan", "suv", "truck"] {
         let file = shipped(&format!("vehicles/{name}.toml"));
-        fuzz(200, &std::fs::read(&file).unwrap(), |bytes| {
+        fuzz(500, &std::fs::read(&file).unwrap(), |bytes| {
             match Vehicle::from_toml(&text(bytes), &file) {
                 Ok(v) => {
                     // A valid vehicle is one every command can analyse.
@@ -202,7 +202,7 @@ fn road_files() {
         "bump-on-measured.toml",
     ] {
         let file = shipped(&format!("roads/{name}"));
-        fuzz(60, &std::fs::read(&file).unwrap(), |bytes| {
+        fuzz(200, &std::fs::read(&file).unwrap(), |bytes| {
             check_road(RoadSpec::from_toml(&text(bytes), &file))
         });
     }
@@ -216,7 +216,7 @@ fn scenario_files() {
         "sedan-three-builds.toml",
     ] {
         let file = shipped(name);
-        fuzz(100, &std::fs::read(&file).unwrap(), |bytes| {
+        fuzz(300, &std::fs::read(&file).unwrap(), |bytes| {
             let loaded = Scenario::from_toml(&text(bytes), &file).and_then(|s| {
                 // A valid scenario's inputs can be made: vehicle, road and the samples.
                 let (vehicle, road) = twincar::harness::load_inputs(&s)?;
@@ -234,7 +234,7 @@ fn scenario_files() {
 #[test]
 fn sweep_files() {
     let file = shipped("sweeps/sedan-damping.toml");
-    fuzz(100, &std::fs::read(&file).unwrap(), |bytes| {
+    fuzz(300, &std::fs::read(&file).unwrap(), |bytes| {
         match Sweep::from_toml(&text(bytes), &file) {
             Ok(s) => prop_assert!(s.len() >= 1 && s.len() <= twincar::limits::MAX_SWEEP_POINTS),
             Err(e) => names_a_file(&e, &[])?,
@@ -270,7 +270,7 @@ fn check_profile(p: Result<Profile, InputError>, file: &Path) -> Result<(), Test
 #[test]
 fn csv_profiles_and_tables() {
     let dir = tempfile::tempdir().unwrap();
-    fuzz(200, &small_csv(), |bytes| {
+    fuzz(500, &small_csv(), |bytes| {
         let file = temp_file(dir.path(), "profile.csv", bytes);
         check_profile(Profile::read_csv(&file), &file)?;
         match Table::read_csv(&file) {
@@ -286,7 +286,7 @@ fn whitespace_column_files() {
     let full = std::fs::read_to_string(shipped("roads/sorel-544m/profile_1.txt")).unwrap();
     let small: String = full.lines().take(300).map(|l| format!("{l}\n")).collect();
     let dir = tempfile::tempdir().unwrap();
-    fuzz(200, small.as_bytes(), |bytes| {
+    fuzz(500, small.as_bytes(), |bytes| {
         let file = temp_file(dir.path(), "profile.txt", bytes);
         match Table::read_columns(&file) {
             Ok(t) => prop_assert!(t.len() >= 2),
@@ -305,7 +305,7 @@ fn erd_files() {
     erd::write(&profile, 0.01, "fuzz", &source).unwrap();
     let original = std::fs::read(&source).unwrap();
     let file = dir.path().join("profile.erd");
-    fuzz(200, &original, |bytes| {
+    fuzz(500, &original, |bytes| {
         match Erd::parse(&text(bytes), &file).and_then(|e| e.to_table(&file, None, None)) {
             Ok(t) => prop_assert!(t.len() >= 2),
             Err(e) => names_a_file(&e, &[&file])?,
@@ -347,13 +347,13 @@ fn crg_binary_files() {
     let bytes = belgian();
     let start = data_start(bytes);
     let file = Path::new("belgian_block.crg");
-    fuzz(40, &bytes[..start], |header| {
+    fuzz(100, &bytes[..start], |header| {
         let mut whole = header.to_vec();
         whole.extend_from_slice(&bytes[start..]);
         check_crg(&whole, file)
     });
     let mut runner = TestRunner::new(Config {
-        cases: 40,
+        cases: 100,
         failure_persistence: None,
         ..Config::default()
     });
@@ -392,5 +392,15 @@ fn crg_text_files() {
     }
     let file = Path::new("belgian_text.crg");
     check_crg(out.as_bytes(), file).unwrap();
-    fuzz(100, out.as_bytes(), |b| check_crg(b, file));
+    fuzz(200, out.as_bytes(), |b| check_crg(b, file));
+}
+
+/// The numeric substitution finds every number, with its sign and exponent.
+#[test]
+fn numbers_are_found_whole() {
+    let text = b"mass = 1200.0 # kg\nx = -1.5e-3, y = 7\n";
+    let spans: Vec<&[u8]> = numbers(text).iter().map(|&(a, b)| &text[a..b]).collect();
+    assert_eq!(spans, [&b"1200.0"[..], b"-1.5e-3", b"7"]);
+    let replaced = apply(text.to_vec(), &[Mutation::Number(1, "1e308")]);
+    assert_eq!(replaced, b"mass = 1200.0 # kg\nx = 1e308, y = 7\n");
 }

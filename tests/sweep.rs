@@ -110,7 +110,10 @@ fn key_errors_name_the_key_and_the_rule() {
     let v = sedan();
     let err = apply(&v, "corners.front_left.damping", Level::Set(-10.0)).unwrap_err();
     assert!(err.contains("corners.front_left.damping"), "{err}");
-    assert!(err.contains("must be within [0, 1e7] N s/m, got -10"), "{err}");
+    assert!(
+        err.contains("must be within [0, 1e7] N s/m, got -10"),
+        "{err}"
+    );
     let err = apply(&v, "front.dampng", Level::Scale(1.0)).unwrap_err();
     assert!(err.contains("unknown vehicle key `front.dampng`"), "{err}");
     let err = apply(&v, "corners.middle.damping", Level::Scale(1.0)).unwrap_err();
