@@ -504,3 +504,51 @@ fn a_build_that_diverges_names_the_scenario_and_the_vehicle() {
         "{err}"
     );
 }
+
+// ---- simulate streams -------------------------------------------------------------------------
+
+/// `simulate --engine analytic` streams its rows (2 M rows: 429 MB peak RSS held, 6.6 MB
+/// streamed): the streamed samples and lift-off warnings must be the stored run's, bit for bit.
+#[test]
+fn the_streamed_analytic_run_is_the_stored_run() {
+    use twincar::engine::analytic::Analytic;
+    use twincar::engine::Engine;
+    use twincar::road::{Road, RoadUnderWheels, WheelInputs};
+    let car = Vehicle::load(shipped("vehicles/sedan.toml")).unwrap();
+    // A 0.3 m kerb at 20 m/s throws the wheels off the road: the warnings are compared too.
+    let road = RoadSpec::from_toml(
+        "lead_in = 5.0\nlead_out = 20.0\n[[layer]]\nkind = \"bump\"\nshape = \"half-cosine\"\nheight = 0.3\nlength = 0.5\npath = \"left\"\n",
+        "kerb.toml",
+    )
+    .unwrap()
+    .build()
+    .unwrap();
+    let (speed, dt) = (20.0, 1e-3);
+    let n = ((road.extent().1 - road.extent().0) / speed / dt) as usize;
+    let stored = Analytic::default()
+        .run(&car, &WheelInputs::sample(&road, &car, speed, dt, n))
+        .unwrap();
+    assert!(!stored.warnings.is_empty(), "the kerb lifts a wheel");
+    let mut k = 0;
+    let warnings = Analytic::default()
+        .stream(
+            &car,
+            &RoadUnderWheels::new(&road, &car, speed, dt),
+            n,
+            |t, sample| {
+                assert_eq!(t.to_bits(), stored.time[k].to_bits());
+                for (c, v) in sample.iter().enumerate() {
+                    assert_eq!(
+                        v.to_bits(),
+                        stored.columns[c][k].to_bits(),
+                        "sample {k}, channel {c}"
+                    );
+                }
+                k += 1;
+                true
+            },
+        )
+        .unwrap();
+    assert_eq!(k, n);
+    assert_eq!(warnings, stored.warnings);
+}
