@@ -108,31 +108,16 @@ pub fn wheel_inputs(
     ))
 }
 
-/// The vehicle's fastest mode, max |λ|/2π of its linear model, must lie below the Nyquist
-/// frequency of the scenario's step, 1/(2·dt): above it no build samples the motion, the explicit
-/// builds diverge and the comparison is of aliases. The error names both files.
+/// The vehicle must be sampled by the scenario's step ([`modes::check_step`]); the error names
+/// the scenario, its `dt` and the vehicle file.
 pub fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), InputError> {
-    let nyquist = 0.5 / scenario.dt;
-    let vehicle_file = scenario.vehicle.display();
-    let fastest = modes::fastest_hz(&Model::new(vehicle)).map_err(|e| {
+    modes::check_step(&Model::new(vehicle), scenario.dt).map_err(|rule| {
         InputError::new(
             &scenario.file,
-            "key `vehicle`",
-            format!("{vehicle_file}: {e}"),
-        )
-    })?;
-    if fastest >= nyquist {
-        return Err(InputError::new(
-            &scenario.file,
             "key `dt`",
-            format!(
-                "the fastest mode of {vehicle_file} is {fastest:.4e} Hz, at or above the Nyquist \
-                 frequency of dt = {} s ({nyquist:.4e} Hz): use a smaller dt or a softer car",
-                scenario.dt
-            ),
-        ));
-    }
-    Ok(())
+            format!("{}: {rule}", scenario.vehicle.display()),
+        )
+    })
 }
 
 /// Makes the named build with the scenario's settings.

@@ -121,6 +121,21 @@ pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
         .fold(0.0, f64::max))
 }
 
+/// The rule a time step obeys for a car: the model's fastest mode ([`fastest_hz`]) must lie below
+/// the Nyquist frequency of the step, 1/(2·dt). Above it no build samples the motion, the explicit
+/// builds diverge and any comparison is of aliases.
+pub fn check_step(model: &Model, dt: f64) -> Result<(), String> {
+    let nyquist = 0.5 / dt;
+    let fastest = fastest_hz(model).map_err(|e| e.to_string())?;
+    if fastest >= nyquist {
+        return Err(format!(
+            "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
+             step ({nyquist:.4e} Hz): use a smaller step or a softer car"
+        ));
+    }
+    Ok(())
+}
+
 /// (ω, φ) with φ M-normalised.
 fn undamped_modes(model: &Model) -> Result<Vec<(f64, VecQ)>, NotConverged> {
     let l = model.mass.cholesky().ok_or(NotConverged)?.l();

@@ -198,11 +198,15 @@ impl Scenario {
                 ));
             }
             if let Some(s) = &conv.substeps {
-                if s.len() < 5 || s.windows(2).any(|w| w[1] <= w[0]) || s[0] == 0 {
+                let most = crate::engine::multibody::MAX_SUBSTEPS;
+                if s.len() < 5
+                    || s.windows(2).any(|w| w[1] <= w[0])
+                    || s[0] == 0
+                    || s.iter().any(|&n| n as usize > most)
+                {
                     return Err(err(
                         "convergence.substeps",
-                        "needs at least five increasing positive substep counts (four refinements)"
-                            .into(),
+                        format!("needs at least five increasing positive substep counts (four refinements), each at most {most}"),
                     ));
                 }
             }

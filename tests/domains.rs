@@ -552,3 +552,46 @@ fn the_streamed_analytic_run_is_the_stored_run() {
     assert_eq!(k, n);
     assert_eq!(warnings, stored.warnings);
 }
+
+#[test]
+fn simulate_refuses_a_car_too_stiff_for_its_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let car = dir.path().join("stiff.toml");
+    std::fs::write(
+        &car,
+        sedan_with("unsprung_mass", "0.1").replace("200000.0", "1e9"),
+    )
+    .unwrap();
+    let out = dir.path().join("run.csv");
+    let (code, err) = twincar(&[
+        "simulate",
+        "--vehicle",
+        car.to_str().unwrap(),
+        "--road",
+        shipped("roads/bump-left.toml").to_str().unwrap(),
+        "--speed",
+        "10 m/s",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("stiff.toml") && err.contains("Nyquist"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+/// `converge` runs the multibody build at each listed substep count: 4e9 of them would never end.
+#[test]
+fn convergence_substeps_beyond_the_substep_limit_are_refused_at_load() {
+    let err = Scenario::from_toml(
+        &format!(
+            "{BUMP}[convergence]\norder = [0.9, 1.1]\nsubsteps = [10, 20, 40, 80, 4000000000]\n"
+        ),
+        Path::new("case.toml"),
+    )
+    .unwrap_err();
+    assert_eq!(err.location, "key `convergence.substeps`");
+    assert!(err.rule.contains("at most 10000"), "{err}");
+}

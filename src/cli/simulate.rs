@@ -83,6 +83,9 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     if let Err(rule) = limits::TIME_STEP.check(dt) {
         bail!("--dt {rule}");
     }
+    if let Err(rule) = crate::modes::check_step(&crate::model::Model::new(&vehicle), dt) {
+        bail!("{}: at --dt {dt} s, {rule}", args.vehicle.display());
+    }
     let (start, end) = road.extent();
     let duration = args.duration.unwrap_or((end - start) / args.speed);
     if !(duration.is_finite() && duration >= 0.0) {
