@@ -1,0 +1,122 @@
+//! The commands a user runs, timed as the user runs them: the release binary on the shipped files,
+//! wall clock, best of a few runs. Absolute seconds on a shared machine swing 2–3× with load, so
+//! each figure is also given as a ratio against a fixed reference workload timed in the same run
+//! (a single-threaded arithmetic loop, `reference()`), together with the machine and its load.
+//!
+//! `cargo bench --bench user_path` prints one Markdown row per command; the speed figures in
+//! README.md and docs/ quote its rows.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Instant;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fixed amount of single-threaded work whose time tracks how fast this machine is right now:
+/// a dependent floating-point recurrence (no memory traffic, no vectorisation across iterations).
+fn reference() -> f64 {
+    let start = Instant::now();
+    let mut x = 0.5_f64;
+    for _ in 0..200_000_000u64 {
+        x = 3.9 * x * (1.0 - x);
+    }
+    std::hint::black_box(x);
+    start.elapsed().as_secs_f64()
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{cpu}, {cores} cores")
+}
+
+fn load() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|t| t.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// Best wall time of `runs` runs of `twincar ARGS` in the repository root.
+fn time_command(args: &[&str], runs: usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..runs {
+        let start = Instant::now();
+        let status = Command::new(env!("CARGO_BIN_EXE_twincar"))
+            .args(args)
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .expect("the twincar binary runs");
+        let t = start.elapsed().as_secs_f64();
+        assert!(
+            matches!(status.code(), Some(0 | 1)),
+            "`twincar {}` failed: {status}",
+            args.join(" ")
+        );
+        best = best.min(t);
+    }
+    best
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; a filter argument selects commands by substring.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let out = tempfile::tempdir().expect("a temporary folder");
+    let report = out.path().join("reports");
+    let ride_out = out.path().join("ride");
+    let report_s = report.to_string_lossy().into_owned();
+    let ride_s = ride_out.to_string_lossy().into_owned();
+    let commands: Vec<(&str, Vec<&str>, usize)> = vec![
+        (
+            "check (the main job, report written)",
+            vec!["check", "scenarios", "--out", &report_s],
+            3,
+        ),
+        ("check --no-report", vec!["check", "scenarios", "--no-report"], 3),
+        (
+            "ride, 544 m at 80 km/h",
+            vec![
+                "ride",
+                "scenarios/roads/sorel-544m/profile_1.txt",
+                "--vehicle",
+                "scenarios/vehicles/sedan.toml",
+                "--speed",
+                "80 km/h",
+                "--interval",
+                "100",
+                "--out",
+                &ride_s,
+            ],
+            5,
+        ),
+        ("modes", vec!["modes", "scenarios/vehicles/sedan.toml"], 5),
+    ];
+    println!("machine: {}; load average before: {}", machine(), load());
+    let unit = reference();
+    println!("reference workload: {unit:.3} s");
+    println!("| command | wall [s] | × reference | load average after |");
+    println!("|---|---|---|---|");
+    for (label, args, runs) in &commands {
+        if filter.as_ref().is_some_and(|f| !label.contains(f.as_str())) {
+            continue;
+        }
+        let t = time_command(args, *runs);
+        println!(
+            "| `twincar {}` ({label}) | {t:.2} | {:.2} | {} |",
+            args.join(" ").replace(&report_s, "DIR").replace(&ride_s, "DIR"),
+            t / unit,
+            load()
+        );
+    }
+}
