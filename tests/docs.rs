@@ -9,7 +9,8 @@
 //! - runs of spaces compare as one space, so a column that widens does not fail the page;
 //! - numbers agree to one unit in the last digit the page prints (a decimal written `0.00143`
 //!   accepts 0.00142 to 0.00144), or to 1e-9 relative for long figures; integers, counts and
-//!   exit-relevant figures (`14 scenarios`, `8/13`) must match exactly.
+//!   exit-relevant figures (`14 scenarios`, `8/13`) must match exactly; two figures both below
+//!   1e-12 in size are both zero to rounding (roll on a road with one path under both wheels).
 //!
 //! `twincar` is the binary cargo built for this test; `cargo run --release -- ARGS` in a shown
 //! command is the same binary. Each page's commands run in order in one fresh folder holding a
@@ -156,7 +157,9 @@ fn number_agrees(shown: &str, actual: &str) -> bool {
     let last_digit = 10f64.powi(exponent - decimals);
     // Half a unit is the rounding of the page; one unit allows the next rounding to land on the
     // other side of the printed digit.
-    (x - y).abs() <= last_digit * (1.0 + 1e-9) || (x - y).abs() <= 1e-9 * x.abs().max(y.abs())
+    (x - y).abs() <= last_digit * (1.0 + 1e-9)
+        || (x - y).abs() <= 1e-9 * x.abs().max(y.abs())
+        || x.abs().max(y.abs()) < 1e-12
 }
 
 /// Whether an actual line matches a shown one (`prefix` when the shown line ended in `…`).
