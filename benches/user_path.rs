@@ -83,7 +83,11 @@ fn main() {
             vec!["check", "scenarios", "--out", &report_s],
             3,
         ),
-        ("check --no-report", vec!["check", "scenarios", "--no-report"], 3),
+        (
+            "check --no-report",
+            vec!["check", "scenarios", "--no-report"],
+            3,
+        ),
         (
             "ride, 544 m at 80 km/h",
             vec![
@@ -114,7 +118,9 @@ fn main() {
         let t = time_command(args, *runs);
         println!(
             "| `twincar {}` ({label}) | {t:.2} | {:.2} | {} |",
-            args.join(" ").replace(&report_s, "DIR").replace(&ride_s, "DIR"),
+            args.join(" ")
+                .replace(&report_s, "DIR")
+                .replace(&ride_s, "DIR"),
             t / unit,
             load()
         );

@@ -85,7 +85,8 @@ fn tokens(line: &str) -> Vec<Token> {
     while i < chars.len() {
         let starts_number = |j: usize| {
             chars.get(j).is_some_and(|c| c.is_ascii_digit())
-                || (chars.get(j) == Some(&'.') && chars.get(j + 1).is_some_and(|c| c.is_ascii_digit()))
+                || (chars.get(j) == Some(&'.')
+                    && chars.get(j + 1).is_some_and(|c| c.is_ascii_digit()))
         };
         // A sign belongs to the number when it does not follow a letter or digit (so `a-1` keeps
         // its hyphen, `-5637.2` is negative).
@@ -101,7 +102,10 @@ fn tokens(line: &str) -> Vec<Token> {
             while i < chars.len() && chars[i].is_ascii_digit() {
                 i += 1;
             }
-            if i < chars.len() && chars[i] == '.' && chars.get(i + 1).is_some_and(|c| c.is_ascii_digit()) {
+            if i < chars.len()
+                && chars[i] == '.'
+                && chars.get(i + 1).is_some_and(|c| c.is_ascii_digit())
+            {
                 i += 1;
                 while i < chars.len() && chars[i].is_ascii_digit() {
                     i += 1;
@@ -175,7 +179,9 @@ fn line_matches(shown: &str, actual: &str) -> bool {
     }
     s.iter().zip(&a).enumerate().all(|(k, pair)| match pair {
         (Token::Number(x), Token::Number(y)) => number_agrees(x, y),
-        (Token::Text(x), Token::Text(y)) => x == y || (prefix && k + 1 == s.len() && y.starts_with(x.as_str())),
+        (Token::Text(x), Token::Text(y)) => {
+            x == y || (prefix && k + 1 == s.len() && y.starts_with(x.as_str()))
+        }
         _ => false,
     })
 }
@@ -257,12 +263,22 @@ fn check_page(page: &str) {
             ));
         }
     }
-    assert!(failures.is_empty(), "{} example(s) differ:\n\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} example(s) differ:\n\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 /// The pages that show commands: a new page with examples must be listed here, which the
 /// `every_page_with_examples_is_checked` test enforces.
-const PAGES: [&str; 4] = ["README.md", "docs/baseline.md", "docs/studies.md", "docs/sweeps.md"];
+const PAGES: [&str; 4] = [
+    "README.md",
+    "docs/baseline.md",
+    "docs/studies.md",
+    "docs/sweeps.md",
+];
 
 #[test]
 fn every_page_with_examples_is_checked() {
@@ -287,8 +303,11 @@ fn every_page_with_examples_is_checked() {
         for line in text.lines() {
             if line.trim_start().starts_with("```") {
                 if in_block {
-                    let starts_with_command = block.first().is_some_and(|l| l.starts_with("twincar "));
-                    let all_commands = block.iter().all(|l| l.starts_with("twincar ") || l.starts_with("    ") || l.trim().is_empty());
+                    let starts_with_command =
+                        block.first().is_some_and(|l| l.starts_with("twincar "));
+                    let all_commands = block.iter().all(|l| {
+                        l.starts_with("twincar ") || l.starts_with("    ") || l.trim().is_empty()
+                    });
                     assert!(
                         !starts_with_command || all_commands,
                         "{page}: a block shows `{}` and output without the `$ ` prompt",
@@ -310,15 +329,30 @@ fn the_comparison_rules_hold() {
     assert!(!line_matches("0.00143 pitch_acc", "0.00146 pitch_acc"));
     assert!(line_matches("5.38e-4 susp_rr", "5.37e-4 susp_rr"));
     assert!(!line_matches("5.38e-4 susp_rr", "5.38e-3 susp_rr"));
-    assert!(!line_matches("14 scenarios: 14 agree", "14 scenarios: 13 agree"));
+    assert!(!line_matches(
+        "14 scenarios: 14 agree",
+        "14 scenarios: 13 agree"
+    ));
     assert!(line_matches("a   b 1.5", "a b 1.5"));
-    assert!(line_matches("point,front.damping/base,…", "point,front.damping/base,rear,1"));
-    assert!(!line_matches("point,front.damping/base", "point,front.damping/base,rear"));
+    assert!(line_matches(
+        "point,front.damping/base,…",
+        "point,front.damping/base,rear,1"
+    ));
+    assert!(!line_matches(
+        "point,front.damping/base",
+        "point,front.damping/base,rear"
+    ));
     assert!(line_matches("min -5637.2 N", "min -5637.3 N"));
     assert!(!line_matches("min -5637.2 N", "min 5637.2 N"));
-    assert!(line_matches("sedan-bump-left  PASS", "sedan-bump-left PASS"));
+    assert!(line_matches(
+        "sedan-bump-left  PASS",
+        "sedan-bump-left PASS"
+    ));
     let shown: Vec<String> = ["a", "…", "z"].map(String::from).to_vec();
-    assert!(output_matches(&shown, &["a", "b", "c", "z"].map(String::from)));
+    assert!(output_matches(
+        &shown,
+        &["a", "b", "c", "z"].map(String::from)
+    ));
     assert!(output_matches(&shown, &["a", "z"].map(String::from)));
     assert!(!output_matches(&shown, &["a", "b"].map(String::from)));
 }

@@ -554,7 +554,7 @@ fn the_streamed_analytic_run_is_the_stored_run() {
 }
 
 #[test]
-fn simulate_refuses_a_car_too_stiff_for_its_step() {
+fn simulate_multibody_refuses_a_car_too_stiff_for_its_step() {
     let dir = tempfile::tempdir().unwrap();
     let car = dir.path().join("stiff.toml");
     std::fs::write(
@@ -565,6 +565,8 @@ fn simulate_refuses_a_car_too_stiff_for_its_step() {
     let out = dir.path().join("run.csv");
     let (code, err) = twincar(&[
         "simulate",
+        "--engine",
+        "multibody",
         "--vehicle",
         car.to_str().unwrap(),
         "--road",

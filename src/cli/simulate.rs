@@ -83,8 +83,12 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     if let Err(rule) = limits::TIME_STEP.check(dt) {
         bail!("--dt {rule}");
     }
-    if let Err(rule) = crate::modes::check_step(&crate::model::Model::new(&vehicle), dt) {
-        bail!("{}: at --dt {dt} s, {rule}", args.vehicle.display());
+    // The multibody build integrates explicitly and needs the step to sample the car's fastest
+    // mode; the exact recurrence and the adaptive nonlinear build are right at any step.
+    if args.engine == EngineChoice::Multibody {
+        if let Err(rule) = crate::modes::check_step(&crate::model::Model::new(&vehicle), dt) {
+            bail!("{}: at --dt {dt} s, {rule}", args.vehicle.display());
+        }
     }
     let (start, end) = road.extent();
     let duration = args.duration.unwrap_or((end - start) / args.speed);
