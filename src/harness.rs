@@ -119,14 +119,22 @@ pub fn multibody_settings(scenario: &Scenario, overrides: &Overrides) -> Multibo
     settings
 }
 
-/// The multibody build's integration step in this scenario (0 without a multibody build): the
-/// tolerances scale with it.
+/// The coarsest numerical step among the scenario's builds (0 when none declares one): the
+/// tolerances scale with it. The multibody build's is its substep; an external build's is the
+/// `step` it declares; the analytic and nonlinear builds add no step error worth a budget.
 pub fn h_sub(scenario: &Scenario, overrides: &Overrides) -> f64 {
-    if scenario.builds.iter().any(|b| b == "multibody") {
-        multibody_settings(scenario, overrides).substep()
-    } else {
-        0.0
-    }
+    scenario
+        .builds
+        .iter()
+        .map(|b| match b.as_str() {
+            "multibody" => multibody_settings(scenario, overrides).substep(),
+            other => scenario
+                .external
+                .get(other)
+                .and_then(|e| e.step)
+                .unwrap_or(0.0),
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Runs every build of `scenario` and compares them.

@@ -95,7 +95,7 @@ impl Scenario {
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, InputError> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
         let err = |key: &str, rule: String| InputError::new(path, format!("key `{key}`"), rule);
-        let dir = path.parent().unwrap_or(Path::new("."));
+        let dir = folder_of(path);
         let speed = parse_speed(&raw.speed).map_err(|e| err("speed", e))?;
         if let Some(d) = raw.duration {
             if !(d.is_finite() && d > 0.0) {
@@ -129,13 +129,16 @@ impl Scenario {
                 return Err(err("builds", format!("`{b}` is named twice")));
             }
         }
-        for name in raw.external.keys() {
+        for (name, settings) in &raw.external {
             if INTERNAL_BUILDS.contains(&name.as_str()) {
                 return Err(err(
                     &format!("external.{name}"),
                     "an external build cannot take the name of an internal one".into(),
                 ));
             }
+            settings
+                .check()
+                .map_err(|(key, rule)| err(&format!("external.{name}.{key}"), rule))?;
         }
         let channels = match raw.channels {
             None => crate::channels::NAMES
@@ -221,43 +224,88 @@ impl Scenario {
             "builds": self.builds,
             "multibody": self.multibody,
             "analytic": {"integrator": format!("{:?}", self.analytic.integrator)},
-            "external": self.external.iter().map(|(k, v)| (k.clone(), serde_json::json!({"command": v.command, "timeout_s": v.timeout}))).collect::<serde_json::Map<_, _>>(),
+            "external": self.external.iter().map(|(k, v)| (k.clone(), serde_json::json!({"command": v.command, "timeout_s": v.timeout, "env": v.env, "step_s": v.step}))).collect::<serde_json::Map<_, _>>(),
             "tolerance": self.tolerance,
         })
     }
 
     /// The folder relative paths in this scenario resolve against.
     pub fn dir(&self) -> &Path {
-        self.file.parent().unwrap_or(Path::new("."))
+        folder_of(&self.file)
     }
 }
 
+/// The folder a file is in: `.` for a bare file name, whose parent is the empty path (which
+/// cannot be made absolute, so an external build's relative program would not be found).
+fn folder_of(file: &Path) -> &Path {
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// A scenario file found under the paths given, and whether the user named it (rather than a
+/// folder it was found in): only a named scenario runs external commands unasked
+/// (`engine::external::consent`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    pub path: PathBuf,
+    pub named: bool,
+}
+
 /// Scenario files under the given paths: files as given, folders searched recursively for
-/// `*.toml` files that hold a `builds` key (vehicles and roads live beside scenarios).
-pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
+/// `*.toml` files that hold a `builds` key (vehicles and roads live beside scenarios). A file
+/// reached twice (named and found, or through a symbolic link) is listed once.
+pub fn discover(paths: &[PathBuf]) -> Result<Vec<Found>, InputError> {
     let mut found = Vec::new();
+    let mut visited = std::collections::HashSet::new();
     for p in paths {
         if p.is_dir() {
-            walk(p, &mut found)?;
+            walk(p, &mut visited, &mut found)?;
         } else if p.is_file() {
-            found.push(p.clone());
+            found.push(Found {
+                path: p.clone(),
+                named: true,
+            });
         } else {
             return Err(InputError::whole_file(p, "no such file or folder"));
         }
     }
-    found.sort();
-    found.dedup();
-    Ok(found)
+    found.sort_by(|a, b| a.path.cmp(&b.path));
+    let mut unique: Vec<(PathBuf, Found)> = Vec::new();
+    for f in found {
+        let real = std::fs::canonicalize(&f.path).map_err(|e| InputError::io(&f.path, &e))?;
+        match unique.iter_mut().find(|(r, _)| *r == real) {
+            Some((_, first)) => first.named |= f.named,
+            None => unique.push((real, f)),
+        }
+    }
+    Ok(unique.into_iter().map(|(_, f)| f).collect())
 }
 
-fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> Result<(), InputError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| InputError::io(dir, &e))?;
-    for entry in entries {
-        let path = entry.map_err(|e| InputError::io(dir, &e))?.path();
+/// Searches `dir`, entering each folder once by its real path: a symbolic link back up the tree
+/// (`ln -s . self`) would otherwise be followed until the path grew too long.
+fn walk(
+    dir: &Path,
+    visited: &mut std::collections::HashSet<PathBuf>,
+    found: &mut Vec<Found>,
+) -> Result<(), InputError> {
+    let real = std::fs::canonicalize(dir).map_err(|e| InputError::io(dir, &e))?;
+    if !visited.insert(real) {
+        return Ok(());
+    }
+    let mut entries = std::fs::read_dir(dir)
+        .map_err(|e| InputError::io(dir, &e))?
+        .map(|entry| entry.map(|e| e.path()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| InputError::io(dir, &e))?;
+    // Sorted, so that of two routes to one folder the same one is kept on every machine.
+    entries.sort();
+    for path in entries {
         if path.is_dir() {
-            walk(&path, found)?;
+            walk(&path, visited, found)?;
         } else if path.extension().is_some_and(|e| e == "toml") && is_scenario(&path)? {
-            found.push(path);
+            found.push(Found { path, named: false });
         }
     }
     Ok(())

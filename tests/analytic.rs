@@ -604,7 +604,10 @@ fn analytic_agrees_with_the_independent_python_build() {
     );
     let settings = ExternalSettings {
         command: vec!["python3".to_string(), script],
-        timeout: 300.0,
+        timeout: Some(300.0),
+        env: Vec::new(),
+        step: None,
+        keep_work: None,
     };
     let python = External::new("python", settings, std::path::Path::new("."));
     let reference = Analytic::default().run(&car, &inputs).unwrap();

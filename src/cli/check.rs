@@ -24,17 +24,43 @@ pub struct Args {
     /// No report folder, only the verdict table and the exit code.
     #[arg(long)]
     pub no_report: bool,
+    /// Also run the external commands of scenarios found by searching a folder (those of
+    /// scenario files named on the command line always run).
+    #[arg(long)]
+    pub allow_external: bool,
+    /// Keep each external build's work folder (inputs, traces, stderr.txt) under
+    /// DIR/<scenario>/ instead of deleting it.
+    #[arg(long, value_name = "DIR")]
+    pub keep_work: Option<PathBuf>,
 }
 
-/// Loads every scenario first, so a bad file stops the run before any build is started.
-pub fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
+/// Loads every scenario first, so a bad file stops the run before any build is started; each
+/// with whether the user named its file.
+pub fn load_found(paths: &[PathBuf]) -> anyhow::Result<Vec<(Scenario, bool)>> {
     let files = scenario::discover(paths)?;
     anyhow::ensure!(!files.is_empty(), "no scenario files under {:?}", paths);
     let scenarios = files
         .iter()
-        .map(Scenario::load)
+        .map(|f| Scenario::load(&f.path).map(|s| (s, f.named)))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(scenarios)
+}
+
+/// [`load_found`] for commands that run no external build.
+pub fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
+    Ok(load_found(paths)?.into_iter().map(|(s, _)| s).collect())
+}
+
+/// The consent rule applied before any build starts: refused commands stop the run (exit 2)
+/// naming each with its file; granted ones are printed before they run.
+pub fn consent_to_external<'a>(
+    scenarios: impl IntoIterator<Item = (&'a Scenario, bool)>,
+    allow: bool,
+) -> anyhow::Result<()> {
+    for request in crate::engine::external::consent(scenarios, allow)? {
+        println!("running external command {request}");
+    }
+    Ok(())
 }
 
 /// Runs the scenarios in parallel with a progress bar; outcomes keep the scenarios' order.
@@ -69,7 +95,17 @@ pub fn run_all(
 }
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
-    let scenarios = load_all(&args.paths)?;
+    let found = load_found(&args.paths)?;
+    consent_to_external(found.iter().map(|(s, named)| (s, *named)), args.allow_external)?;
+    let mut scenarios: Vec<Scenario> = found.into_iter().map(|(s, _)| s).collect();
+    if let Some(keep) = &args.keep_work {
+        for s in &mut scenarios {
+            let folder = keep.join(&s.name);
+            s.external
+                .values_mut()
+                .for_each(|e| e.keep_work = Some(folder.clone()));
+        }
+    }
     let outcomes = run_all(&scenarios, &Overrides::default(), args.jobs, "check")?;
     print!("{}", verdict_table(&outcomes));
     if !args.no_report {

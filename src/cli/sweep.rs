@@ -23,6 +23,10 @@ pub struct Args {
     /// Points run at once (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Run the external commands of the sweep's scenario: the scenario is named by the sweep
+    /// file, not on the command line, so they need this consent.
+    #[arg(long)]
+    allow_external: bool,
 }
 
 #[derive(clap::Subcommand)]
@@ -50,6 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .file
         .expect("clap requires the file without a subcommand");
     let sweep = Sweep::load(&file)?;
+    super::check::consent_to_external([(&sweep.scenario, false)], args.allow_external)?;
     let count = args
         .shard
         .map_or(sweep.len(), |s| s.points(sweep.len()).len());

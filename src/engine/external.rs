@@ -6,35 +6,376 @@
 //! `rate_rr`), runs the command there with `TWINCAR_VEHICLE`, `TWINCAR_INPUTS` and `TWINCAR_OUT`
 //! set to those files and to `traces.csv`, and reads `traces.csv` back: a header `time` plus the
 //! standard channels, one row per input instant.
+//!
+//! The command is somebody else's code, so it is contained: it runs only with the user's consent
+//! ([`consent`]), sees a cleared environment but for an allow-list, runs in its own process group
+//! that is killed as a whole when it finishes, times out or twincar is interrupted, and its
+//! standard error and `traces.csv` are read with bounded memory.
 
 use super::{BuildError, Engine};
 use crate::channels::{self, Traces, N_CHANNELS};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use serde::Deserialize;
+use std::io::Read;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExternalSettings {
-    /// Program and arguments; relative paths resolve against `base_dir`.
+    /// Program and arguments. A program path with a `/` in it that is relative resolves against
+    /// the scenario file's folder; a bare name is looked up on `PATH`; arguments pass unchanged.
     pub command: Vec<String>,
-    /// Seconds before the command is killed and the build fails.
-    #[serde(default = "default_timeout")]
-    pub timeout: f64,
+    /// Seconds before the command's process group is killed and the build fails; default
+    /// [`default_timeout`] of the run's samples.
+    pub timeout: Option<f64>,
+    /// Environment variables the command inherits beyond [`INHERITED_ENV`] and `TWINCAR_*`.
+    #[serde(default)]
+    pub env: Vec<String>,
+    /// The build's own integration step, s: it enters the tolerances as the multibody substep
+    /// does (`harness::h_sub`). None for a build that declares no step.
+    pub step: Option<f64>,
+    /// Where to keep the work folder instead of deleting it (`--keep-work`); no scenario key.
+    #[serde(skip)]
+    pub keep_work: Option<PathBuf>,
 }
 
-fn default_timeout() -> f64 {
-    120.0
+/// The variables an external command inherits from twincar (beyond `TWINCAR_*` and the
+/// scenario's own `env` list): what a program needs to find its interpreter, its home and its
+/// locale, and nothing else — no credentials or tokens of the shell twincar runs in.
+pub const INHERITED_ENV: [&str; 4] = ["PATH", "HOME", "LANG", "TMPDIR"];
+
+/// Longest timeout a scenario may set, s: a day. Also keeps `Duration::from_secs_f64` in range.
+pub const MAX_TIMEOUT: f64 = 86_400.0;
+
+/// Default timeout: a minute plus 10 ms per input sample. The shipped Python build takes 0.6 ms a
+/// sample on an idle core (3001 samples in 1.9 s), so this leaves it 15× for load and slower
+/// machines; 120 s flat was too short for a 20 s ISO-road run on a busy machine.
+pub fn default_timeout(samples: usize) -> f64 {
+    60.0 + 0.01 * samples as f64
 }
+
+/// Bytes of standard error kept (in memory and in the work folder's `stderr.txt`): the end, where
+/// the error is. A program that writes gigabytes costs no more.
+pub const STDERR_KEPT: usize = 64 * 1024;
+
+/// Characters of standard error quoted in the build's error (the last lines, up to this many).
+const STDERR_QUOTED: usize = 600;
+
+/// Bytes `traces.csv` may hold per input instant: 19 channels of 25 characters are 480 bytes, so
+/// this leaves room for extra columns while refusing a file no honest build writes.
+const TRACES_BYTES_PER_ROW: u64 = 4096;
+
+impl ExternalSettings {
+    /// Checks the settings before any build starts: the key at fault and the rule broken.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        match self.command.first() {
+            None => return Err(("command", "must name a program, got []".into())),
+            Some(p) if p.is_empty() => {
+                return Err(("command", "the program (first element) is empty".into()))
+            }
+            Some(_) => {}
+        }
+        if let Some(t) = self.timeout {
+            if !(t.is_finite() && t > 0.0 && t <= MAX_TIMEOUT) {
+                return Err((
+                    "timeout",
+                    format!("must be positive and at most {MAX_TIMEOUT} s, got {t}"),
+                ));
+            }
+        }
+        if let Some(h) = self.step {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(("step", format!("must be positive and finite, got {h}")));
+            }
+        }
+        if let Some(v) = self
+            .env
+            .iter()
+            .find(|v| v.is_empty() || v.contains(['=', '\0']))
+        {
+            return Err((
+                "env",
+                format!("`{v}` is not a variable name (empty, or holds `=`)"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The timeout of a run over `samples` input instants, s.
+    pub fn timeout_for(&self, samples: usize) -> f64 {
+        self.timeout.unwrap_or_else(|| default_timeout(samples))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Consent
+
+/// One external command a scenario asks twincar to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    pub file: PathBuf,
+    pub build: String,
+    pub command: Vec<String>,
+}
+
+impl std::fmt::Display for Request {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}` (build `{}` of {})",
+            self.command.join(" "),
+            self.build,
+            self.file.display()
+        )
+    }
+}
+
+/// External commands of scenarios the user did not name, refused without `--allow-external`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "refusing to run the external commands of scenarios not named on the command line:\n{}\n\
+     nothing was run; pass --allow-external to run them",
+    .0.iter().map(|r| format!("  {r}")).collect::<Vec<_>>().join("\n")
+)]
+pub struct Refused(pub Vec<Request>);
+
+/// The rule for running external commands: a scenario named on the command line (`named`) may
+/// run its own; one found by searching a folder only with `allow` (`--allow-external`), because
+/// any `*.toml` with a `builds` key in a checked-out tree would otherwise run whatever it names.
+/// Returns every command that will run, for the terminal, or every one refused.
+pub fn consent<'a>(
+    scenarios: impl IntoIterator<Item = (&'a crate::scenario::Scenario, bool)>,
+    allow: bool,
+) -> Result<Vec<Request>, Refused> {
+    let mut granted = Vec::new();
+    let mut refused = Vec::new();
+    for (s, named) in scenarios {
+        for build in &s.builds {
+            if let Some(e) = s.external.get(build) {
+                let r = Request {
+                    file: s.file.clone(),
+                    build: build.clone(),
+                    command: e.command.clone(),
+                };
+                if named || allow {
+                    granted.push(r);
+                } else {
+                    refused.push(r);
+                }
+            }
+        }
+    }
+    if refused.is_empty() {
+        Ok(granted)
+    } else {
+        Err(Refused(refused))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Live process groups
+
+/// Process groups of external commands now running: a signal handler reads them, so fixed slots
+/// of atomics rather than a lock. More slots than builds run at once (one per thread).
+static LIVE_GROUPS: [AtomicI32; 256] = [const { AtomicI32::new(0) }; 256];
+
+/// Kills every live external process group. Async-signal-safe (atomics and `killpg` only), so an
+/// interrupt handler may call it.
+pub fn kill_all_children() {
+    for slot in &LIVE_GROUPS {
+        let pgid = slot.load(Ordering::SeqCst);
+        if pgid > 0 {
+            // SAFETY: killpg has no memory effects; a group already gone gives ESRCH.
+            unsafe { libc::killpg(pgid, libc::SIGKILL) };
+        }
+    }
+}
+
+/// A running command's process group, registered while alive and killed as a whole on drop, so
+/// grandchildren (a background writer, a shell's children) die with the build on every path.
+struct Group {
+    pgid: i32,
+    slot: Option<&'static AtomicI32>,
+}
+
+impl Group {
+    fn register(pgid: i32) -> Group {
+        let slot = LIVE_GROUPS.iter().find(|s| {
+            s.compare_exchange(0, pgid, Ordering::SeqCst, Ordering::SeqCst)
+                .is_ok()
+        });
+        Group { pgid, slot }
+    }
+}
+
+impl Drop for Group {
+    fn drop(&mut self) {
+        // SAFETY: as in kill_all_children; the leader is not yet reaped (see wait_exited), so
+        // the group id cannot have been reused.
+        unsafe { libc::killpg(self.pgid, libc::SIGKILL) };
+        if let Some(slot) = self.slot {
+            slot.store(0, Ordering::SeqCst);
+        }
+    }
+}
+
+/// The handlers SIGINT and SIGTERM had before ours (address and flags), called after the
+/// children are killed. Atomics: a signal handler reads them.
+static PREVIOUS_HANDLER: [AtomicUsize; 2] = [const { AtomicUsize::new(0) }; 2];
+static PREVIOUS_FLAGS: [AtomicI32; 2] = [const { AtomicI32::new(0) }; 2];
+const SIGNALS: [libc::c_int; 2] = [libc::SIGINT, libc::SIGTERM];
+
+extern "C" fn on_interrupt(sig: libc::c_int) {
+    kill_all_children();
+    let i = if sig == SIGNALS[0] { 0 } else { 1 };
+    let handler = PREVIOUS_HANDLER[i].load(Ordering::SeqCst);
+    let flags = PREVIOUS_FLAGS[i].load(Ordering::SeqCst);
+    // SAFETY: `handler` is what sigaction reported for this signal before ours; it is called the
+    // way it was installed (with or without SA_SIGINFO). Without one, the default action is
+    // restored and the signal raised again, so twincar ends as interrupted.
+    unsafe {
+        if handler == libc::SIG_DFL || handler == libc::SIG_IGN {
+            libc::signal(sig, libc::SIG_DFL);
+            libc::raise(sig);
+        } else if flags & libc::SA_SIGINFO != 0 {
+            let f: extern "C" fn(libc::c_int, *mut libc::siginfo_t, *mut libc::c_void) =
+                std::mem::transmute(handler);
+            f(sig, std::ptr::null_mut(), std::ptr::null_mut());
+        } else {
+            let f: extern "C" fn(libc::c_int) = std::mem::transmute(handler);
+            f(sig);
+        }
+    }
+}
+
+/// On SIGINT or SIGTERM kill the live external groups first: they are in groups of their own, so
+/// a Ctrl-C on the terminal does not reach them. Installed once, on the first external run;
+/// whatever handler was there before still runs after.
+fn install_interrupt_handler() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        for (i, &sig) in SIGNALS.iter().enumerate() {
+            // SAFETY: a zeroed sigaction with our handler and an empty mask is valid.
+            unsafe {
+                let mut action: libc::sigaction = std::mem::zeroed();
+                action.sa_sigaction = on_interrupt as extern "C" fn(libc::c_int) as usize;
+                libc::sigemptyset(&mut action.sa_mask);
+                let mut old: libc::sigaction = std::mem::zeroed();
+                libc::sigaction(sig, std::ptr::null(), &mut old);
+                PREVIOUS_HANDLER[i].store(old.sa_sigaction, Ordering::SeqCst);
+                PREVIOUS_FLAGS[i].store(old.sa_flags, Ordering::SeqCst);
+                libc::sigaction(sig, &action, std::ptr::null_mut());
+            }
+        }
+    });
+}
+
+/// Whether `pid` has exited, without reaping it: its zombie keeps the group id from reuse until
+/// the group is killed.
+fn exited(pid: i32) -> std::io::Result<bool> {
+    // SAFETY: waitid writes only into `info`.
+    unsafe {
+        let mut info: libc::siginfo_t = std::mem::zeroed();
+        let flags = libc::WEXITED | libc::WNOHANG | libc::WNOWAIT;
+        if libc::waitid(libc::P_PID, pid as libc::id_t, &mut info, flags) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(info.si_pid() != 0)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bounded standard error
+
+/// The last [`STDERR_KEPT`] bytes a pipe carried, read on a thread of its own so the pipe never
+/// fills while twincar waits.
+struct StderrTail {
+    kept: Arc<Mutex<Vec<u8>>>,
+    done: std::sync::mpsc::Receiver<()>,
+}
+
+impl StderrTail {
+    fn start(mut pipe: impl Read + Send + 'static) -> StderrTail {
+        let kept = Arc::new(Mutex::new(Vec::new()));
+        let (tx, done) = std::sync::mpsc::channel();
+        let shared = Arc::clone(&kept);
+        std::thread::spawn(move || {
+            let mut chunk = vec![0u8; 64 * 1024];
+            while let Ok(n) = pipe.read(&mut chunk) {
+                if n == 0 {
+                    break;
+                }
+                let mut buf = shared.lock().unwrap_or_else(|e| e.into_inner());
+                buf.extend_from_slice(&chunk[..n]);
+                // Trim at twice the size kept: amortised, so a flood costs O(bytes).
+                if buf.len() > 2 * STDERR_KEPT {
+                    let cut = buf.len() - STDERR_KEPT;
+                    buf.drain(..cut);
+                }
+            }
+            let _ = tx.send(());
+        });
+        StderrTail { kept, done }
+    }
+
+    /// What was kept, once the pipe closed (or after two seconds, should a process outside the
+    /// group still hold it open).
+    fn finish(self) -> Vec<u8> {
+        let _ = self.done.recv_timeout(Duration::from_secs(2));
+        let buf = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+        buf[buf.len().saturating_sub(STDERR_KEPT)..].to_vec()
+    }
+}
+
+/// The last lines of standard error, at most [`STDERR_QUOTED`] characters, for an error message.
+fn quote(stderr: &[u8]) -> String {
+    let text = String::from_utf8_lossy(stderr);
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    let joined = lines[lines.len().saturating_sub(5)..].join(" | ");
+    let n = joined.chars().count();
+    if n <= STDERR_QUOTED {
+        joined
+    } else {
+        let tail: String = joined.chars().skip(n - STDERR_QUOTED).collect();
+        format!("…{tail}")
+    }
+}
+
+/// A reader that fails once more than `limit` bytes have come through, naming the limit.
+struct Capped<R> {
+    inner: R,
+    left: u64,
+    limit: u64,
+}
+
+impl<R: Read> Read for Capped<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n as u64 > self.left {
+            return Err(std::io::Error::other(format!(
+                "larger than the {} bytes the input instants justify ({TRACES_BYTES_PER_ROW} per row)",
+                self.limit
+            )));
+        }
+        self.left -= n as u64;
+        Ok(n)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The build
 
 #[derive(Debug, Clone)]
 pub struct External {
     name: String,
     settings: ExternalSettings,
-    /// Folder against which relative command paths resolve (the scenario file's folder).
+    /// Folder against which a relative program path resolves (the scenario file's folder).
     base_dir: PathBuf,
 }
 
@@ -43,8 +384,7 @@ impl External {
         External {
             name: name.to_string(),
             settings,
-            // Absolute, because the command runs in its own work folder.
-            base_dir: std::fs::canonicalize(base_dir).unwrap_or_else(|_| base_dir.to_path_buf()),
+            base_dir: base_dir.to_path_buf(),
         }
     }
 
@@ -77,91 +417,154 @@ impl External {
         w.flush()
     }
 
-    fn resolve(&self, arg: &str) -> String {
-        let p = self.base_dir.join(arg);
-        if !Path::new(arg).is_absolute() && p.exists() {
-            p.to_string_lossy().into_owned()
-        } else {
-            arg.to_string()
+    /// The program to start: a relative path with a `/` resolves against the scenario's folder,
+    /// made absolute (the command runs in its work folder); a bare name is left to `PATH`.
+    fn program(&self) -> Result<PathBuf, BuildError> {
+        let program = Path::new(&self.settings.command[0]);
+        if program.is_absolute() || program.components().count() == 1 {
+            return Ok(program.to_path_buf());
         }
+        let base = std::fs::canonicalize(&self.base_dir).map_err(|e| {
+            self.fail(format!(
+                "cannot find the scenario's folder {}: {e}",
+                self.base_dir.display()
+            ))
+        })?;
+        Ok(base.join(program))
     }
 
-    fn run_command(&self, dir: &Path) -> Result<(), BuildError> {
-        let (program, args) = self
-            .settings
-            .command
-            .split_first()
-            .ok_or_else(|| self.fail("`command` is empty"))?;
-        let mut child = Command::new(self.resolve(program))
-            .args(args.iter().map(|a| self.resolve(a)))
+    /// The command's whole environment: the allow-list as twincar has it, then the contract's.
+    fn environment(&self, dir: &Path) -> Vec<(std::ffi::OsString, std::ffi::OsString)> {
+        let mut env: Vec<_> = std::env::vars_os()
+            .filter(|(k, _)| {
+                let k = k.to_string_lossy();
+                INHERITED_ENV.contains(&k.as_ref())
+                    || k.starts_with("TWINCAR_")
+                    || self.settings.env.iter().any(|e| *e == k)
+            })
+            .collect();
+        for (k, file) in [
+            ("TWINCAR_VEHICLE", "vehicle.toml"),
+            ("TWINCAR_INPUTS", "inputs.csv"),
+            ("TWINCAR_OUT", "traces.csv"),
+        ] {
+            env.retain(|(name, _)| name != k);
+            env.push((k.into(), dir.join(file).into_os_string()));
+        }
+        env
+    }
+
+    fn run_command(&self, dir: &Path, samples: usize) -> Result<(), BuildError> {
+        let shown = self.settings.command.join(" ");
+        let mut command = Command::new(self.program()?);
+        command
+            .args(&self.settings.command[1..])
             .current_dir(dir)
-            .env("TWINCAR_VEHICLE", dir.join("vehicle.toml"))
-            .env("TWINCAR_INPUTS", dir.join("inputs.csv"))
-            .env("TWINCAR_OUT", dir.join("traces.csv"))
+            .env_clear()
+            .envs(self.environment(dir))
             .stdin(Stdio::null())
             .stdout(Stdio::null())
-            // A file, not a pipe: a chatty program would fill a pipe nobody reads while we wait
-            // and then hang until the timeout.
-            .stderr(
-                std::fs::File::create(dir.join("stderr.txt"))
-                    .map_err(|e| self.fail(format!("cannot make stderr.txt: {e}")))?,
-            )
+            .stderr(Stdio::piped())
+            // A group of its own: killed as a whole, and out of reach of the terminal's Ctrl-C,
+            // which the interrupt handler forwards instead.
+            .process_group(0);
+        install_interrupt_handler();
+        let mut child = command
             .spawn()
-            .map_err(|e| self.fail(format!("cannot start `{program}`: {e}")))?;
-        let limit = Duration::from_secs_f64(self.settings.timeout);
+            .map_err(|e| self.fail(format!("cannot start `{shown}`: {e}")))?;
+        let pid = child.id() as i32;
+        let group = Group::register(pid);
+        let tail = StderrTail::start(child.stderr.take().expect("stderr is piped"));
+        let timeout = self.settings.timeout_for(samples);
+        let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
-        let status = loop {
-            match child.try_wait() {
-                Ok(Some(status)) => break status,
-                Ok(None) if start.elapsed() > limit => {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    return Err(self.fail(format!(
-                        "`{}` did not finish within its timeout of {} s and was killed",
-                        self.settings.command.join(" "),
-                        self.settings.timeout
-                    )));
-                }
-                Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-                Err(e) => return Err(self.fail(format!("waiting for `{program}`: {e}"))),
+        let timed_out = loop {
+            match exited(pid) {
+                Ok(true) => break false,
+                Ok(false) if start.elapsed() > limit => break true,
+                Ok(false) => std::thread::sleep(Duration::from_millis(10)),
+                Err(e) => return Err(self.fail(format!("waiting for `{shown}`: {e}"))),
             }
         };
-        if !status.success() {
-            let stderr = std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default();
-            let tail: Vec<&str> = stderr.lines().rev().take(5).collect();
-            let tail: Vec<&str> = tail.into_iter().rev().collect();
+        drop(group);
+        let status = child
+            .wait()
+            .map_err(|e| self.fail(format!("waiting for `{shown}`: {e}")))?;
+        let stderr = tail.finish();
+        std::fs::write(dir.join("stderr.txt"), &stderr)
+            .map_err(|e| self.fail(format!("cannot write stderr.txt: {e}")))?;
+        let quoted = match quote(&stderr) {
+            q if q.is_empty() => String::new(),
+            q => format!(": {q}"),
+        };
+        if timed_out {
             return Err(self.fail(format!(
-                "`{}` exited with {status}{}",
-                self.settings.command.join(" "),
-                if tail.is_empty() {
-                    String::new()
-                } else {
-                    format!(": {}", tail.join(" | "))
-                }
+                "`{shown}` did not finish within its timeout of {timeout} s and was killed{quoted}"
             )));
+        }
+        if !status.success() {
+            return Err(self.fail(format!("`{shown}` exited with {status}{quoted}")));
         }
         Ok(())
     }
 
+    /// The traces column of each channel: a header names the channel bare (`heave`) or with
+    /// twincar's unit for it (`heave [m]`); another unit is refused rather than misread.
+    fn columns(&self, header: &csv::StringRecord) -> Result<(usize, Vec<usize>), String> {
+        let mut found: Vec<Option<usize>> = vec![None; N_CHANNELS + 1];
+        for (j, h) in header.iter().enumerate() {
+            let h = h.trim();
+            let (name, unit) = match h.strip_suffix(']').and_then(|s| s.split_once(" [")) {
+                Some((name, unit)) => (name.trim(), Some(unit)),
+                None => (h, None),
+            };
+            let (k, expected) = match (name, channels::index_of(name)) {
+                ("time", _) => (0, "s"),
+                (_, Some(i)) => (i + 1, channels::unit_of(name).unwrap_or("")),
+                _ => continue,
+            };
+            if let Some(unit) = unit.filter(|u| *u != expected) {
+                return Err(format!(
+                    "column `{h}`: twincar's unit for `{name}` is `{expected}`, not `{unit}`"
+                ));
+            }
+            found[k].get_or_insert(j);
+        }
+        let column = |k: usize, name: &str| found[k].ok_or(format!("no column `{name}`"));
+        let time = column(0, "time")?;
+        let cols = channels::NAMES
+            .iter()
+            .enumerate()
+            .map(|(i, n)| column(i + 1, n))
+            .collect::<Result<_, _>>()?;
+        Ok((time, cols))
+    }
+
     fn read_traces(&self, path: &Path, inputs: &WheelInputs) -> Result<Traces, BuildError> {
         let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
-        let mut reader =
-            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let limit = (inputs.len() as u64 + 1) * TRACES_BYTES_PER_ROW;
+        let file = std::fs::File::open(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+        if size > limit {
+            return Err(bad(format!(
+                "{size} bytes is larger than the {limit} bytes {} input instants justify \
+                 ({TRACES_BYTES_PER_ROW} per row)",
+                inputs.len()
+            )));
+        }
+        // Capped as well: the file may still grow (a leftover writer) while it is read.
+        let mut reader = csv::Reader::from_reader(Capped {
+            inner: file,
+            left: limit,
+            limit,
+        });
         let header = reader
             .headers()
             .map_err(|e| bad(format!("line 1: {e}")))?
             .clone();
-        let column = |name: &str| {
-            header
-                .iter()
-                .position(|h| h.trim() == name)
-                .ok_or_else(|| bad(format!("line 1: no column `{name}`")))
-        };
-        let time_col = column("time")?;
-        let cols: Vec<usize> = channels::NAMES
-            .iter()
-            .map(|n| column(n))
-            .collect::<Result<_, _>>()?;
+        let (time_col, cols) = self
+            .columns(&header)
+            .map_err(|e| bad(format!("line 1: {e}")))?;
         let mut traces = Traces::with_capacity(inputs.len());
         for (i, record) in reader.records().enumerate() {
             let line = i + 2;
@@ -208,6 +611,15 @@ impl External {
         }
         Ok(traces)
     }
+
+    fn run_in(&self, dir: &Path, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
+        self.write_request(dir, vehicle, inputs)
+            .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
+        self.run_command(dir, inputs.len())?;
+        let mut traces = self.read_traces(&dir.join("traces.csv"), inputs)?;
+        traces.warn_on_lift_off();
+        Ok(traces)
+    }
 }
 
 impl Engine for External {
@@ -216,15 +628,33 @@ impl Engine for External {
     }
 
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
-        let dir = tempfile::Builder::new()
-            .prefix("twincar-external-")
-            .tempdir()
-            .map_err(|e| self.fail(format!("cannot make a work folder: {e}")))?;
-        self.write_request(dir.path(), vehicle, inputs)
-            .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
-        self.run_command(dir.path())?;
-        let mut traces = self.read_traces(&dir.path().join("traces.csv"), inputs)?;
-        traces.warn_on_lift_off();
-        Ok(traces)
+        let Some(keep) = &self.settings.keep_work else {
+            let dir = tempfile::Builder::new()
+                .prefix("twincar-external-")
+                .tempdir()
+                .map_err(|e| self.fail(format!("cannot make a work folder: {e}")))?;
+            return self.run_in(dir.path(), vehicle, inputs);
+        };
+        // A fresh, uniquely named folder under the kept one: earlier runs' folders stay.
+        let dir = std::fs::create_dir_all(keep)
+            .and_then(|()| {
+                tempfile::Builder::new()
+                    .prefix(&format!("{}-", self.name))
+                    .tempdir_in(keep)
+            })
+            .map_err(|e| {
+                self.fail(format!(
+                    "cannot make a work folder in {}: {e}",
+                    keep.display()
+                ))
+            })?
+            .keep();
+        self.run_in(&dir, vehicle, inputs).map_err(|e| match e {
+            BuildError::Failed { build, message } => BuildError::Failed {
+                build,
+                message: format!("{message} (work folder kept: {})", dir.display()),
+            },
+            other => other,
+        })
     }
 }
