@@ -1,0 +1,577 @@
+//! External builds a user can trust: consent before any command runs, contained child processes
+//! (environment, process group, bounded output), paths resolved against the scenario's folder,
+//! validated settings, the declared step in the tolerances, kept work folders, unit headers, and
+//! discovery that lists each scenario once.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use twincar::channels;
+use twincar::compare::Tolerances;
+use twincar::harness::{self, Overrides};
+use twincar::scenario::{self, Scenario};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn twincar(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(output: &Output) -> (i32, String, String) {
+    (
+        output.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+/// A short scenario over the shipped sedan and left bump whose second build is `[external.ext]`
+/// with the given settings lines.
+fn scenario(dir: &Path, name: &str, external: &str) -> PathBuf {
+    let r = root().join("scenarios");
+    let text = format!(
+        "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
+         builds = [\"analytic\", \"ext\"]\n[external.ext]\n{external}\n",
+        r.join("vehicles/sedan.toml"),
+        r.join("roads/bump-left.toml"),
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A TOML array of strings.
+fn array(items: &[&str]) -> String {
+    format!(
+        "[{}]",
+        items
+            .iter()
+            .map(|s| format!("{s:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+fn python_script() -> String {
+    root()
+        .join("scenarios/external/linear7dof.py")
+        .to_string_lossy()
+        .into_owned()
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. The program path resolves against the scenario's folder
+
+#[test]
+fn the_shipped_external_scenario_runs_from_any_working_directory() {
+    let elsewhere = tempfile::tempdir().unwrap();
+    let absolute = root().join("scenarios/sedan-external-python.toml");
+    let absolute = absolute.to_string_lossy();
+    let runs = [
+        (root().join("scenarios"), "sedan-external-python.toml"),
+        (root().join("scenarios"), "./sedan-external-python.toml"),
+        (root(), "scenarios/sedan-external-python.toml"),
+        (elsewhere.path().to_path_buf(), absolute.as_ref()),
+    ];
+    for (cwd, file) in &runs {
+        let (code, stdout, stderr) = text(&twincar(cwd, &["check", file, "--no-report"]));
+        assert_eq!(code, 0, "from {}: {file}: {stdout}{stderr}", cwd.display());
+        assert!(
+            stdout.contains("sedan-external-python  analytic vs python  PASS"),
+            "{stdout}"
+        );
+    }
+}
+
+#[test]
+fn only_the_program_path_is_resolved_and_only_against_the_scenario_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let nested = dir.path().join("a/b");
+    // `../../bin/sh` from a/b is <tmp>/bin/sh, which does not exist: it must not be found
+    // through the work folder (where it would reach /bin/sh).
+    let escape = scenario(&nested, "escape", "command = [\"../../bin/sh\", \"-c\", \"true\"]");
+    let (code, stdout, _) = text(&twincar(dir.path(), &["check", escape.to_str().unwrap(), "--no-report"]));
+    assert_eq!(code, 2, "{stdout}");
+    assert!(
+        stdout.contains("cannot start `../../bin/sh -c true`"),
+        "{stdout}"
+    );
+    // An argument that happens to name a file beside the scenario reaches the program unchanged.
+    std::fs::write(nested.join("data.txt"), "x").unwrap();
+    let seen = dir.path().join("argument.txt");
+    let script = format!("printf %s \"$1\" > {:?}; exit 1", seen);
+    let args = scenario(
+        &nested,
+        "args",
+        &format!("command = {}", array(&["sh", "-c", &script, "sh", "data.txt"])),
+    );
+    let (code, stdout, _) = text(&twincar(dir.path(), &["check", args.to_str().unwrap(), "--no-report"]));
+    assert_eq!(code, 2, "{stdout}");
+    assert_eq!(std::fs::read_to_string(&seen).unwrap(), "data.txt");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Consent
+
+/// A folder with an ordinary scenario and two deep ones whose commands would leave a marker.
+fn vendored_tree(dir: &Path) -> (PathBuf, PathBuf, Vec<PathBuf>) {
+    let r = root().join("scenarios");
+    std::fs::write(
+        dir.join("plain.toml"),
+        format!(
+            "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
+             builds = [\"analytic\", \"nonlinear\"]\n",
+            r.join("vehicles/sedan.toml"),
+            r.join("roads/bump-left.toml")
+        ),
+    )
+    .unwrap();
+    let markers: Vec<PathBuf> = ["one", "two"].iter().map(|m| dir.join(m)).collect();
+    let a = scenario(
+        &dir.join("vendor/deep"),
+        "innocent",
+        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", markers[0])])),
+    );
+    let b = scenario(
+        &dir.join("vendor"),
+        "other",
+        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", markers[1])])),
+    );
+    (a, b, markers)
+}
+
+#[test]
+fn scenarios_found_in_a_folder_run_no_external_command_without_consent() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, markers) = vendored_tree(dir.path());
+    let (code, stdout, stderr) = text(&twincar(dir.path(), &["check", ".", "--no-report"]));
+    assert_eq!(code, 2, "{stdout}{stderr}");
+    // Refused before any build started: no table, no marker, and every command with its file.
+    assert!(!stdout.contains("scenario "), "a build ran: {stdout}");
+    assert!(markers.iter().all(|m| !m.exists()));
+    for (file, marker) in [(&a, &markers[0]), (&b, &markers[1])] {
+        let rel = file.strip_prefix(dir.path()).unwrap();
+        let line = format!(
+            "`sh -c touch {:?}` (build `ext` of ./{})",
+            marker,
+            rel.display()
+        );
+        assert!(stderr.contains(&line), "expected {line} in {stderr}");
+    }
+    assert!(stderr.contains("--allow-external"), "{stderr}");
+
+    // With consent both run, each announced before the table.
+    let (code, stdout, _) = text(&twincar(
+        dir.path(),
+        &["check", ".", "--no-report", "--allow-external"],
+    ));
+    assert_eq!(code, 2, "the markers write no traces: {stdout}");
+    assert!(markers.iter().all(|m| m.exists()));
+    let announced = stdout.find("running external command `sh -c touch").unwrap();
+    assert!(announced < stdout.find("scenario ").unwrap(), "{stdout}");
+}
+
+#[test]
+fn a_scenario_named_on_the_command_line_runs_its_command_and_says_so_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, _, markers) = vendored_tree(dir.path());
+    let (_, stdout, _) = text(&twincar(dir.path(), &["check", a.to_str().unwrap(), "--no-report"]));
+    assert!(markers[0].exists() && !markers[1].exists());
+    let announced = stdout
+        .find(&format!("running external command `sh -c touch {:?}`", markers[0]))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(announced < stdout.find("scenario ").unwrap(), "{stdout}");
+}
+
+#[test]
+fn the_main_job_refuses_the_shipped_external_scenario_without_consent() {
+    let (code, stdout, stderr) = text(&twincar(&root(), &["check", "--no-report"]));
+    assert_eq!(code, 2, "{stdout}{stderr}");
+    assert!(stdout.is_empty(), "{stdout}");
+    assert!(
+        stderr.contains(
+            "`external/linear7dof.py` (build `python` of scenarios/sedan-external-python.toml)"
+        ),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_sweep_runs_external_commands_only_with_consent() {
+    let dir = tempfile::tempdir().unwrap();
+    let marker = dir.path().join("ran");
+    scenario(
+        dir.path(),
+        "base",
+        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", marker)])),
+    );
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "scenario = \"base.toml\"\n[[vary]]\nkey = \"front.damping\"\nfactors = [1.0]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let args = ["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let (code, _, stderr) = text(&twincar(dir.path(), &args));
+    assert_eq!(code, 2, "{stderr}");
+    let line = format!(
+        "`sh -c touch {:?}` (build `ext` of {})",
+        marker,
+        dir.path().join("base.toml").display()
+    );
+    assert!(stderr.contains(&line), "expected {line} in {stderr}");
+    assert!(!marker.exists() && !out.exists());
+    let (_, stdout, stderr) = text(&twincar(dir.path(), &[&args[..], &["--allow-external"]].concat()));
+    assert!(marker.exists(), "{stdout}{stderr}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Contained child processes
+
+#[test]
+fn the_command_sees_only_the_allowed_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let dump = dir.path().join("env.txt");
+    let code = format!(
+        "import os; open({:?}, 'w').write('\\n'.join(sorted(os.environ))); raise SystemExit(1)",
+        dump
+    );
+    // The interpreter itself: `python3` on PATH may be a shell shim that adds its own variables.
+    let python = Command::new("python3")
+        .args(["-c", "import sys; print(sys.executable)"])
+        .output()
+        .expect("python3 is needed to run the external-build tests");
+    let python = String::from_utf8(python.stdout).unwrap();
+    let s = scenario(
+        dir.path(),
+        "env",
+        &format!(
+            "command = {}\nenv = [\"MY_SETTING\"]",
+            array(&[python.trim(), "-c", &code])
+        ),
+    );
+    let output = Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .args(["check", s.to_str().unwrap(), "--no-report"])
+        .env("LANG", "C.UTF-8")
+        .env("CLOUD_SECRET_TOKEN", "leak")
+        .env("MY_SETTING", "kept")
+        .env("TWINCAR_EXTRA", "passed")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let seen = std::fs::read_to_string(&dump).unwrap();
+    let seen: Vec<&str> = seen.lines().collect();
+    for name in &seen {
+        assert!(
+            ["PATH", "HOME", "LANG", "TMPDIR", "MY_SETTING"].contains(name)
+                || name.starts_with("TWINCAR_"),
+            "the command saw `{name}`: {seen:?}"
+        );
+    }
+    for name in [
+        "PATH",
+        "LANG",
+        "MY_SETTING",
+        "TWINCAR_EXTRA",
+        "TWINCAR_VEHICLE",
+        "TWINCAR_INPUTS",
+        "TWINCAR_OUT",
+    ] {
+        assert!(seen.contains(&name), "`{name}` missing: {seen:?}");
+    }
+}
+
+/// Live (not yet reaped zombie) processes whose process group is `pgid`.
+fn group_members(pgid: i32) -> Vec<i32> {
+    let mut members = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
+            continue;
+        };
+        // After the `(comm)` field: state, ppid, pgrp.
+        let fields: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
+        if fields[0] != "Z" && fields[2].parse::<i32>() == Ok(pgid) {
+            members.push(pid);
+        }
+    }
+    members
+}
+
+/// Waits (SIGKILL takes effect asynchronously) until the group is empty or 10 s have passed, and
+/// returns what is left.
+fn members_after_kill(pgid: i32) -> Vec<i32> {
+    for _ in 0..1000 {
+        if group_members(pgid).is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    group_members(pgid)
+}
+
+fn read_pgid(file: &Path) -> i32 {
+    for _ in 0..3000 {
+        if let Ok(t) = std::fs::read_to_string(file) {
+            if t.ends_with('\n') {
+                return t.trim().parse().unwrap();
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("the command never wrote {}", file.display());
+}
+
+#[test]
+fn no_process_of_the_build_survives_its_timeout_or_its_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, script, timeout, expected) in [
+        // A background writer and a subshell's child, both grandchildren of twincar.
+        ("hang", "(sleep 300 &); sleep 300 & sleep 300", "0.5", "did not finish within"),
+        ("leave", "sleep 300 & exit 3", "30", "exited with exit status: 3"),
+    ] {
+        let pidfile = dir.path().join(format!("{name}.pid"));
+        let script = format!("echo $$ > {pidfile:?}; {script}");
+        let s = scenario(
+            dir.path(),
+            name,
+            &format!("command = {}\ntimeout = {timeout}", array(&["sh", "-c", &script])),
+        );
+        let (code, stdout, _) = text(&twincar(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]));
+        assert_eq!(code, 2);
+        assert!(stdout.contains(expected), "{name}: {stdout}");
+        let pgid = read_pgid(&pidfile);
+        assert_eq!(members_after_kill(pgid), Vec::<i32>::new(), "{name}: survivors");
+    }
+}
+
+#[test]
+fn an_interrupted_twincar_kills_the_build_group() {
+    let dir = tempfile::tempdir().unwrap();
+    let pidfile = dir.path().join("pid");
+    let script = format!("echo $$ > {pidfile:?}; sleep 300 & sleep 300");
+    let s = scenario(
+        dir.path(),
+        "interrupted",
+        &format!("command = {}", array(&["sh", "-c", &script])),
+    );
+    for signal in [libc::SIGTERM, libc::SIGINT] {
+        let _ = std::fs::remove_file(&pidfile);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_twincar"))
+            .args(["check", s.to_str().unwrap(), "--no-report"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let pgid = read_pgid(&pidfile);
+        assert!(!group_members(pgid).is_empty());
+        // SAFETY: a signal to our own child.
+        unsafe { libc::kill(child.id() as i32, signal) };
+        let status = child.wait().unwrap();
+        assert!(!status.success());
+        assert_eq!(members_after_kill(pgid), Vec::<i32>::new(), "signal {signal}");
+    }
+}
+
+/// Peak resident memory of a finished child, bytes (wait4's ru_maxrss).
+fn run_measuring_peak(cwd: &Path, args: &[&str]) -> (String, u64) {
+    let child = Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .current_dir(cwd)
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as i32;
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.unwrap(), &mut stdout).unwrap();
+    // SAFETY: wait4 writes only into the status and the rusage given.
+    let peak = unsafe {
+        let mut status = 0;
+        let mut usage: libc::rusage = std::mem::zeroed();
+        assert_eq!(libc::wait4(pid, &mut status, 0, &mut usage), pid);
+        usage.ru_maxrss as u64 * 1024
+    };
+    (stdout, peak)
+}
+
+#[test]
+fn a_flood_of_standard_error_costs_bounded_memory_and_a_short_quote() {
+    // 200 MB on one line: read whole (as before), it alone would be 200 MB of RSS.
+    let dir = tempfile::tempdir().unwrap();
+    let script = "head -c 200000000 /dev/zero | tr '\\0' x >&2; echo 'the last words' >&2; exit 1";
+    let s = scenario(dir.path(), "flood", &format!("command = {}", array(&["sh", "-c", script])));
+    let (stdout, peak) = run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
+    assert!(peak < 100_000_000, "peak RSS {peak} bytes");
+    assert!(stdout.contains("exited with exit status: 1"), "{stdout}");
+    assert!(stdout.contains("the last words"), "{stdout}");
+    assert!(stdout.len() < 2000, "{} bytes of verdict table", stdout.len());
+}
+
+#[test]
+fn an_oversized_traces_file_is_refused_while_reading() {
+    // 501 input instants justify about 2 MB; 50 MB on one line is refused, not parsed.
+    let dir = tempfile::tempdir().unwrap();
+    let script = "head -c 50000000 /dev/zero | tr '\\0' x > \"$TWINCAR_OUT\"";
+    let s = scenario(dir.path(), "huge", &format!("command = {}", array(&["sh", "-c", script])));
+    let (stdout, peak) = run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
+    assert!(stdout.contains("traces.csv: 50000000 bytes is larger than the 2056192 bytes 501 input instants justify"), "{stdout}");
+    assert!(peak < 100_000_000, "peak RSS {peak} bytes");
+}
+
+#[test]
+fn bad_external_settings_are_refused_at_load_naming_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    for (settings, key, rule) in [
+        ("command = []", "external.ext.command", "must name a program"),
+        ("command = [\"\"]", "external.ext.command", "is empty"),
+        ("command = [\"true\"]\ntimeout = 0", "external.ext.timeout", "must be positive"),
+        ("command = [\"true\"]\ntimeout = -1", "external.ext.timeout", "must be positive"),
+        ("command = [\"true\"]\ntimeout = nan", "external.ext.timeout", "got NaN"),
+        ("command = [\"true\"]\ntimeout = 1e300", "external.ext.timeout", "at most 86400 s"),
+        ("command = [\"true\"]\nstep = 0", "external.ext.step", "must be positive"),
+        ("command = [\"true\"]\nenv = [\"A=B\"]", "external.ext.env", "`A=B` is not a variable name"),
+    ] {
+        let path = scenario(dir.path(), "bad", settings);
+        let err = Scenario::load(&path).unwrap_err().to_string();
+        let expected = format!("{}: key `{key}`: ", path.display());
+        assert!(err.starts_with(&expected) && err.contains(rule), "{settings}: {err}");
+        // The command line says the same and exits 2.
+        let (code, _, stderr) = text(&twincar(dir.path(), &["check", path.to_str().unwrap(), "--no-report"]));
+        assert_eq!(code, 2);
+        assert!(stderr.contains(&expected), "{stderr}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. The contract: the declared step, the kept work folder, unit headers
+
+#[test]
+fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
+    let dir = tempfile::tempdir().unwrap();
+    let command = format!("command = {}", array(&["python3", &python_script()]));
+    let plain = Scenario::load(scenario(dir.path(), "plain", &command)).unwrap();
+    let stepped =
+        Scenario::load(scenario(dir.path(), "stepped", &format!("{command}\nstep = 1e-4"))).unwrap();
+    assert_eq!(harness::h_sub(&plain, &Overrides::default()), 0.0);
+    assert_eq!(harness::h_sub(&stepped, &Overrides::default()), 1e-4);
+    let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
+    let tolerances = Tolerances::default();
+    for c in &outcome.verdicts[0].channels {
+        let expected = tolerances.resolve(&c.channel, 1e-4, stepped.dt);
+        let unstepped = tolerances.resolve(&c.channel, 0.0, stepped.dt);
+        assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
+        assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
+        assert_eq!(c.limits.nrmse, expected.nrmse, "{}", c.channel);
+        assert!(c.limits.correlation < unstepped.correlation, "{}", c.channel);
+    }
+}
+
+#[test]
+fn keep_work_keeps_inputs_traces_and_stderr_and_a_failure_names_the_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let keep = dir.path().join("work");
+    let good = scenario(
+        dir.path(),
+        "good",
+        &format!("command = {}", array(&["python3", &python_script()])),
+    );
+    let bad = scenario(
+        dir.path(),
+        "bad",
+        &format!("command = {}", array(&["sh", "-c", "echo broken >&2; exit 4"])),
+    );
+    let args = [
+        "check",
+        good.to_str().unwrap(),
+        bad.to_str().unwrap(),
+        "--no-report",
+        "--keep-work",
+        keep.to_str().unwrap(),
+    ];
+    let (code, stdout, _) = text(&twincar(dir.path(), &args));
+    assert_eq!(code, 2, "{stdout}");
+    let folder = |scenario: &str| {
+        let entries: Vec<PathBuf> = std::fs::read_dir(keep.join(scenario))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert_eq!(entries.len(), 1, "{entries:?}");
+        entries[0].clone()
+    };
+    let kept = folder("good");
+    for file in ["vehicle.toml", "inputs.csv", "traces.csv", "stderr.txt"] {
+        assert!(kept.join(file).is_file(), "{file} not kept in {}", kept.display());
+    }
+    let kept = folder("bad");
+    assert_eq!(std::fs::read_to_string(kept.join("stderr.txt")).unwrap(), "broken\n");
+    assert!(
+        stdout.contains(&format!("(work folder kept: {})", kept.display())),
+        "{stdout}"
+    );
+    // A second run keeps a second folder beside the first rather than replacing it.
+    text(&twincar(dir.path(), &args));
+    assert_eq!(std::fs::read_dir(keep.join("bad")).unwrap().count(), 2);
+}
+
+/// The shipped Python build with its header rewritten to `header`.
+fn with_header(dir: &Path, name: &str, header: &[String]) -> PathBuf {
+    let rewrite = "import os,sys; p=os.environ['TWINCAR_OUT']; rows=open(p).read().split('\\n',1); \
+                   open(p,'w').write(sys.argv[1]+'\\n'+rows[1])";
+    let script = format!(
+        "python3 {:?} && python3 -c \"{rewrite}\" '{}'",
+        python_script(),
+        header.join(",")
+    );
+    scenario(dir, name, &format!("command = {}", array(&["sh", "-c", &script])))
+}
+
+#[test]
+fn traces_headers_may_carry_twincar_units_but_not_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut header = vec![channels::column_header("time", "s")];
+    header.extend(
+        channels::NAMES
+            .iter()
+            .map(|n| channels::column_header(n, channels::unit_of(n).unwrap())),
+    );
+    assert_eq!(header[1], "heave [m]");
+    let units = with_header(dir.path(), "units", &header);
+    let (code, stdout, _) = text(&twincar(dir.path(), &["check", units.to_str().unwrap(), "--no-report"]));
+    assert_eq!(code, 0, "{stdout}");
+    header[1] = "heave [mm]".into();
+    let wrong = with_header(dir.path(), "wrong", &header);
+    let (code, stdout, _) = text(&twincar(dir.path(), &["check", wrong.to_str().unwrap(), "--no-report"]));
+    assert_eq!(code, 2);
+    assert!(
+        stdout.contains("line 1: column `heave [mm]`: twincar's unit for `heave` is `m`, not `mm`"),
+        "{stdout}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. Discovery
+
+#[test]
+fn discovery_lists_each_scenario_once_through_symbolic_link_loops() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(dir.path(), "only", "command = [\"true\"]");
+    std::os::unix::fs::symlink(".", dir.path().join("self")).unwrap();
+    let found = scenario::discover(&[dir.path().to_path_buf()]).unwrap();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].path, s);
+    assert!(!found[0].named);
+    // Named as well as found: listed once, as named.
+    let found = scenario::discover(&[dir.path().to_path_buf(), s.clone()]).unwrap();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert!(found[0].named);
+}
