@@ -11,7 +11,7 @@ fn shipped() -> Vec<Scenario> {
     scenario::discover(&[PathBuf::from("scenarios")])
         .unwrap()
         .iter()
-        .map(|p| Scenario::load(p).unwrap())
+        .map(|f| Scenario::load(&f.path).unwrap())
         .filter(|s| s.builds.iter().any(|b| b == baseline::BUILD))
         .collect()
 }

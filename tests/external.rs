@@ -46,6 +46,20 @@ fn scenario(dir: &Path, name: &str, external: &str) -> PathBuf {
     path
 }
 
+/// A scenario whose external build is the shell script `script`, with further settings lines.
+fn shell(dir: &Path, name: &str, script: &str, settings: &str) -> PathBuf {
+    let command = array(&["sh", "-c", script]);
+    scenario(dir, name, &format!("command = {command}\n{settings}"))
+}
+
+/// `twincar check FILE --no-report` from `cwd`.
+fn check_file(cwd: &Path, file: &Path) -> (i32, String, String) {
+    text(&twincar(
+        cwd,
+        &["check", file.to_str().unwrap(), "--no-report"],
+    ))
+}
+
 /// A TOML array of strings.
 fn array(items: &[&str]) -> String {
     format!(
@@ -95,8 +109,12 @@ fn only_the_program_path_is_resolved_and_only_against_the_scenario_folder() {
     let nested = dir.path().join("a/b");
     // `../../bin/sh` from a/b is <tmp>/bin/sh, which does not exist: it must not be found
     // through the work folder (where it would reach /bin/sh).
-    let escape = scenario(&nested, "escape", "command = [\"../../bin/sh\", \"-c\", \"true\"]");
-    let (code, stdout, _) = text(&twincar(dir.path(), &["check", escape.to_str().unwrap(), "--no-report"]));
+    let escape = scenario(
+        &nested,
+        "escape",
+        "command = [\"../../bin/sh\", \"-c\", \"true\"]",
+    );
+    let (code, stdout, _) = check_file(dir.path(), &escape);
     assert_eq!(code, 2, "{stdout}");
     assert!(
         stdout.contains("cannot start `../../bin/sh -c true`"),
@@ -109,9 +127,12 @@ fn only_the_program_path_is_resolved_and_only_against_the_scenario_folder() {
     let args = scenario(
         &nested,
         "args",
-        &format!("command = {}", array(&["sh", "-c", &script, "sh", "data.txt"])),
+        &format!(
+            "command = {}",
+            array(&["sh", "-c", &script, "sh", "data.txt"])
+        ),
     );
-    let (code, stdout, _) = text(&twincar(dir.path(), &["check", args.to_str().unwrap(), "--no-report"]));
+    let (code, stdout, _) = check_file(dir.path(), &args);
     assert_eq!(code, 2, "{stdout}");
     assert_eq!(std::fs::read_to_string(&seen).unwrap(), "data.txt");
 }
@@ -133,15 +154,17 @@ fn vendored_tree(dir: &Path) -> (PathBuf, PathBuf, Vec<PathBuf>) {
     )
     .unwrap();
     let markers: Vec<PathBuf> = ["one", "two"].iter().map(|m| dir.join(m)).collect();
-    let a = scenario(
+    let a = shell(
         &dir.join("vendor/deep"),
         "innocent",
-        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", markers[0])])),
+        &format!("touch {:?}", markers[0]),
+        "",
     );
-    let b = scenario(
+    let b = shell(
         &dir.join("vendor"),
         "other",
-        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", markers[1])])),
+        &format!("touch {:?}", markers[1]),
+        "",
     );
     (a, b, markers)
 }
@@ -173,7 +196,9 @@ fn scenarios_found_in_a_folder_run_no_external_command_without_consent() {
     ));
     assert_eq!(code, 2, "the markers write no traces: {stdout}");
     assert!(markers.iter().all(|m| m.exists()));
-    let announced = stdout.find("running external command `sh -c touch").unwrap();
+    let announced = stdout
+        .find("running external command `sh -c touch")
+        .unwrap();
     assert!(announced < stdout.find("scenario ").unwrap(), "{stdout}");
 }
 
@@ -181,10 +206,13 @@ fn scenarios_found_in_a_folder_run_no_external_command_without_consent() {
 fn a_scenario_named_on_the_command_line_runs_its_command_and_says_so_first() {
     let dir = tempfile::tempdir().unwrap();
     let (a, _, markers) = vendored_tree(dir.path());
-    let (_, stdout, _) = text(&twincar(dir.path(), &["check", a.to_str().unwrap(), "--no-report"]));
+    let (_, stdout, _) = check_file(dir.path(), &a);
     assert!(markers[0].exists() && !markers[1].exists());
     let announced = stdout
-        .find(&format!("running external command `sh -c touch {:?}`", markers[0]))
+        .find(&format!(
+            "running external command `sh -c touch {:?}`",
+            markers[0]
+        ))
         .unwrap_or_else(|| panic!("{stdout}"));
     assert!(announced < stdout.find("scenario ").unwrap(), "{stdout}");
 }
@@ -206,11 +234,7 @@ fn the_main_job_refuses_the_shipped_external_scenario_without_consent() {
 fn a_sweep_runs_external_commands_only_with_consent() {
     let dir = tempfile::tempdir().unwrap();
     let marker = dir.path().join("ran");
-    scenario(
-        dir.path(),
-        "base",
-        &format!("command = {}", array(&["sh", "-c", &format!("touch {:?}", marker)])),
-    );
+    shell(dir.path(), "base", &format!("touch {:?}", marker), "");
     let sweep = dir.path().join("sweep.toml");
     std::fs::write(
         &sweep,
@@ -218,7 +242,12 @@ fn a_sweep_runs_external_commands_only_with_consent() {
     )
     .unwrap();
     let out = dir.path().join("out");
-    let args = ["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let args = [
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
     let (code, _, stderr) = text(&twincar(dir.path(), &args));
     assert_eq!(code, 2, "{stderr}");
     let line = format!(
@@ -228,7 +257,10 @@ fn a_sweep_runs_external_commands_only_with_consent() {
     );
     assert!(stderr.contains(&line), "expected {line} in {stderr}");
     assert!(!marker.exists() && !out.exists());
-    let (_, stdout, stderr) = text(&twincar(dir.path(), &[&args[..], &["--allow-external"]].concat()));
+    let (_, stdout, stderr) = text(&twincar(
+        dir.path(),
+        &[&args[..], &["--allow-external"]].concat(),
+    ));
     assert!(marker.exists(), "{stdout}{stderr}");
 }
 
@@ -336,21 +368,31 @@ fn no_process_of_the_build_survives_its_timeout_or_its_exit() {
     let dir = tempfile::tempdir().unwrap();
     for (name, script, timeout, expected) in [
         // A background writer and a subshell's child, both grandchildren of twincar.
-        ("hang", "(sleep 300 &); sleep 300 & sleep 300", "0.5", "did not finish within"),
-        ("leave", "sleep 300 & exit 3", "30", "exited with exit status: 3"),
+        (
+            "hang",
+            "(sleep 300 &); sleep 300 & sleep 300",
+            "0.5",
+            "did not finish within",
+        ),
+        (
+            "leave",
+            "sleep 300 & exit 3",
+            "30",
+            "exited with exit status: 3",
+        ),
     ] {
         let pidfile = dir.path().join(format!("{name}.pid"));
         let script = format!("echo $$ > {pidfile:?}; {script}");
-        let s = scenario(
-            dir.path(),
-            name,
-            &format!("command = {}\ntimeout = {timeout}", array(&["sh", "-c", &script])),
-        );
-        let (code, stdout, _) = text(&twincar(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]));
+        let s = shell(dir.path(), name, &script, &format!("timeout = {timeout}"));
+        let (code, stdout, _) = check_file(dir.path(), &s);
         assert_eq!(code, 2);
         assert!(stdout.contains(expected), "{name}: {stdout}");
         let pgid = read_pgid(&pidfile);
-        assert_eq!(members_after_kill(pgid), Vec::<i32>::new(), "{name}: survivors");
+        assert_eq!(
+            members_after_kill(pgid),
+            Vec::<i32>::new(),
+            "{name}: survivors"
+        );
     }
 }
 
@@ -359,11 +401,7 @@ fn an_interrupted_twincar_kills_the_build_group() {
     let dir = tempfile::tempdir().unwrap();
     let pidfile = dir.path().join("pid");
     let script = format!("echo $$ > {pidfile:?}; sleep 300 & sleep 300");
-    let s = scenario(
-        dir.path(),
-        "interrupted",
-        &format!("command = {}", array(&["sh", "-c", &script])),
-    );
+    let s = shell(dir.path(), "interrupted", &script, "");
     for signal in [libc::SIGTERM, libc::SIGINT] {
         let _ = std::fs::remove_file(&pidfile);
         let mut child = Command::new(env!("CARGO_BIN_EXE_twincar"))
@@ -378,7 +416,11 @@ fn an_interrupted_twincar_kills_the_build_group() {
         unsafe { libc::kill(child.id() as i32, signal) };
         let status = child.wait().unwrap();
         assert!(!status.success());
-        assert_eq!(members_after_kill(pgid), Vec::<i32>::new(), "signal {signal}");
+        assert_eq!(
+            members_after_kill(pgid),
+            Vec::<i32>::new(),
+            "signal {signal}"
+        );
     }
 }
 
@@ -409,12 +451,17 @@ fn a_flood_of_standard_error_costs_bounded_memory_and_a_short_quote() {
     // 200 MB on one line: read whole (as before), it alone would be 200 MB of RSS.
     let dir = tempfile::tempdir().unwrap();
     let script = "head -c 200000000 /dev/zero | tr '\\0' x >&2; echo 'the last words' >&2; exit 1";
-    let s = scenario(dir.path(), "flood", &format!("command = {}", array(&["sh", "-c", script])));
-    let (stdout, peak) = run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
+    let s = shell(dir.path(), "flood", script, "");
+    let (stdout, peak) =
+        run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
     assert!(peak < 100_000_000, "peak RSS {peak} bytes");
     assert!(stdout.contains("exited with exit status: 1"), "{stdout}");
     assert!(stdout.contains("the last words"), "{stdout}");
-    assert!(stdout.len() < 2000, "{} bytes of verdict table", stdout.len());
+    assert!(
+        stdout.len() < 2000,
+        "{} bytes of verdict table",
+        stdout.len()
+    );
 }
 
 #[test]
@@ -422,8 +469,9 @@ fn an_oversized_traces_file_is_refused_while_reading() {
     // 501 input instants justify about 2 MB; 50 MB on one line is refused, not parsed.
     let dir = tempfile::tempdir().unwrap();
     let script = "head -c 50000000 /dev/zero | tr '\\0' x > \"$TWINCAR_OUT\"";
-    let s = scenario(dir.path(), "huge", &format!("command = {}", array(&["sh", "-c", script])));
-    let (stdout, peak) = run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
+    let s = shell(dir.path(), "huge", script, "");
+    let (stdout, peak) =
+        run_measuring_peak(dir.path(), &["check", s.to_str().unwrap(), "--no-report"]);
     assert!(stdout.contains("traces.csv: 50000000 bytes is larger than the 2056192 bytes 501 input instants justify"), "{stdout}");
     assert!(peak < 100_000_000, "peak RSS {peak} bytes");
 }
@@ -432,21 +480,52 @@ fn an_oversized_traces_file_is_refused_while_reading() {
 fn bad_external_settings_are_refused_at_load_naming_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
     for (settings, key, rule) in [
-        ("command = []", "external.ext.command", "must name a program"),
+        (
+            "command = []",
+            "external.ext.command",
+            "must name a program",
+        ),
         ("command = [\"\"]", "external.ext.command", "is empty"),
-        ("command = [\"true\"]\ntimeout = 0", "external.ext.timeout", "must be positive"),
-        ("command = [\"true\"]\ntimeout = -1", "external.ext.timeout", "must be positive"),
-        ("command = [\"true\"]\ntimeout = nan", "external.ext.timeout", "got NaN"),
-        ("command = [\"true\"]\ntimeout = 1e300", "external.ext.timeout", "at most 86400 s"),
-        ("command = [\"true\"]\nstep = 0", "external.ext.step", "must be positive"),
-        ("command = [\"true\"]\nenv = [\"A=B\"]", "external.ext.env", "`A=B` is not a variable name"),
+        (
+            "command = [\"true\"]\ntimeout = 0",
+            "external.ext.timeout",
+            "must be positive",
+        ),
+        (
+            "command = [\"true\"]\ntimeout = -1",
+            "external.ext.timeout",
+            "must be positive",
+        ),
+        (
+            "command = [\"true\"]\ntimeout = nan",
+            "external.ext.timeout",
+            "got NaN",
+        ),
+        (
+            "command = [\"true\"]\ntimeout = 1e300",
+            "external.ext.timeout",
+            "at most 86400 s",
+        ),
+        (
+            "command = [\"true\"]\nstep = 0",
+            "external.ext.step",
+            "must be positive",
+        ),
+        (
+            "command = [\"true\"]\nenv = [\"A=B\"]",
+            "external.ext.env",
+            "`A=B` is not a variable name",
+        ),
     ] {
         let path = scenario(dir.path(), "bad", settings);
         let err = Scenario::load(&path).unwrap_err().to_string();
         let expected = format!("{}: key `{key}`: ", path.display());
-        assert!(err.starts_with(&expected) && err.contains(rule), "{settings}: {err}");
+        assert!(
+            err.starts_with(&expected) && err.contains(rule),
+            "{settings}: {err}"
+        );
         // The command line says the same and exits 2.
-        let (code, _, stderr) = text(&twincar(dir.path(), &["check", path.to_str().unwrap(), "--no-report"]));
+        let (code, _, stderr) = check_file(dir.path(), &path);
         assert_eq!(code, 2);
         assert!(stderr.contains(&expected), "{stderr}");
     }
@@ -460,8 +539,12 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
     let dir = tempfile::tempdir().unwrap();
     let command = format!("command = {}", array(&["python3", &python_script()]));
     let plain = Scenario::load(scenario(dir.path(), "plain", &command)).unwrap();
-    let stepped =
-        Scenario::load(scenario(dir.path(), "stepped", &format!("{command}\nstep = 1e-4"))).unwrap();
+    let stepped = Scenario::load(scenario(
+        dir.path(),
+        "stepped",
+        &format!("{command}\nstep = 1e-4"),
+    ))
+    .unwrap();
     assert_eq!(harness::h_sub(&plain, &Overrides::default()), 0.0);
     assert_eq!(harness::h_sub(&stepped, &Overrides::default()), 1e-4);
     let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
@@ -472,7 +555,11 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
         assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
         assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
         assert_eq!(c.limits.nrmse, expected.nrmse, "{}", c.channel);
-        assert!(c.limits.correlation < unstepped.correlation, "{}", c.channel);
+        assert!(
+            c.limits.correlation < unstepped.correlation,
+            "{}",
+            c.channel
+        );
     }
 }
 
@@ -485,11 +572,7 @@ fn keep_work_keeps_inputs_traces_and_stderr_and_a_failure_names_the_folder() {
         "good",
         &format!("command = {}", array(&["python3", &python_script()])),
     );
-    let bad = scenario(
-        dir.path(),
-        "bad",
-        &format!("command = {}", array(&["sh", "-c", "echo broken >&2; exit 4"])),
-    );
+    let bad = shell(dir.path(), "bad", "echo broken >&2; exit 4", "");
     let args = [
         "check",
         good.to_str().unwrap(),
@@ -510,10 +593,17 @@ fn keep_work_keeps_inputs_traces_and_stderr_and_a_failure_names_the_folder() {
     };
     let kept = folder("good");
     for file in ["vehicle.toml", "inputs.csv", "traces.csv", "stderr.txt"] {
-        assert!(kept.join(file).is_file(), "{file} not kept in {}", kept.display());
+        assert!(
+            kept.join(file).is_file(),
+            "{file} not kept in {}",
+            kept.display()
+        );
     }
     let kept = folder("bad");
-    assert_eq!(std::fs::read_to_string(kept.join("stderr.txt")).unwrap(), "broken\n");
+    assert_eq!(
+        std::fs::read_to_string(kept.join("stderr.txt")).unwrap(),
+        "broken\n"
+    );
     assert!(
         stdout.contains(&format!("(work folder kept: {})", kept.display())),
         "{stdout}"
@@ -525,14 +615,15 @@ fn keep_work_keeps_inputs_traces_and_stderr_and_a_failure_names_the_folder() {
 
 /// The shipped Python build with its header rewritten to `header`.
 fn with_header(dir: &Path, name: &str, header: &[String]) -> PathBuf {
-    let rewrite = "import os,sys; p=os.environ['TWINCAR_OUT']; rows=open(p).read().split('\\n',1); \
+    let rewrite =
+        "import os,sys; p=os.environ['TWINCAR_OUT']; rows=open(p).read().split('\\n',1); \
                    open(p,'w').write(sys.argv[1]+'\\n'+rows[1])";
     let script = format!(
         "python3 {:?} && python3 -c \"{rewrite}\" '{}'",
         python_script(),
         header.join(",")
     );
-    scenario(dir, name, &format!("command = {}", array(&["sh", "-c", &script])))
+    shell(dir, name, &script, "")
 }
 
 #[test]
@@ -546,11 +637,11 @@ fn traces_headers_may_carry_twincar_units_but_not_others() {
     );
     assert_eq!(header[1], "heave [m]");
     let units = with_header(dir.path(), "units", &header);
-    let (code, stdout, _) = text(&twincar(dir.path(), &["check", units.to_str().unwrap(), "--no-report"]));
+    let (code, stdout, _) = check_file(dir.path(), &units);
     assert_eq!(code, 0, "{stdout}");
     header[1] = "heave [mm]".into();
     let wrong = with_header(dir.path(), "wrong", &header);
-    let (code, stdout, _) = text(&twincar(dir.path(), &["check", wrong.to_str().unwrap(), "--no-report"]));
+    let (code, stdout, _) = check_file(dir.path(), &wrong);
     assert_eq!(code, 2);
     assert!(
         stdout.contains("line 1: column `heave [mm]`: twincar's unit for `heave` is `m`, not `mm`"),

@@ -92,6 +92,6 @@ fn the_shipped_scenarios_all_load() {
     let files = discover(&["scenarios".into()]).unwrap();
     assert!(files.len() >= 14, "{files:?}");
     for f in files {
-        Scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
+        Scenario::load(&f.path).unwrap_or_else(|e| panic!("{e}"));
     }
 }

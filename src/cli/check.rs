@@ -96,7 +96,10 @@ pub fn run_all(
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let found = load_found(&args.paths)?;
-    consent_to_external(found.iter().map(|(s, named)| (s, *named)), args.allow_external)?;
+    consent_to_external(
+        found.iter().map(|(s, named)| (s, *named)),
+        args.allow_external,
+    )?;
     let mut scenarios: Vec<Scenario> = found.into_iter().map(|(s, _)| s).collect();
     if let Some(keep) = &args.keep_work {
         for s in &mut scenarios {

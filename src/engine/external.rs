@@ -612,7 +612,12 @@ impl External {
         Ok(traces)
     }
 
-    fn run_in(&self, dir: &Path, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
+    fn run_in(
+        &self,
+        dir: &Path,
+        vehicle: &Vehicle,
+        inputs: &WheelInputs,
+    ) -> Result<Traces, BuildError> {
         self.write_request(dir, vehicle, inputs)
             .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
         self.run_command(dir, inputs.len())?;
