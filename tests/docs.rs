@@ -262,7 +262,13 @@ fn check_page(page: &str) {
 
 /// The pages that show commands: a new page with examples must be listed here, which the
 /// `every_page_with_examples_is_checked` test enforces.
-const PAGES: [&str; 4] = ["README.md", "docs/baseline.md", "docs/studies.md", "docs/sweeps.md"];
+const PAGES: [&str; 5] = [
+    "README.md",
+    "docs/baseline.md",
+    "docs/external.md",
+    "docs/studies.md",
+    "docs/sweeps.md",
+];
 
 #[test]
 fn every_page_with_examples_is_checked() {
@@ -331,6 +337,11 @@ fn readme() {
 #[test]
 fn docs_baseline() {
     check_page("docs/baseline.md");
+}
+
+#[test]
+fn docs_external() {
+    check_page("docs/external.md");
 }
 
 #[test]
