@@ -21,7 +21,7 @@ use std::io::Read;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -231,16 +231,34 @@ static PREVIOUS_HANDLER: [AtomicUsize; 2] = [const { AtomicUsize::new(0) }; 2];
 static PREVIOUS_FLAGS: [AtomicI32; 2] = [const { AtomicI32::new(0) }; 2];
 const SIGNALS: [libc::c_int; 2] = [libc::SIGINT, libc::SIGTERM];
 
+/// Set by the first interrupt: no external command starts after it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// Spawns under way, and a signal that came during one. A child forked but not yet registered
+/// would escape the handler, so while one is under way the handler leaves passing the signal on
+/// to the last spawning thread, once every child is registered (and killed).
+static SPAWNING: AtomicUsize = AtomicUsize::new(0);
+static DEFERRED: AtomicI32 = AtomicI32::new(0);
+
 extern "C" fn on_interrupt(sig: libc::c_int) {
+    INTERRUPTED.store(true, Ordering::SeqCst);
     kill_all_children();
+    if SPAWNING.load(Ordering::SeqCst) > 0 {
+        DEFERRED.store(sig, Ordering::SeqCst);
+    } else {
+        pass_on(sig);
+    }
+}
+
+/// Hands the signal to the handler that was there before ours, or, without one, restores the
+/// default action and raises it again, so twincar ends as interrupted.
+fn pass_on(sig: libc::c_int) {
     let i = if sig == SIGNALS[0] { 0 } else { 1 };
     let handler = PREVIOUS_HANDLER[i].load(Ordering::SeqCst);
     let flags = PREVIOUS_FLAGS[i].load(Ordering::SeqCst);
     // SAFETY: `handler` is what sigaction reported for this signal before ours; it is called the
-    // way it was installed (with or without SA_SIGINFO). Without one, the default action is
-    // restored and the signal raised again, so twincar ends as interrupted.
+    // way it was installed (with or without SA_SIGINFO).
     unsafe {
-        if handler == libc::SIG_DFL || handler == libc::SIG_IGN {
+        if handler == libc::SIG_DFL {
             libc::signal(sig, libc::SIG_DFL);
             libc::raise(sig);
         } else if flags & libc::SA_SIGINFO != 0 {
@@ -254,9 +272,30 @@ extern "C" fn on_interrupt(sig: libc::c_int) {
     }
 }
 
+/// Starts the command and registers its group with no gap an interrupt could fall into.
+fn spawn_registered(command: &mut Command) -> std::io::Result<(std::process::Child, Group)> {
+    SPAWNING.fetch_add(1, Ordering::SeqCst);
+    let result = if INTERRUPTED.load(Ordering::SeqCst) {
+        Err(std::io::Error::other("twincar is being interrupted"))
+    } else {
+        command.spawn().map(|child| {
+            let group = Group::register(child.id() as i32);
+            (child, group)
+        })
+    };
+    if SPAWNING.fetch_sub(1, Ordering::SeqCst) == 1 {
+        let sig = DEFERRED.swap(0, Ordering::SeqCst);
+        if sig != 0 {
+            kill_all_children();
+            pass_on(sig);
+        }
+    }
+    result
+}
+
 /// On SIGINT or SIGTERM kill the live external groups first: they are in groups of their own, so
 /// a Ctrl-C on the terminal does not reach them. Installed once, on the first external run;
-/// whatever handler was there before still runs after.
+/// whatever handler was there before still runs after, and an ignored signal stays ignored.
 fn install_interrupt_handler() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
@@ -268,6 +307,9 @@ fn install_interrupt_handler() {
                 libc::sigemptyset(&mut action.sa_mask);
                 let mut old: libc::sigaction = std::mem::zeroed();
                 libc::sigaction(sig, std::ptr::null(), &mut old);
+                if old.sa_sigaction == libc::SIG_IGN {
+                    continue;
+                }
                 PREVIOUS_HANDLER[i].store(old.sa_sigaction, Ordering::SeqCst);
                 PREVIOUS_FLAGS[i].store(old.sa_flags, Ordering::SeqCst);
                 libc::sigaction(sig, &action, std::ptr::null_mut());
@@ -469,11 +511,9 @@ impl External {
             // which the interrupt handler forwards instead.
             .process_group(0);
         install_interrupt_handler();
-        let mut child = command
-            .spawn()
+        let (mut child, group) = spawn_registered(&mut command)
             .map_err(|e| self.fail(format!("cannot start `{shown}`: {e}")))?;
         let pid = child.id() as i32;
-        let group = Group::register(pid);
         let tail = StderrTail::start(child.stderr.take().expect("stderr is piped"));
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
