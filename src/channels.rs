@@ -2,6 +2,7 @@
 //! and plots.
 
 use crate::vehicle::Corner;
+use crate::warning::{Warning, WarningKind};
 
 /// Number of channels besides `time`.
 pub const N_CHANNELS: usize = 18;
@@ -77,15 +78,6 @@ pub fn index_of(name: &str) -> Option<usize> {
 /// One sample of every channel.
 pub type Sample = [f64; N_CHANNELS];
 
-/// A warning a run records: something the build could compute but that the model cannot
-/// represent (a tyre leaving the road in a linear model, say).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Warning {
-    pub time: f64,
-    pub channel: String,
-    pub message: String,
-}
-
 /// The channels of one run on a uniform time grid, stored by channel so that metrics and plots
 /// read contiguous slices.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,25 +116,18 @@ impl Traces {
     }
 
     /// Records a warning for every corner whose total tyre load goes below zero: the wheel would
-    /// leave the road, which a linear tyre cannot represent. One warning per corner, at the first
-    /// time it happens, with the count of samples affected.
+    /// leave the road, which a linear tyre cannot represent. One warning per corner, from the
+    /// first time it happens, with the lowest load and the count of samples affected.
     pub fn warn_on_lift_off(&mut self) {
         for corner in Corner::ALL {
-            let col = &self.columns[tyre(corner)];
-            let below: Vec<usize> = (0..col.len()).filter(|&k| col[k] < 0.0).collect();
-            if let Some(&first) = below.first() {
-                self.warnings.push(Warning {
-                    time: self.time[first],
-                    channel: NAMES[tyre(corner)].to_string(),
-                    message: format!(
-                        "tyre load below zero at {} samples from t = {:.4} s (min {:.1} N): the wheel \
-                         would leave the road, which the linear tyre cannot represent",
-                        below.len(),
-                        self.time[first],
-                        below.iter().map(|&k| col[k]).fold(f64::INFINITY, f64::min)
-                    ),
-                });
-            }
+            let channel = tyre(corner);
+            self.warnings.extend(Warning::scan(
+                WarningKind::LiftOff,
+                NAMES[channel],
+                &self.time,
+                &self.columns[channel],
+                |load| load < 0.0,
+            ));
         }
     }
 

@@ -5,6 +5,7 @@
 //! and warns when it is shorter than either build's own. The metric definitions and the reasoning
 //! behind every default tolerance are in docs/metrics.md.
 
+use crate::warning::BuildWarning;
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
@@ -345,6 +346,15 @@ impl Status {
             Status::Error(_) => "error",
         }
     }
+
+    /// The comparison's ending in the words of [`Counts`]: agree, disagree, error.
+    pub fn word(&self) -> &'static str {
+        match self {
+            Status::Pass => "agree",
+            Status::Fail => "disagree",
+            Status::Error(_) => "error",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -361,14 +371,68 @@ pub struct ChannelVerdict {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioVerdict {
+    /// The comparison's name: the scenario's, with the pair when the scenario has three or more
+    /// builds (`harness::verdict_name`).
     pub scenario: String,
+    /// The scenario the comparison belongs to: the unit that [`Counts`] calls a scenario.
+    pub group: String,
     pub reference: String,
     pub candidate: String,
     pub h_sub: f64,
     #[serde(flatten)]
     pub status: Status,
     pub channels: Vec<ChannelVerdict>,
+    /// Warnings of the comparison itself (a compared span shorter than a build's).
     pub warnings: Vec<String>,
+    /// Where either build's run left the model's validity. They do not change the status: both
+    /// builds may agree on the same idealisation (docs/metrics.md), but every display flags them.
+    pub validity: Vec<BuildWarning>,
+}
+
+/// How many scenarios and comparisons a run had, and how the comparisons ended: the one count
+/// the terminal, index.html, summary.json and junit.xml all give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Counts {
+    pub scenarios: usize,
+    pub comparisons: usize,
+    pub agree: usize,
+    pub disagree: usize,
+    pub errors: usize,
+    /// Scenarios with at least one validity warning.
+    pub warned: usize,
+}
+
+impl Counts {
+    pub fn of<'a>(verdicts: impl IntoIterator<Item = &'a ScenarioVerdict>) -> Counts {
+        let mut counts = Counts::default();
+        let mut groups: Vec<(&str, bool)> = Vec::new();
+        for v in verdicts {
+            counts.comparisons += 1;
+            match v.status {
+                Status::Pass => counts.agree += 1,
+                Status::Fail => counts.disagree += 1,
+                Status::Error(_) => counts.errors += 1,
+            }
+            match groups.iter_mut().find(|(g, _)| *g == v.group) {
+                Some((_, warned)) => *warned |= !v.validity.is_empty(),
+                None => groups.push((&v.group, !v.validity.is_empty())),
+            }
+        }
+        counts.scenarios = groups.len();
+        counts.warned = groups.iter().filter(|(_, w)| *w).count();
+        counts
+    }
+}
+
+impl fmt::Display for Counts {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(
+            f,
+            "{} scenarios, {} comparisons: {} agree, {} disagree, {} errors; {} scenarios with \
+             warnings",
+            self.scenarios, self.comparisons, self.agree, self.disagree, self.errors, self.warned
+        )
+    }
 }
 
 /// Formats a metric value to three significant digits, as in failure reasons.
@@ -1103,11 +1167,13 @@ pub fn compare_scenario(
     };
     ScenarioVerdict {
         scenario: scenario.to_string(),
+        group: scenario.to_string(),
         reference: reference.name.to_string(),
         candidate: candidate.name.to_string(),
         h_sub,
         status,
         channels: verdicts,
         warnings,
+        validity: Vec::new(),
     }
 }

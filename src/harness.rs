@@ -12,6 +12,7 @@ use crate::error::InputError;
 use crate::road::{Road, WheelInputs};
 use crate::scenario::{RoadRef, Scenario};
 use crate::vehicle::Vehicle;
+use crate::warning::BuildWarning;
 
 /// Everything one scenario produced.
 pub struct Outcome {
@@ -22,7 +23,8 @@ pub struct Outcome {
     /// One verdict per compared pair: the reference (first build) against each other build, and
     /// with three or more builds every other pair too.
     pub verdicts: Vec<ScenarioVerdict>,
-    pub warnings: Vec<String>,
+    /// Where any build's run left the model's validity.
+    pub warnings: Vec<BuildWarning>,
 }
 
 impl Outcome {
@@ -152,22 +154,8 @@ pub fn run_vehicle(
             (name.clone(), traces)
         })
         .collect();
-    let mut warnings = Vec::new();
-    for (name, traces) in &runs {
-        if let Ok(t) = traces {
-            for w in &t.warnings {
-                warnings.push(format!(
-                    "{name}: {} at t = {:.4} s: {}",
-                    w.channel, w.time, w.message
-                ));
-            }
-        }
-    }
-    let mut verdicts = compare_runs(scenario, &runs, h_sub(scenario, overrides));
-    // The runs' warnings belong in every summary the run writes (summary.json, the reports).
-    for v in &mut verdicts {
-        v.warnings.extend(warnings.iter().cloned());
-    }
+    let verdicts = compare_runs(scenario, &runs, h_sub(scenario, overrides));
+    let warnings = build_warnings(&runs);
     Outcome {
         scenario: scenario.clone(),
         inputs,
@@ -215,7 +203,23 @@ pub fn verdict_name(scenario: &Scenario, reference: &str, candidate: &str) -> St
     }
 }
 
-/// Compares every pair of `runs` (see [`pairs`]) of `scenario`, `h_sub` scaling the limits.
+/// The validity warnings of `runs`, each named by its build.
+pub fn build_warnings<'a>(
+    runs: impl IntoIterator<Item = &'a (String, Result<Traces, BuildError>)>,
+) -> Vec<BuildWarning> {
+    runs.into_iter()
+        .filter_map(|(name, traces)| Some((name, traces.as_ref().ok()?)))
+        .flat_map(|(name, t)| {
+            t.warnings.iter().map(|w| BuildWarning {
+                build: name.clone(),
+                warning: w.clone(),
+            })
+        })
+        .collect()
+}
+
+/// Compares every pair of `runs` (see [`pairs`]) of `scenario`, `h_sub` scaling the limits. Each
+/// verdict belongs to the scenario's group and carries the validity warnings of its two builds.
 pub fn compare_runs(
     scenario: &Scenario,
     runs: &[(String, Result<Traces, BuildError>)],
@@ -229,14 +233,17 @@ pub fn compare_runs(
                 as_build(&runs[i].0, &runs[i].1),
                 as_build(&runs[j].0, &runs[j].1),
             );
-            compare::compare_scenario(
+            let mut verdict = compare::compare_scenario(
                 &verdict_name(scenario, &runs[i].0, &runs[j].0),
                 &channels,
                 &a,
                 &b,
                 h_sub,
                 &scenario.tolerance,
-            )
+            );
+            verdict.group = scenario.name.clone();
+            verdict.validity = build_warnings([&runs[i], &runs[j]]);
+            verdict
         })
         .collect()
 }

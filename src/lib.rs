@@ -22,3 +22,4 @@ pub mod speed;
 pub mod study;
 pub mod sweep;
 pub mod vehicle;
+pub mod warning;

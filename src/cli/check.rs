@@ -2,10 +2,11 @@
 //! exit code CI gates on.
 
 use super::Outcome;
-use crate::compare::Status;
+use crate::compare::{Counts, Status};
 use crate::harness::{self, Overrides};
 use crate::report::{self, ScenarioReport};
 use crate::scenario::{self, Scenario};
+use crate::warning::{self, BuildWarning};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -91,12 +92,15 @@ pub fn exit_outcome(outcomes: &[harness::Outcome]) -> Outcome {
     }
 }
 
-/// One line per compared pair: verdict, the worst NRMSE and its channel, what failed.
+/// One line per compared pair: verdict, validity flags, the worst NRMSE and its channel, what
+/// failed; then the counts, and one line per warning (the same excursion seen by several builds
+/// and corners merged into one, `warning::merge`) with each flag's meaning once.
 pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
     let mut rows = vec![[
         "scenario".to_string(),
         "builds".to_string(),
         "verdict".to_string(),
+        "warning".to_string(),
         "worst nrmse".to_string(),
         "failed".to_string(),
     ]];
@@ -132,10 +136,12 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
                 }
                 _ => failed.join(", "),
             };
+            let flag = warning::flag(&v.validity);
             rows.push([
                 o.scenario.name.clone(),
                 format!("{} vs {}", v.reference, v.candidate),
                 v.status.label().to_uppercase(),
+                if flag.is_empty() { "-".into() } else { flag },
                 worst.map_or("-".into(), |(x, c)| {
                     format!("{} {c}", crate::compare::format_value(x))
                 }),
@@ -143,30 +149,44 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
             ]);
         }
     }
-    let widths: Vec<usize> = (0..4)
+    let last = rows[0].len() - 1;
+    let widths: Vec<usize> = (0..last)
         .map(|i| rows.iter().map(|r| r[i].chars().count()).max().unwrap_or(0))
         .collect();
     let mut out = String::new();
     for r in &rows {
-        for i in 0..4 {
-            out.push_str(&format!("{:<w$}  ", r[i], w = widths[i]));
+        let mut line = String::new();
+        for i in 0..last {
+            line.push_str(&format!("{:<w$}  ", r[i], w = widths[i]));
         }
-        out.push_str(r[4].trim_end());
+        line.push_str(&r[last]);
+        out.push_str(line.trim_end());
         out.push('\n');
     }
-    let count = |label: &str| {
-        outcomes
-            .iter()
-            .filter(|o| o.status().label() == label)
-            .count()
-    };
-    out.push_str(&format!(
-        "{} scenarios: {} agree, {} disagree, {} errors\n",
-        outcomes.len(),
-        count("pass"),
-        count("fail"),
-        count("error")
-    ));
+    let counts = Counts::of(outcomes.iter().flat_map(|o| &o.verdicts));
+    out.push_str(&format!("{counts}\n"));
+    let all: Vec<BuildWarning> = outcomes.iter().flat_map(|o| o.warnings.clone()).collect();
+    let mut lines = Vec::new();
+    for o in outcomes {
+        lines.extend(
+            warning::merge(&o.warnings)
+                .iter()
+                .map(|m| format!("  {}: {m}", o.scenario.name)),
+        );
+        for v in &o.verdicts {
+            lines.extend(v.warnings.iter().map(|w| format!("  {}: {w}", v.scenario)));
+        }
+    }
+    if !lines.is_empty() {
+        out.push_str("warnings (they do not change a verdict: docs/metrics.md, \"Validity warnings\"):\n");
+        for kind in warning::kinds(&all) {
+            out.push_str(&format!("  {}: {}\n", kind.label(), kind.meaning()));
+        }
+        for line in lines {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
     out
 }
 

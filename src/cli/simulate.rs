@@ -94,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     };
     let traces = build.run(&vehicle, &inputs)?;
     for w in &traces.warnings {
-        eprintln!("warning: {}: {}", w.channel, w.message);
+        eprintln!("warning: {w}");
     }
     write_atomically(&args.out, |file| Ok(traces.write_csv(file)?))?;
     Ok(super::Outcome::Success)

@@ -3,7 +3,10 @@
 
 use super::plot::{line_chart, overlay_with_difference, Axes, Series};
 use super::ScenarioReport;
-use crate::compare::{format_value, ChannelVerdict, Limits, Metrics, ScenarioVerdict, Status};
+use crate::compare::{
+    format_value, ChannelVerdict, Counts, Limits, Metrics, ScenarioVerdict, Status,
+};
+use crate::warning;
 use std::fmt::Write;
 
 const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}\
@@ -12,6 +15,7 @@ th,td{border:1px solid #ccc;padding:3px 8px;text-align:right;vertical-align:top}
 th{background:#f0f0f0}td.name,th.name{text-align:left}\
 td small{color:#666}\
 .pass{background:#d7f0db}.fail{background:#f7d4d4}.error{background:#f9e0b0}\
+.warn{background:#ffe066}\
 td.bad{background:#f7d4d4;font-weight:bold}\
 .badge{padding:2px 10px;border-radius:4px;font-weight:bold}\
 pre{background:#f6f6f6;padding:0.5em}section{margin-bottom:2em}";
@@ -42,6 +46,15 @@ fn page(title: &str, body: &str) -> String {
 
 fn badge(status: &Status) -> String {
     format!("<span class=\"badge {0}\">{0}</span>", status.label())
+}
+
+/// The flag of validity warnings (`warning::flag`), or nothing without any.
+fn warn_badge(flag: &str) -> String {
+    if flag.is_empty() {
+        String::new()
+    } else {
+        format!("<span class=\"badge warn\">{}</span>", escape(flag))
+    }
 }
 
 /// One column of the verdict table: its heading, the failure metrics that mark it red, its
@@ -204,11 +217,12 @@ fn channel_plot(report: &ScenarioReport, channel: &str) -> String {
 pub fn scenario_html(report: &ScenarioReport) -> String {
     let v = report.verdict;
     let mut body = String::new();
+    let flag = warning::flag(&v.validity);
     let _ = writeln!(
         body,
         "<h1>{} {}</h1>",
         escape(&v.scenario),
-        badge(&v.status)
+        format!("{} {}", badge(&v.status), warn_badge(&flag)).trim_end()
     );
     let _ = writeln!(
         body,
@@ -218,16 +232,26 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
         escape(&v.candidate),
         format_value(v.h_sub)
     );
-    let mut warnings: Vec<&str> = Vec::new();
+    let mut warnings: Vec<String> = warning::merge(&v.validity)
+        .iter()
+        .map(|w| {
+            format!(
+                "{} {}: {}",
+                warn_badge("!"),
+                escape(&w.to_string()),
+                escape(w.kind.meaning())
+            )
+        })
+        .collect();
     if let Status::Error(message) = &v.status {
-        warnings.push(message);
+        warnings.push(escape(message));
     }
-    warnings.extend(v.warnings.iter().map(String::as_str));
-    warnings.extend(report.warnings.iter().map(String::as_str));
+    warnings.extend(v.warnings.iter().map(|w| escape(w)));
+    warnings.extend(report.warnings.iter().map(|w| escape(w)));
     if !warnings.is_empty() {
         body.push_str("<h2>Warnings</h2>\n<ul>\n");
         for w in warnings {
-            let _ = writeln!(body, "<li>{}</li>", escape(w));
+            let _ = writeln!(body, "<li>{w}</li>");
         }
         body.push_str("</ul>\n");
     }
@@ -276,22 +300,11 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
 /// index.html over scenarios: each row's verdict, channel counts and link (relative path).
 pub fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
     let mut body = String::from("<h1>twincar comparison</h1>\n");
-    let count = |label| {
-        rows.iter()
-            .filter(|(v, _)| v.status.label() == label)
-            .count()
-    };
-    let _ = writeln!(
-        body,
-        "<p>{} scenarios: {} passed, {} failed, {} errors.</p>",
-        rows.len(),
-        count("pass"),
-        count("fail"),
-        count("error")
-    );
+    let counts = Counts::of(rows.iter().map(|(v, _)| *v));
+    let _ = writeln!(body, "<p>{}.</p>", escape(&counts.to_string()));
     body.push_str(
-        "<table>\n<tr><th class=\"name\">scenario</th><th>verdict</th><th>channels passed</th>\
-         <th class=\"name\">builds</th><th class=\"name\">message</th></tr>\n",
+        "<table>\n<tr><th class=\"name\">scenario</th><th>verdict</th><th>warning</th>\
+         <th>channels passed</th><th class=\"name\">builds</th><th class=\"name\">message</th></tr>\n",
     );
     for (v, link) in rows {
         let passed = v
@@ -313,10 +326,25 @@ pub fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
             Status::Pass => String::new(),
         };
         let label = v.status.label();
+        let flag = warning::flag(&v.validity);
+        // The flag's cell names the warnings in full on hover.
+        let warned = if flag.is_empty() {
+            "<td>-</td>".to_string()
+        } else {
+            let lines: Vec<String> = warning::merge(&v.validity)
+                .iter()
+                .map(ToString::to_string)
+                .collect();
+            format!(
+                "<td class=\"warn\" title=\"{}\">{}</td>",
+                escape(&lines.join("\n")),
+                escape(&flag)
+            )
+        };
         let _ = writeln!(
             body,
             "<tr><td class=\"name\"><a href=\"{}\">{}</a></td><td class=\"{label}\">{label}</td>\
-             <td>{passed}/{}</td><td class=\"name\">{} vs {}</td><td class=\"name\">{message}</td></tr>",
+             {warned}<td>{passed}/{}</td><td class=\"name\">{} vs {}</td><td class=\"name\">{message}</td></tr>",
             escape(link),
             escape(&v.scenario),
             v.channels.len(),

@@ -1,6 +1,7 @@
 //! JUnit XML for CI dashboards: one testsuite per scenario, one testcase per channel.
 
 use crate::compare::{format_value, ChannelVerdict, ScenarioVerdict, Status};
+use crate::warning;
 use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
 
 /// The metric values of a channel, one per line, as the failure's text.
@@ -49,8 +50,17 @@ fn test_case(suite: &str, channel: &ChannelVerdict) -> TestCase {
     case
 }
 
-/// The JUnit XML document for a run of scenarios. A scenario error that no channel shows (no
-/// channels at all, say) gets a testcase of its own named `scenario`, so it cannot pass unseen.
+/// A merged validity warning with its meaning.
+fn warning_text(w: &warning::Merged) -> String {
+    format!("{w}: {}", w.kind.meaning())
+}
+
+/// The JUnit XML document for a run of scenarios: one testsuite per comparison, with properties
+/// naming its scenario (so that suites counted by distinct `scenario` give the scenarios of
+/// [`Counts`](crate::compare::Counts)), its verdict, and one `warning` per merged validity warning,
+/// which the testcase of each channel concerned also carries as system-out. A scenario error
+/// that no channel shows (no channels at all, say) gets a testcase of its own named `scenario`,
+/// so it cannot pass unseen.
 pub fn junit_xml(verdicts: &[ScenarioVerdict]) -> Result<String, quick_junit::SerializeError> {
     let mut report = Report::new("twincar");
     for verdict in verdicts {
@@ -60,12 +70,28 @@ pub fn junit_xml(verdicts: &[ScenarioVerdict]) -> Result<String, quick_junit::Se
             Property::new("candidate", verdict.candidate.as_str()),
             Property::new("h_sub", verdict.h_sub.to_string()),
         ]);
-        suite.add_test_cases(
-            verdict
-                .channels
+        suite.add_properties([
+            Property::new("scenario", verdict.group.as_str()),
+            Property::new("verdict", verdict.status.word()),
+        ]);
+        let warnings = warning::merge(&verdict.validity);
+        suite.add_properties(
+            warnings
                 .iter()
-                .map(|c| test_case(&verdict.scenario, c)),
+                .map(|w| Property::new("warning", warning_text(w))),
         );
+        suite.add_test_cases(verdict.channels.iter().map(|c| {
+            let mut case = test_case(&verdict.scenario, c);
+            let lines: Vec<String> = warnings
+                .iter()
+                .filter(|w| w.channels.contains(&c.channel))
+                .map(warning_text)
+                .collect();
+            if !lines.is_empty() {
+                case.set_system_out(lines.join("\n"));
+            }
+            case
+        }));
         if let Status::Error(message) = &verdict.status {
             if !verdict
                 .channels

@@ -1,7 +1,7 @@
 //! The report folder of a comparison run:
 //!
 //! ```text
-//! <target>/summary.json          every ScenarioVerdict
+//! <target>/summary.json          the counts and every ScenarioVerdict
 //! <target>/junit.xml             one testsuite per scenario, one testcase per channel
 //! <target>/index.html            one row per scenario, linking to its report
 //! <target>/<scenario>/report.html
@@ -16,7 +16,7 @@ pub mod html;
 pub mod junit;
 pub mod plot;
 
-use crate::compare::{compared_range, resample, Build, ScenarioVerdict, Trace};
+use crate::compare::{compared_range, resample, Build, Counts, ScenarioVerdict, Trace};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs;
@@ -155,13 +155,12 @@ pub fn folder_name(scenario: &str) -> String {
     }
 }
 
-/// Counts and verdicts for summary.json.
+/// Counts and verdicts for summary.json: the counts of scenarios and of comparisons (pairs of
+/// builds) kept apart, as on the terminal and in index.html.
 #[derive(Serialize)]
 struct Summary<'a> {
-    passed: usize,
-    failed: usize,
-    errors: usize,
-    scenarios: Vec<&'a ScenarioVerdict>,
+    counts: Counts,
+    comparisons: Vec<&'a ScenarioVerdict>,
 }
 
 fn serialise_error(what: &'static str) -> impl FnOnce(String) -> ReportError {
@@ -183,17 +182,9 @@ pub fn write_report(target: &Path, scenarios: &[ScenarioReport]) -> Result<(), R
     }
     write_atomically(target, |dir| {
         let verdicts: Vec<&ScenarioVerdict> = scenarios.iter().map(|s| s.verdict).collect();
-        let count = |label: &str| {
-            verdicts
-                .iter()
-                .filter(|v| v.status.label() == label)
-                .count()
-        };
         let summary = Summary {
-            passed: count("pass"),
-            failed: count("fail"),
-            errors: count("error"),
-            scenarios: verdicts.clone(),
+            counts: Counts::of(verdicts.iter().copied()),
+            comparisons: verdicts.clone(),
         };
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| serialise_error("summary.json")(e.to_string()))?;

@@ -1,0 +1,222 @@
+//! Warnings a run raises when it leaves the model's validity: the builds can still compute, and
+//! may still agree, but both follow an idealisation the real car does not (a linear tyre that
+//! pulls the wheel down instead of letting it leave the road). Such a run keeps its verdict (both
+//! builds agree on the same idealisation, docs/metrics.md) and is flagged wherever the verdict is
+//! shown: the terminal table, index.html, the scenario's page and junit.xml.
+//!
+//! A warning is data — kind, channel, first time, extreme value, sample count — recorded per
+//! run; [`merge`] folds the same excursion seen by several builds and corners into one line.
+
+use crate::compare::format_value;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// What kind of validity limit a run went past.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum WarningKind {
+    /// A total tyre load below zero: the wheel would leave the road, which the linear tyre cannot
+    /// represent (it pulls the wheel down instead).
+    LiftOff,
+}
+
+impl WarningKind {
+    /// The short name shown in flag columns.
+    pub fn label(self) -> &'static str {
+        match self {
+            WarningKind::LiftOff => "lift-off",
+        }
+    }
+
+    /// What the excursion means, for the warning's line.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            WarningKind::LiftOff => {
+                "tyre load below zero: the wheel would leave the road, which the linear tyre \
+                 cannot represent"
+            }
+        }
+    }
+
+    /// The name of the extreme value in the warning's line.
+    fn extreme_name(self) -> &'static str {
+        match self {
+            WarningKind::LiftOff => "min",
+        }
+    }
+}
+
+/// One run's excursion on one channel: where it starts, how far it goes and for how long.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Warning {
+    pub kind: WarningKind,
+    pub channel: String,
+    /// The first sample outside, s.
+    pub time: f64,
+    /// The value furthest outside, in the channel's unit.
+    pub extreme: f64,
+    /// Samples outside.
+    pub samples: usize,
+}
+
+impl Warning {
+    /// The warning of `kind` on `channel` if any sample of `values` (at `time`) is `outside`;
+    /// the extreme is the outside value of largest magnitude.
+    pub fn scan(
+        kind: WarningKind,
+        channel: &str,
+        time: &[f64],
+        values: &[f64],
+        outside: impl Fn(f64) -> bool,
+    ) -> Option<Warning> {
+        let mut found: Option<Warning> = None;
+        for (&t, &v) in time.iter().zip(values).filter(|(_, &v)| outside(v)) {
+            let w = found.get_or_insert(Warning {
+                kind,
+                channel: channel.to_string(),
+                time: t,
+                extreme: v,
+                samples: 0,
+            });
+            w.samples += 1;
+            if v.abs() > w.extreme.abs() {
+                w.extreme = v;
+            }
+        }
+        found
+    }
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(
+            f,
+            "{} at {}: {} from t = {:.3} s, {} {}, {} samples",
+            self.kind.label(),
+            self.channel,
+            self.kind.meaning(),
+            self.time,
+            self.kind.extreme_name(),
+            with_unit(self.extreme, &self.channel),
+            self.samples
+        )
+    }
+}
+
+fn with_unit(value: f64, channel: &str) -> String {
+    match crate::channels::unit_of(channel) {
+        Some(unit) if !unit.is_empty() => format!("{} {unit}", format_value(value)),
+        _ => format_value(value),
+    }
+}
+
+/// A warning of one named build.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BuildWarning {
+    pub build: String,
+    #[serde(flatten)]
+    pub warning: Warning,
+}
+
+/// The warnings of one kind that the same builds raised, over all their channels: what one line
+/// of a table or page shows (with the kind's [`WarningKind::meaning`] given once beside it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Merged {
+    pub kind: WarningKind,
+    pub builds: Vec<String>,
+    pub channels: Vec<String>,
+    /// The earliest first time, s.
+    pub time: f64,
+    /// The extreme of largest magnitude.
+    pub extreme: f64,
+    /// The most samples any build had outside on any channel.
+    pub samples: usize,
+}
+
+impl fmt::Display for Merged {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        // The extreme's unit: every channel of one kind shares it (tyre loads, N).
+        let unit_channel = self.channels.first().map_or("", String::as_str);
+        write!(
+            f,
+            "{} at {} ({}) from t = {:.3} s, {} {}, up to {} samples",
+            self.kind.label(),
+            self.channels.join(", "),
+            self.builds.join(", "),
+            self.time,
+            self.kind.extreme_name(),
+            with_unit(self.extreme, unit_channel),
+            self.samples
+        )
+    }
+}
+
+/// Folds `warnings` into one [`Merged`] per kind and set of builds that saw it on a channel:
+/// the same lift-off seen by both builds at two corners is one line naming both builds and both
+/// corners. Kinds in their declared order, channels in the order first seen.
+pub fn merge(warnings: &[BuildWarning]) -> Vec<Merged> {
+    // First, which builds saw each (kind, channel).
+    let mut per_channel: Vec<(WarningKind, &str, Vec<&BuildWarning>)> = Vec::new();
+    for w in warnings {
+        let key = (w.warning.kind, w.warning.channel.as_str());
+        match per_channel.iter_mut().find(|(k, c, _)| (*k, *c) == key) {
+            Some((_, _, seen)) => seen.push(w),
+            None => per_channel.push((key.0, key.1, vec![w])),
+        }
+    }
+    let mut merged: Vec<Merged> = Vec::new();
+    for (kind, channel, seen) in per_channel {
+        let mut builds: Vec<String> = Vec::new();
+        for w in &seen {
+            if !builds.contains(&w.build) {
+                builds.push(w.build.clone());
+            }
+        }
+        let m = match merged
+            .iter_mut()
+            .find(|m| m.kind == kind && m.builds == builds)
+        {
+            Some(m) => m,
+            None => {
+                merged.push(Merged {
+                    kind,
+                    builds,
+                    channels: Vec::new(),
+                    time: f64::INFINITY,
+                    extreme: 0.0,
+                    samples: 0,
+                });
+                merged.last_mut().expect("just pushed")
+            }
+        };
+        m.channels.push(channel.to_string());
+        for w in seen {
+            m.time = m.time.min(w.warning.time);
+            if w.warning.extreme.abs() > m.extreme.abs() {
+                m.extreme = w.warning.extreme;
+            }
+            m.samples = m.samples.max(w.warning.samples);
+        }
+    }
+    merged.sort_by_key(|m| m.kind);
+    merged
+}
+
+/// The kinds among `warnings`, each once, in their declared order.
+pub fn kinds(warnings: &[BuildWarning]) -> Vec<WarningKind> {
+    let mut kinds: Vec<WarningKind> = warnings.iter().map(|w| w.warning.kind).collect();
+    kinds.sort();
+    kinds.dedup();
+    kinds
+}
+
+/// The flag of a set of warnings: the labels of their kinds, or "" when there are none.
+pub fn flag(warnings: &[BuildWarning]) -> String {
+    kinds(warnings)
+        .iter()
+        .map(|k| k.label())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
