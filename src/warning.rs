@@ -12,9 +12,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// What kind of validity limit a run went past.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WarningKind {
     /// A total tyre load below zero: the wheel would leave the road, which the linear tyre cannot
@@ -219,4 +217,67 @@ pub fn flag(warnings: &[BuildWarning]) -> String {
         .map(|k| k.label())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lift_off(
+        build: &str,
+        channel: &str,
+        time: f64,
+        extreme: f64,
+        samples: usize,
+    ) -> BuildWarning {
+        BuildWarning {
+            build: build.into(),
+            warning: Warning {
+                kind: WarningKind::LiftOff,
+                channel: channel.into(),
+                time,
+                extreme,
+                samples,
+            },
+        }
+    }
+
+    #[test]
+    fn merge_folds_builds_and_corners_but_keeps_distinct_build_sets_apart() {
+        let merged = merge(&[
+            lift_off("analytic", "tyre_fl", 2.04, -5692.0, 26),
+            lift_off("analytic", "tyre_rl", 2.31, -6752.0, 26),
+            lift_off("multibody", "tyre_fl", 2.05, -5637.0, 25),
+            lift_off("multibody", "tyre_rl", 2.31, -6686.0, 27),
+            // Only one build lifts a third wheel: a line of its own, not hidden in the other.
+            lift_off("multibody", "tyre_fr", 3.0, -10.0, 1),
+        ]);
+        assert_eq!(merged.len(), 2, "{merged:?}");
+        assert_eq!(merged[0].builds, ["analytic", "multibody"]);
+        assert_eq!(merged[0].channels, ["tyre_fl", "tyre_rl"]);
+        assert_eq!(
+            (merged[0].time, merged[0].extreme, merged[0].samples),
+            (2.04, -6752.0, 27)
+        );
+        assert_eq!(merged[1].builds, ["multibody"]);
+        assert_eq!(merged[1].channels, ["tyre_fr"]);
+        assert_eq!(
+            merged[0].to_string(),
+            "lift-off at tyre_fl, tyre_rl (analytic, multibody) from t = 2.040 s, min -6752 N, \
+             up to 27 samples"
+        );
+    }
+
+    #[test]
+    fn scan_finds_first_time_extreme_and_count() {
+        let time = [0.0, 0.1, 0.2, 0.3, 0.4];
+        let load = [100.0, -5.0, -20.0, 10.0, -1.0];
+        let w = Warning::scan(WarningKind::LiftOff, "tyre_fl", &time, &load, |v| v < 0.0).unwrap();
+        assert_eq!((w.time, w.extreme, w.samples), (0.1, -20.0, 3));
+        assert!(
+            Warning::scan(WarningKind::LiftOff, "tyre_fl", &time, &[1.0; 5], |v| v
+                < 0.0)
+            .is_none()
+        );
+    }
 }

@@ -55,7 +55,7 @@ fn agreeing_builds_exit_0_with_a_full_report() {
         "{stdout}"
     );
     assert!(
-        stdout.contains("1 scenarios: 1 agree, 0 disagree, 0 errors"),
+        stdout.contains("1 scenarios, 1 comparisons: 1 agree, 0 disagree, 0 errors"),
         "{stdout}"
     );
 
@@ -92,7 +92,7 @@ fn agreeing_builds_exit_0_with_a_full_report() {
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["passed"], 1);
+    assert_eq!(summary["counts"]["agree"], 1);
     assert!(out.join("index.html").exists());
 }
 
@@ -252,25 +252,184 @@ fn the_python_external_build_agrees_with_the_analytic_build() {
     assert!(worst < 1e-8, "worst NRMSE {worst}");
 }
 
+/// The `<testsuite>` elements of a junit.xml with their properties by name.
+fn junit_suites(xml: &str) -> Vec<Vec<(String, String)>> {
+    let doc = roxmltree::Document::parse(xml).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("testsuite"))
+        .map(|suite| {
+            suite
+                .descendants()
+                .filter(|n| n.has_tag_name("property"))
+                .map(|p| {
+                    (
+                        p.attribute("name").unwrap().to_string(),
+                        p.attribute("value").unwrap().to_string(),
+                    )
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn property<'a>(suite: &'a [(String, String)], name: &str) -> Vec<&'a str> {
+    suite
+        .iter()
+        .filter(|(n, _)| n == name)
+        .map(|(_, v)| v.as_str())
+        .collect()
+}
+
 #[test]
-fn tyre_lift_off_is_a_warning_in_the_summary() {
-    // A 5 cm bump at 10 m/s throws the left wheels off the road (the linear tyre pulls): both
-    // builds say so, and summary.json carries it.
+fn tyre_lift_off_passes_and_is_flagged_everywhere_once() {
+    // A 5 cm bump at 10 m/s throws the left wheels off the road: the linear tyre pulls them down
+    // instead, in both builds alike. The builds agree on that idealisation, so the verdict is
+    // PASS (docs/metrics.md, "Validity warnings"), but every display flags it, and the lift-off
+    // both builds see at both left corners reads as one line naming both builds and corners.
     let dir = tempfile::tempdir().unwrap();
     let s = scenario(dir.path(), "bump", BUMP);
     let out = dir.path().join("report");
     let (code, stdout, stderr) = check(&[&s], &out);
     assert_eq!(code, 0, "{stdout}{stderr}");
+    let line = stdout.lines().find(|l| l.starts_with("bump ")).unwrap();
+    assert!(line.contains("PASS") && line.contains("lift-off"), "{line}");
+    let warning_lines: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("  bump: lift-off"))
+        .collect();
+    assert_eq!(warning_lines.len(), 1, "{stdout}");
+    assert!(
+        warning_lines[0].contains("at tyre_fl, tyre_rl (analytic, multibody)"),
+        "{stdout}"
+    );
+    // The meaning is given once.
+    assert_eq!(
+        stdout.matches("would leave the road").count(),
+        1,
+        "{stdout}"
+    );
+
+    // summary.json keeps the data per build: the right wheels stay on the road, the left ones
+    // go below zero load in both builds, within 2 % of each other (the builds agree).
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let warnings = summary["scenarios"][0]["warnings"].as_array().unwrap();
-    for build in ["analytic", "multibody"] {
-        assert!(
-            warnings.iter().any(|w| {
-                let w = w.as_str().unwrap();
-                w.starts_with(&format!("{build}: tyre_fl")) && w.contains("below zero")
-            }),
-            "{warnings:?}"
+    assert_eq!(summary["counts"]["warned"], 1);
+    let validity = summary["comparisons"][0]["validity"].as_array().unwrap();
+    let extreme = |build: &str, channel: &str| {
+        validity
+            .iter()
+            .find(|w| w["build"] == build && w["channel"] == channel)
+            .map(|w| {
+                assert_eq!(w["kind"], "lift_off");
+                assert!(w["samples"].as_u64().unwrap() > 0);
+                w["extreme"].as_f64().unwrap()
+            })
+    };
+    for channel in ["tyre_fl", "tyre_rl"] {
+        let (a, m) = (
+            extreme("analytic", channel).unwrap(),
+            extreme("multibody", channel).unwrap(),
         );
+        assert!(a < 0.0 && m < 0.0, "{channel}: {a} {m}");
+        assert!((a - m).abs() < 0.02 * a.abs(), "{channel}: {a} {m}");
     }
+    assert!(extreme("analytic", "tyre_fr").is_none() && extreme("analytic", "tyre_rr").is_none());
+
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let row = index
+        .lines()
+        .find(|l| l.contains("bump/report.html"))
+        .unwrap();
+    assert!(
+        row.contains("class=\"warn\"") && row.contains("lift-off"),
+        "{row}"
+    );
+    let page = std::fs::read_to_string(out.join("bump/report.html")).unwrap();
+    let h1 = page.lines().find(|l| l.starts_with("<h1>")).unwrap();
+    assert!(h1.contains("badge warn") && h1.contains("lift-off"), "{h1}");
+    // The page lists the warning before the verdict table.
+    let listed = page
+        .find("at tyre_fl, tyre_rl (analytic, multibody)")
+        .unwrap();
+    assert!(listed < page.find("Verdict per channel").unwrap());
+
+    let xml = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    let suites = junit_suites(&xml);
+    let warnings = property(&suites[0], "warning");
+    assert_eq!(warnings.len(), 1, "{xml}");
+    assert!(warnings[0].contains("at tyre_fl, tyre_rl (analytic, multibody)"));
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let system_out = |case: &str| {
+        doc.descendants()
+            .find(|n| n.has_tag_name("testcase") && n.attribute("name") == Some(case))
+            .unwrap()
+            .children()
+            .any(|n| n.has_tag_name("system-out"))
+    };
+    assert!(system_out("tyre_fl") && system_out("tyre_rl"));
+    assert!(!system_out("tyre_fr") && !system_out("heave"));
+}
+
+#[test]
+fn terminal_index_summary_and_junit_give_the_same_counts() {
+    // Two scenarios, four comparisons: one two-build scenario with lift-off (a 5 cm bump), one
+    // three-build scenario (three pairs) over a 5 mm bump, a tenth of the load swing: no lift-off.
+    let dir = tempfile::tempdir().unwrap();
+    let lift = scenario(dir.path(), "lift", BUMP);
+    let three = scenario(
+        dir.path(),
+        "three",
+        "duration = 2.5\nbuilds = [\"analytic\", \"multibody\", \"nonlinear\"]\n\
+         [road]\nlead_in = 20.0\nlead_out = 30.0\n[[road.layer]]\nkind = \"bump\"\n\
+         shape = \"half-cosine\"\nheight = 0.005\nlength = 0.5\npath = \"left\"",
+    );
+    let out = dir.path().join("report");
+    let (code, stdout, stderr) = check(&[&lift, &three], &out);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let expected = twincar::compare::Counts {
+        scenarios: 2,
+        comparisons: 4,
+        agree: 4,
+        disagree: 0,
+        errors: 0,
+        warned: 1,
+    };
+    let line =
+        "2 scenarios, 4 comparisons: 4 agree, 0 disagree, 0 errors; 1 scenarios with warnings";
+    assert_eq!(expected.to_string(), line);
+    assert!(stdout.lines().any(|l| l == line), "{stdout}");
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(index.contains(&format!("<p>{line}.</p>")), "{index}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let counts: twincar::compare::Counts =
+        serde_json::from_value(summary["counts"].clone()).unwrap();
+    assert_eq!(counts, expected);
+    assert_eq!(summary["comparisons"].as_array().unwrap().len(), 4);
+    // junit.xml: a testsuite per comparison, its scenario, verdict and warnings as properties.
+    let suites = junit_suites(&std::fs::read_to_string(out.join("junit.xml")).unwrap());
+    let mut scenarios: Vec<&str> = suites
+        .iter()
+        .flat_map(|s| property(s, "scenario"))
+        .collect();
+    scenarios.dedup();
+    let verdicts: Vec<&str> = suites.iter().flat_map(|s| property(s, "verdict")).collect();
+    let mut warned: Vec<&str> = suites
+        .iter()
+        .filter(|s| !property(s, "warning").is_empty())
+        .flat_map(|s| property(s, "scenario"))
+        .collect();
+    warned.dedup();
+    assert_eq!(
+        twincar::compare::Counts {
+            scenarios: scenarios.len(),
+            comparisons: suites.len(),
+            agree: verdicts.iter().filter(|v| **v == "agree").count(),
+            disagree: verdicts.iter().filter(|v| **v == "disagree").count(),
+            errors: verdicts.iter().filter(|v| **v == "error").count(),
+            warned: warned.len(),
+        },
+        expected
+    );
+    assert_eq!(scenarios, ["lift", "three"]);
 }

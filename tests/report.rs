@@ -421,8 +421,8 @@ fn report_folder_is_complete() {
     assert!(index.contains("href=\"bump_10_mm/report.html\""));
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(target.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["failed"], 1);
-    assert_eq!(summary["scenarios"][0]["channels"][1]["status"], "fail");
+    assert_eq!(summary["counts"]["disagree"], 1);
+    assert_eq!(summary["comparisons"][0]["channels"][1]["status"], "fail");
     // Only the report itself is left beside it.
     assert_eq!(entries(parent.path()), ["report"]);
     // Writing again replaces it.

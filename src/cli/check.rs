@@ -178,7 +178,9 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
         }
     }
     if !lines.is_empty() {
-        out.push_str("warnings (they do not change a verdict: docs/metrics.md, \"Validity warnings\"):\n");
+        out.push_str(
+            "warnings (they do not change a verdict: docs/metrics.md, \"Validity warnings\"):\n",
+        );
         for kind in warning::kinds(&all) {
             out.push_str(&format!("  {}: {}\n", kind.label(), kind.meaning()));
         }
