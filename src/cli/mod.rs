@@ -72,7 +72,22 @@ pub enum Outcome {
     Error,
 }
 
+/// A command piped into a reader that stops early (`twincar modes … | head -2`) ends quietly,
+/// killed by SIGPIPE like any Unix filter (status 141 in a shell). Rust's runtime ignores SIGPIPE,
+/// which turns the closed pipe into an error that `println!` panics on ("failed printing to
+/// stdout: Broken pipe", exit 101); restoring the default is the one rule for every command.
+/// Reports are written whole before the line that names them is printed, so a command killed
+/// here leaves no half-written output.
+fn end_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 pub fn main() -> ExitCode {
+    end_quietly_on_closed_pipe();
     let cli = Cli::parse();
     let result: anyhow::Result<Outcome> = match cli.command {
         Command::Check(args) => check::run(args),

@@ -32,7 +32,9 @@ enum RoadCommand {
     },
     /// Sample a road file and write it as CSV (distance,left,right) or ERD, by the extension.
     Generate {
+        /// Road file (TOML: bump, sine, swept-sine, iso8608, measured; see docs/roads.md).
         road: PathBuf,
+        /// Output file: `.csv` for distance,left,right in metres, `.erd` for an ERD file.
         #[arg(long)]
         out: PathBuf,
         /// Sample spacing, m.
@@ -41,7 +43,9 @@ enum RoadCommand {
     },
     /// Plot both wheel paths of a measured file or road file as SVG.
     Show {
+        /// A measured file (CSV, ERD, OpenCRG, whitespace columns) or a road file (.toml).
         input: PathBuf,
+        /// Output SVG file.
         #[arg(long)]
         out: PathBuf,
         /// Spacing to sample a road file at, m.

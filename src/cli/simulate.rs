@@ -32,6 +32,8 @@ pub struct Args {
     /// Vehicle speed with its unit, e.g. `80 km/h` or `22.2 m/s`.
     #[arg(long, value_parser = parse_speed)]
     speed: f64,
+    /// The build to drive: the analytic 7-DOF model, the rapier multibody car or the nonlinear
+    /// finite-rotation build.
     #[arg(long, value_enum, default_value_t = EngineChoice::Analytic)]
     engine: EngineChoice,
     /// How the analytic build steps: `exact` (matrix exponential) or `rk` (Runge–Kutta check).

@@ -29,6 +29,7 @@ pub struct Args {
 enum Merge {
     /// Join shard tables into the table an unsharded run writes (and its plot beside it).
     Merge {
+        /// The shard tables `twincar sweep FILE --shard i/n` wrote, every one of the same sweep.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
         /// The merged CSV; the plot goes beside it with the extension `.svg`.
