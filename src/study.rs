@@ -252,8 +252,13 @@ pub fn default_substeps(scenario: &Scenario) -> Vec<usize> {
 }
 
 /// Runs the multibody build of `scenario` at each substep count (at least three, increasing)
-/// and the analytic build once, and measures the error, its order and its floor.
-pub fn converge(scenario: &Scenario, substeps: &[usize]) -> Result<Convergence, StudyError> {
+/// and the analytic build once, and measures the error, its order and its floor. `tick` is called
+/// after each of the `substeps.len() + 1` runs (a progress bar).
+pub fn converge(
+    scenario: &Scenario,
+    substeps: &[usize],
+    tick: impl Fn() + Sync,
+) -> Result<Convergence, StudyError> {
     if substeps.len() < 3 || substeps[0] == 0 || substeps.windows(2).any(|w| w[1] <= w[0]) {
         return Err(StudyError::Settings(format!(
             "substeps must be at least three increasing positive counts, got {substeps:?}"
@@ -267,6 +272,7 @@ pub fn converge(scenario: &Scenario, substeps: &[usize]) -> Result<Convergence, 
         &vehicle,
         &inputs,
     )?;
+    tick();
     let runs: Vec<Traces> = substeps
         .par_iter()
         .map(|&n| {
@@ -274,7 +280,9 @@ pub fn converge(scenario: &Scenario, substeps: &[usize]) -> Result<Convergence, 
                 substeps: Some(n),
                 ..Overrides::default()
             };
-            run_build(scenario, "multibody", &overrides, &vehicle, &inputs)
+            let run = run_build(scenario, "multibody", &overrides, &vehicle, &inputs);
+            tick();
+            run
         })
         .collect::<Result<_, _>>()?;
     let channels = &scenario.channels;
@@ -428,8 +436,14 @@ impl Selftest {
 
 /// Runs every scenario's builds once with the correct model, then the analytic build alone with
 /// each of `faults` (rayon over fault × scenario), comparing it with the same runs of the other
-/// builds: they do not depend on the analytic build's equations.
-pub fn selftest(scenarios: &[Scenario], faults: &[Fault]) -> Result<Selftest, StudyError> {
+/// builds: they do not depend on the analytic build's equations. `tick` is called after each
+/// scenario's correct runs and after each fault × scenario run: `scenarios.len() × (1 +
+/// faults.len())` times (a progress bar).
+pub fn selftest(
+    scenarios: &[Scenario],
+    faults: &[Fault],
+    tick: impl Fn() + Sync,
+) -> Result<Selftest, StudyError> {
     struct Prepared {
         vehicle: Vehicle,
         inputs: WheelInputs,
@@ -458,6 +472,7 @@ pub fn selftest(scenarios: &[Scenario], faults: &[Fault]) -> Result<Selftest, St
                         s.name
                     ))
                 })?;
+            tick();
             Ok(Prepared {
                 vehicle,
                 inputs,
@@ -512,7 +527,9 @@ pub fn selftest(scenarios: &[Scenario], faults: &[Fault]) -> Result<Selftest, St
             };
             let mut runs = p.runs.clone();
             runs[p.analytic].1 = run_build(s, "analytic", &overrides, &p.vehicle, &p.inputs);
-            judge(s, p, &runs)
+            let judgement = judge(s, p, &runs);
+            tick();
+            judgement
         })
         .collect();
     let mut judged = judged.into_iter();
@@ -603,12 +620,14 @@ pub fn crossing(amplitudes: &[f64], errors: &[f64], tolerance: f64) -> Crossing 
 
 /// Drives the analytic, multibody and nonlinear builds over the scenario's road scaled to each
 /// peak input amplitude (m, increasing) and measures the analytic and nonlinear builds against
-/// the multibody one. `substeps` overrides the scenario's multibody substeps.
+/// the multibody one. `substeps` overrides the scenario's multibody substeps. `tick` is called
+/// after each amplitude's three runs (a progress bar).
 pub fn envelope(
     scenario: &Scenario,
     amplitudes: &[f64],
     tolerance: f64,
     substeps: Option<usize>,
+    tick: impl Fn() + Sync,
 ) -> Result<Envelope, StudyError> {
     if amplitudes.is_empty()
         || amplitudes.iter().any(|a| !(a.is_finite() && *a > 0.0))
@@ -646,11 +665,13 @@ pub fn envelope(
             let run = |b| run_build(scenario, b, &overrides, &vehicle, &inputs);
             let multibody = run("multibody")?;
             let (channels, tol) = (&scenario.channels, &scenario.tolerance);
-            Ok(EnvelopePoint {
+            let point = EnvelopePoint {
                 amplitude,
                 analytic: agreement(&multibody, &run("analytic")?, channels, tol)?,
                 nonlinear: agreement(&multibody, &run("nonlinear")?, channels, tol)?,
-            })
+            };
+            tick();
+            Ok(point)
         })
         .collect::<Result<_, StudyError>>()?;
     let errors: Vec<f64> = points.iter().map(|p| p.analytic.aggregate).collect();

@@ -152,3 +152,31 @@ fn every_command_and_argument_has_help_text() {
     walk(&twincar::cli::Cli::command(), "", &mut blank);
     assert!(blank.is_empty(), "no help text: {blank:#?}");
 }
+
+#[test]
+fn long_commands_draw_no_progress_bar_when_stderr_is_not_a_terminal() {
+    // The bars (cli::progress) are for a person at a terminal: redirected, or in CI, stderr
+    // carries nothing but what went wrong.
+    let dir = tempfile::tempdir().unwrap();
+    let short = short_scenario(dir.path());
+    let commands: [&[&str]; 3] = [
+        &["converge", "--substeps", "1,2,4"],
+        &["envelope", "--amplitudes", "0.01,0.02", "--substeps", "5"],
+        &["selftest"],
+    ];
+    for ci in [None, Some("true")] {
+        for args in commands {
+            let mut command = Command::new(env!("CARGO_BIN_EXE_twincar"));
+            command.args(&args[..1]).arg(&short).args(&args[1..]);
+            match ci {
+                Some(v) => command.env("CI", v),
+                None => command.env_remove("CI"),
+            };
+            let output = command.output().unwrap();
+            let stdout = String::from_utf8_lossy(&output.stdout);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert!(!stdout.is_empty(), "{args:?} printed nothing");
+            assert!(stderr.is_empty(), "{args:?} CI={ci:?}: stderr {stderr:?}");
+        }
+    }
+}

@@ -121,7 +121,7 @@ fn short_bump() -> Scenario {
 #[test]
 fn multibody_over_the_bump_converges_at_first_order() {
     let scenario = short_bump();
-    let c = study::converge(&scenario, &[1, 2, 4, 8]).expect("study runs");
+    let c = study::converge(&scenario, &[1, 2, 4, 8], || {}).expect("study runs");
     // Rapier's implicit joint motors add numerical damping ω·h_sub/2: first order in h_sub
     // (docs/multibody.md). At these coarse steps the error is well above the geometric floor.
     assert!(
@@ -157,7 +157,7 @@ fn selftest_catches_every_fault_and_passes_the_correct_model() {
     ]));
     assert_eq!(scenarios.len(), 2);
     assert_eq!(skipped.len(), 1, "the external-only scenario is left out");
-    let result = study::selftest(&scenarios, &FAULTS).expect("self-test runs");
+    let result = study::selftest(&scenarios, &FAULTS, || {}).expect("self-test runs");
     for j in &result.correct.judgements {
         assert!(
             j.passed,
@@ -312,7 +312,7 @@ fn envelope_separates_geometry_from_numerics() {
     // bump at least doubles the analytic build's NRMSE. The nonlinear build keeps finite rotations
     // like rapier: only the numerical error is left, which does not grow with the amplitude.
     let scenario = short_bump();
-    let e = study::envelope(&scenario, &[0.1, 0.2], 0.01, Some(80)).expect("study runs");
+    let e = study::envelope(&scenario, &[0.1, 0.2], 0.01, Some(80), || {}).expect("study runs");
     assert!((e.native_amplitude - 0.05).abs() < 1e-4);
     let [small, large] = [&e.points[0], &e.points[1]];
     let analytic = large.analytic.aggregate / small.analytic.aggregate;
@@ -333,7 +333,7 @@ fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numeric
     // linear model's, whose geometric part (roll ~2e-4 relative) no step removes.
     let scenario = short_bump();
     let at = |substeps| {
-        study::envelope(&scenario, &[0.05], 0.01, Some(substeps))
+        study::envelope(&scenario, &[0.05], 0.01, Some(substeps), || {})
             .expect("study runs")
             .points[0]
             .clone()

@@ -1,13 +1,12 @@
 //! `twincar check [PATHS…]`: every scenario through its builds, a verdict table, a report, and the
 //! exit code CI gates on.
 
-use super::Outcome;
+use super::{progress, Outcome};
 use crate::compare::{Counts, Status};
 use crate::harness::{self, Overrides};
 use crate::report::{self, ScenarioReport};
 use crate::scenario::{self, Scenario};
 use crate::warning::{self, BuildWarning};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -45,11 +44,7 @@ pub fn run_all(
     jobs: Option<usize>,
     label: &str,
 ) -> anyhow::Result<Vec<harness::Outcome>> {
-    let bar = ProgressBar::new(scenarios.len() as u64).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} {wide_msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = progress::bar(scenarios.len() as u64, progress::RUNS);
     bar.set_prefix(label.to_string());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))

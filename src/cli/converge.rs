@@ -26,7 +26,11 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let substeps = args
         .substeps
         .unwrap_or_else(|| study::default_substeps(&scenario));
-    let result = study::converge(&scenario, &substeps)?;
+    let bar = super::progress::bar(substeps.len() as u64 + 1, super::progress::RUNS);
+    bar.set_prefix(format!("converge {}", scenario.name));
+    let result = study::converge(&scenario, &substeps, || bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
     print!("{}", summary(&scenario, &result));
     if let Some(out) = &args.out {
         write(out, &scenario, &result)?;

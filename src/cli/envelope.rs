@@ -32,7 +32,17 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let scenario = Scenario::load(&args.scenario)?;
-    let result = study::envelope(&scenario, &args.amplitudes, args.tolerance, args.substeps)?;
+    let bar = super::progress::bar(args.amplitudes.len() as u64, super::progress::RUNS);
+    bar.set_prefix(format!("envelope {}", scenario.name));
+    let result = study::envelope(
+        &scenario,
+        &args.amplitudes,
+        args.tolerance,
+        args.substeps,
+        || bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let result = result?;
     print!("{}", summary(&scenario, &result, args.tolerance));
     if let Some(out) = &args.out {
         write(out, &scenario, &result, args.tolerance)?;

@@ -9,6 +9,7 @@ mod envelope;
 mod frf;
 mod iri;
 mod modes;
+mod progress;
 mod ride;
 mod road;
 mod selftest;

@@ -255,15 +255,9 @@ fn write_outputs(
     let temp = super::simulate::output_temp(&args.out, ".ride.csv.")?;
     let mut writer = std::io::BufWriter::with_capacity(1 << 16, temp);
     writeln!(writer, "{}", ride::csv_header(pairs).join(","))?;
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(source.total()),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
-        )
-        .expect("the template is valid"),
+    let bar = super::progress::bar(
+        source.total(),
+        "{bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
     );
     let mut plot = PlotData::new(pairs.len());
     let spacing = args.spacing;

@@ -59,7 +59,12 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;
-    let result = pool.install(|| study::selftest(&scenarios, &FAULTS))?;
+    let runs = scenarios.len() * (1 + FAULTS.len());
+    let bar = super::progress::bar(runs as u64, super::progress::RUNS);
+    bar.set_prefix("selftest");
+    let result = pool.install(|| study::selftest(&scenarios, &FAULTS, || bar.inc(1)));
+    bar.finish_and_clear();
+    let result = result?;
 
     let mut rows = vec![[
         "fault",

@@ -3,7 +3,6 @@
 
 use super::Outcome;
 use crate::sweep::{self, Shard, Sweep, Table};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -54,11 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let count = args
         .shard
         .map_or(sweep.len(), |s| s.points(sweep.len()).len());
-    let bar = ProgressBar::new(count as u64).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} eta {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress::bar(count as u64, super::progress::RUNS);
     bar.set_prefix(format!("sweep {}", sweep.name));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
