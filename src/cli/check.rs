@@ -210,7 +210,7 @@ pub fn write_reports(out: &std::path::Path, outcomes: &[harness::Outcome]) -> an
                 reference: &builds[k][i],
                 candidate: &builds[k][j],
                 settings: &settings[k],
-                // The runs' warnings are already in each verdict (harness::run).
+                // The runs' validity warnings are already in each verdict (harness::compare_runs).
                 warnings: &[],
             });
         }
