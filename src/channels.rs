@@ -2,6 +2,7 @@
 //! and plots.
 
 use crate::vehicle::Corner;
+use crate::warning::{Scanner, Warning, WarningKind};
 
 /// Number of channels besides `time`.
 pub const N_CHANNELS: usize = 18;
@@ -77,15 +78,6 @@ pub fn index_of(name: &str) -> Option<usize> {
 /// One sample of every channel.
 pub type Sample = [f64; N_CHANNELS];
 
-/// A warning a run records: something the build could compute but that the model cannot
-/// represent (a tyre leaving the road in a linear model, say).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Warning {
-    pub time: f64,
-    pub channel: String,
-    pub message: String,
-}
-
 /// The channels of one run on a uniform time grid, stored by channel so that metrics and plots
 /// read contiguous slices.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,18 +115,20 @@ impl Traces {
         index_of(name).map(|i| self.columns[i].as_slice())
     }
 
-    /// Records a warning for every corner whose total tyre load goes below zero (see
-    /// [`LiftOff`]).
+    /// Records a warning for every corner whose total tyre load goes below zero: the wheel would
+    /// leave the road, which a linear tyre cannot represent. One warning per corner, from the
+    /// first time it happens, with the lowest load and the count of samples affected.
     pub fn warn_on_lift_off(&mut self) {
-        let mut lift_off = LiftOff::default();
-        let mut sample = [0.0; N_CHANNELS];
-        for k in 0..self.len() {
-            for (v, col) in sample.iter_mut().zip(&self.columns) {
-                *v = col[k];
-            }
-            lift_off.push(self.time[k], &sample);
+        for corner in Corner::ALL {
+            let channel = tyre(corner);
+            self.warnings.extend(Warning::scan(
+                WarningKind::LiftOff,
+                NAMES[channel],
+                &self.time,
+                &self.columns[channel],
+                lifts_off,
+            ));
         }
-        self.warnings.extend(lift_off.warnings());
     }
 
     /// Writes `time` and every channel as CSV.
@@ -151,42 +145,37 @@ impl Traces {
     }
 }
 
-/// Tyres leaving the road, gathered sample by sample so that a streamed run warns as a stored one
-/// does: one warning per corner whose total tyre load goes below zero (the wheel would leave the
-/// road, which a linear tyre cannot represent), at the first time it happens, with the count of
-/// samples affected and the lowest load.
-#[derive(Debug, Clone, Default)]
+/// Whether a total tyre load means the wheel has left the road.
+fn lifts_off(load: f64) -> bool {
+    load < 0.0
+}
+
+/// [`Traces::warn_on_lift_off`] gathered sample by sample, so that a streamed run warns as a
+/// stored one does.
 pub struct LiftOff {
-    /// Per corner: first time, samples below zero, lowest load.
-    corners: [Option<(f64, usize, f64)>; 4],
+    corners: [Scanner; 4],
+}
+
+impl Default for LiftOff {
+    fn default() -> Self {
+        LiftOff {
+            corners: Corner::ALL.map(|c| Scanner::new(WarningKind::LiftOff, NAMES[tyre(c)])),
+        }
+    }
 }
 
 impl LiftOff {
     pub fn push(&mut self, time: f64, sample: &Sample) {
         for corner in Corner::ALL {
             let load = sample[tyre(corner)];
-            if load < 0.0 {
-                let c = self.corners[corner.index()].get_or_insert((time, 0, f64::INFINITY));
-                c.1 += 1;
-                c.2 = c.2.min(load);
-            }
+            self.corners[corner.index()].push(time, load, lifts_off(load));
         }
     }
 
-    pub fn warnings(&self) -> Vec<Warning> {
-        Corner::ALL
-            .iter()
-            .filter_map(|&corner| {
-                let (time, count, min) = self.corners[corner.index()]?;
-                Some(Warning {
-                    time,
-                    channel: NAMES[tyre(corner)].to_string(),
-                    message: format!(
-                        "tyre load below zero at {count} samples from t = {time:.4} s (min {min:.1} N): the wheel \
-                         would leave the road, which the linear tyre cannot represent",
-                    ),
-                })
-            })
+    pub fn warnings(self) -> Vec<Warning> {
+        self.corners
+            .into_iter()
+            .filter_map(Scanner::finish)
             .collect()
     }
 }

@@ -273,9 +273,10 @@ fn check_page(page: &str) {
 
 /// The pages that show commands: a new page with examples must be listed here, which the
 /// `every_page_with_examples_is_checked` test enforces.
-const PAGES: [&str; 4] = [
+const PAGES: [&str; 5] = [
     "README.md",
     "docs/baseline.md",
+    "docs/external.md",
     "docs/studies.md",
     "docs/sweeps.md",
 ];
@@ -365,6 +366,11 @@ fn readme() {
 #[test]
 fn docs_baseline() {
     check_page("docs/baseline.md");
+}
+
+#[test]
+fn docs_external() {
+    check_page("docs/external.md");
 }
 
 #[test]

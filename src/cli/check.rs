@@ -1,12 +1,12 @@
 //! `twincar check [PATHS…]`: every scenario through its builds, a verdict table, a report, and the
 //! exit code CI gates on.
 
-use super::Outcome;
-use crate::compare::Status;
+use super::{progress, Outcome};
+use crate::compare::{Counts, Status};
 use crate::harness::{self, Overrides};
 use crate::report::{self, ScenarioReport};
 use crate::scenario::{self, Scenario};
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::warning::{self, BuildWarning};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -24,17 +24,43 @@ pub struct Args {
     /// No report folder, only the verdict table and the exit code.
     #[arg(long)]
     pub no_report: bool,
+    /// Also run the external commands of scenarios found by searching a folder (those of
+    /// scenario files named on the command line always run).
+    #[arg(long)]
+    pub allow_external: bool,
+    /// Keep each external build's work folder (inputs, traces, stderr.txt) under
+    /// DIR/<scenario>/ instead of deleting it.
+    #[arg(long, value_name = "DIR")]
+    pub keep_work: Option<PathBuf>,
 }
 
-/// Loads every scenario first, so a bad file stops the run before any build is started.
-pub fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
+/// Loads every scenario first, so a bad file stops the run before any build is started; each
+/// with whether the user named its file.
+pub fn load_found(paths: &[PathBuf]) -> anyhow::Result<Vec<(Scenario, bool)>> {
     let files = scenario::discover(paths)?;
     anyhow::ensure!(!files.is_empty(), "no scenario files under {:?}", paths);
     let scenarios = files
         .iter()
-        .map(Scenario::load)
+        .map(|f| Scenario::load(&f.path).map(|s| (s, f.named)))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(scenarios)
+}
+
+/// [`load_found`] for commands that run no external build.
+pub fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
+    Ok(load_found(paths)?.into_iter().map(|(s, _)| s).collect())
+}
+
+/// The consent rule applied before any build starts: refused commands stop the run (exit 2)
+/// naming each with its file; granted ones are printed before they run.
+pub fn consent_to_external<'a>(
+    scenarios: impl IntoIterator<Item = (&'a Scenario, bool)>,
+    allow: bool,
+) -> anyhow::Result<()> {
+    for request in crate::engine::external::consent(scenarios, allow)? {
+        println!("running external command {request}");
+    }
+    Ok(())
 }
 
 /// Runs the scenarios in parallel with a progress bar; outcomes keep the scenarios' order.
@@ -44,11 +70,7 @@ pub fn run_all(
     jobs: Option<usize>,
     label: &str,
 ) -> anyhow::Result<Vec<harness::Outcome>> {
-    let bar = ProgressBar::new(scenarios.len() as u64).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} {wide_msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = progress::bar(scenarios.len() as u64, progress::RUNS);
     bar.set_prefix(label.to_string());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
@@ -69,7 +91,20 @@ pub fn run_all(
 }
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
-    let scenarios = load_all(&args.paths)?;
+    let found = load_found(&args.paths)?;
+    consent_to_external(
+        found.iter().map(|(s, named)| (s, *named)),
+        args.allow_external,
+    )?;
+    let mut scenarios: Vec<Scenario> = found.into_iter().map(|(s, _)| s).collect();
+    if let Some(keep) = &args.keep_work {
+        for s in &mut scenarios {
+            let folder = keep.join(&s.name);
+            s.external
+                .values_mut()
+                .for_each(|e| e.keep_work = Some(folder.clone()));
+        }
+    }
     let outcomes = run_all(&scenarios, &Overrides::default(), args.jobs, "check")?;
     print!("{}", verdict_table(&outcomes));
     if !args.no_report {
@@ -91,12 +126,15 @@ pub fn exit_outcome(outcomes: &[harness::Outcome]) -> Outcome {
     }
 }
 
-/// One line per compared pair: verdict, the worst NRMSE and its channel, what failed.
+/// One line per compared pair: verdict, validity flags, the worst NRMSE and its channel, what
+/// failed; then the counts, and one line per warning (the same excursion seen by several builds
+/// and corners merged into one, `warning::merge`) with each flag's meaning once.
 pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
     let mut rows = vec![[
         "scenario".to_string(),
         "builds".to_string(),
         "verdict".to_string(),
+        "warning".to_string(),
         "worst nrmse".to_string(),
         "failed".to_string(),
     ]];
@@ -132,10 +170,12 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
                 }
                 _ => failed.join(", "),
             };
+            let flag = warning::flag(&v.validity);
             rows.push([
                 o.scenario.name.clone(),
                 format!("{} vs {}", v.reference, v.candidate),
                 v.status.label().to_uppercase(),
+                if flag.is_empty() { "-".into() } else { flag },
                 worst.map_or("-".into(), |(x, c)| {
                     format!("{} {c}", crate::compare::format_value(x))
                 }),
@@ -143,30 +183,46 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
             ]);
         }
     }
-    let widths: Vec<usize> = (0..4)
+    let last = rows[0].len() - 1;
+    let widths: Vec<usize> = (0..last)
         .map(|i| rows.iter().map(|r| r[i].chars().count()).max().unwrap_or(0))
         .collect();
     let mut out = String::new();
     for r in &rows {
-        for i in 0..4 {
-            out.push_str(&format!("{:<w$}  ", r[i], w = widths[i]));
+        let mut line = String::new();
+        for i in 0..last {
+            line.push_str(&format!("{:<w$}  ", r[i], w = widths[i]));
         }
-        out.push_str(r[4].trim_end());
+        line.push_str(&r[last]);
+        out.push_str(line.trim_end());
         out.push('\n');
     }
-    let count = |label: &str| {
-        outcomes
-            .iter()
-            .filter(|o| o.status().label() == label)
-            .count()
-    };
-    out.push_str(&format!(
-        "{} scenarios: {} agree, {} disagree, {} errors\n",
-        outcomes.len(),
-        count("pass"),
-        count("fail"),
-        count("error")
-    ));
+    let counts = Counts::of(outcomes.iter().flat_map(|o| &o.verdicts));
+    out.push_str(&format!("{counts}\n"));
+    let all: Vec<BuildWarning> = outcomes.iter().flat_map(|o| o.warnings.clone()).collect();
+    let mut lines = Vec::new();
+    for o in outcomes {
+        lines.extend(
+            warning::merge(&o.warnings)
+                .iter()
+                .map(|m| format!("  {}: {m}", o.scenario.name)),
+        );
+        for v in &o.verdicts {
+            lines.extend(v.warnings.iter().map(|w| format!("  {}: {w}", v.scenario)));
+        }
+    }
+    if !lines.is_empty() {
+        out.push_str(
+            "warnings (they do not change a verdict: docs/metrics.md, \"Validity warnings\"):\n",
+        );
+        for kind in warning::kinds(&all) {
+            out.push_str(&format!("  {}: {}\n", kind.label(), kind.meaning()));
+        }
+        for line in lines {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
     out
 }
 
@@ -193,7 +249,7 @@ pub fn write_reports(out: &std::path::Path, outcomes: &[harness::Outcome]) -> an
                 reference: &builds[k][i],
                 candidate: &builds[k][j],
                 settings: &settings[k],
-                // The runs' warnings are already in each verdict (harness::run).
+                // The runs' validity warnings are already in each verdict (harness::compare_runs).
                 warnings: &[],
             });
         }

@@ -912,7 +912,7 @@ impl Analytic {
         road: &RoadUnderWheels,
         n: usize,
         mut sink: impl FnMut(f64, &Sample) -> bool,
-    ) -> Result<Vec<channels::Warning>, BuildError> {
+    ) -> Result<Vec<crate::warning::Warning>, BuildError> {
         let mut lift_off = channels::LiftOff::default();
         self.drive(
             vehicle,
