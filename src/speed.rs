@@ -1,7 +1,7 @@
 //! Speeds as people write them. A bare number is refused: km/h and m/s differ by 3.6 and both
 //! are common, so guessing would silently run the wrong test.
 
-/// Parses `80 km/h`, `80kmh`, `80 kph`, `22.2 m/s` or `22.2mps` into m/s.
+/// Parses `80 km/h`, `80kmh`, `80 kph`, `22.2 m/s`, `22.2mps` or `50 mph` into m/s.
 pub fn parse_speed(text: &str) -> Result<f64, String> {
     let t = text.trim();
     let split = t
@@ -23,9 +23,11 @@ pub fn parse_speed(text: &str) -> Result<f64, String> {
         }
         "km/h" | "kmh" | "kph" | "km/hr" => 1.0 / 3.6,
         "m/s" | "mps" => 1.0,
+        // The international mile, 1609.344 m, per hour.
+        "mph" | "mi/h" => 1609.344 / 3600.0,
         other => {
             return Err(format!(
-                "unknown speed unit `{other}` in `{text}`: use km/h or m/s"
+                "unknown speed unit `{other}` in `{text}`: use km/h, m/s or mph"
             ))
         }
     };
@@ -46,9 +48,17 @@ mod tests {
         assert!((parse_speed("80kmh").unwrap() - 80.0 / 3.6).abs() < 1e-12);
         assert_eq!(parse_speed("22.2 m/s").unwrap(), 22.2);
         assert!(parse_speed("80").unwrap_err().contains("no unit"));
-        assert!(parse_speed("80 mph")
+        assert!(parse_speed("80 knots")
             .unwrap_err()
             .contains("unknown speed unit"));
         assert!(parse_speed("-3 m/s").is_err());
+    }
+
+    #[test]
+    fn mph_is_the_international_mile_per_hour() {
+        // 60 mph = 26.8224 m/s exactly (1 mi = 1609.344 m).
+        assert!((parse_speed("60 mph").unwrap() - 26.8224).abs() < 1e-12);
+        assert!((parse_speed("60mph").unwrap() - 26.8224).abs() < 1e-12);
+        assert!((parse_speed("60 mi/h").unwrap() - 26.8224).abs() < 1e-12);
     }
 }

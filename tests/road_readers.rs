@@ -250,3 +250,23 @@ fn multi_laser_averaging() {
         "{msg}"
     );
 }
+
+/// A UTF-8 byte-order mark (what Windows editors write) is skipped by every text reader alike:
+/// the ERD and column readers refused a file the CSV reader took.
+#[test]
+fn byte_order_mark_is_accepted_by_every_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let bom = "\u{feff}";
+    let erd = write(
+        &dir,
+        "bom.erd",
+        &format!("{bom}ERDFILEV2.00\n     1,     3,     -1,      1,      5,       0.5,     -1,\nUNITSNAMm\nXUNITS  m\nEND\n0\n1\n2\n"),
+    );
+    let csv = write(&dir, "bom.csv", &format!("{bom}distance,elevation\n0,0\n0.5,1\n1,2\n"));
+    let columns = write(&dir, "bom.txt", &format!("{bom}0 0\n0.5 1\n1 2\n"));
+    for path in [erd, csv, columns] {
+        let p = Measured::plain(&path).read(&path, 0).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(p.distance, [0.0, 0.5, 1.0], "{}", path.display());
+        assert_eq!(p.left, [0.0, 1.0, 2.0], "{}", path.display());
+    }
+}

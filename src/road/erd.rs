@@ -14,7 +14,7 @@
 //! not read.
 
 use super::profile::Profile;
-use super::table::{parse_cell, unit_scale, Table};
+use super::table::{parse_cell, unit_scale, without_bom, Table};
 use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
@@ -39,7 +39,10 @@ impl Erd {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Erd, InputError> {
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+        let mut lines = without_bom(text)
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l));
         let err = |line: usize, rule: String| InputError::new(path, format!("line {line}"), rule);
         match lines.next() {
             Some((_, l)) if l.trim_end().starts_with("ERDFILEV2") => {}

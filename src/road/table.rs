@@ -27,6 +27,12 @@ pub fn metres_per(unit: &str) -> Option<f64> {
     })
 }
 
+/// The text of a file without its UTF-8 byte-order mark, which editors on Windows write and which
+/// the CSV and TOML readers already skip: a text reader of ours must accept the same files.
+pub fn without_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 /// A unit named by a user (road-file key or file header), or the error naming where it was.
 pub fn unit_scale(file: &Path, location: impl Into<String>, unit: &str) -> Result<f64, InputError> {
     metres_per(unit).ok_or_else(|| {
@@ -107,7 +113,7 @@ impl Table {
     pub fn read_columns(path: &Path) -> Result<Table, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         let mut builder: Option<Builder> = None;
-        for (i, line) in text.lines().enumerate() {
+        for (i, line) in without_bom(&text).lines().enumerate() {
             let trimmed = line.trim();
             if trimmed.is_empty() || trimmed.starts_with('#') {
                 continue;
