@@ -105,7 +105,7 @@ fn main() {
             )
             .unwrap();
             ride::run(
-                Source::Csv(CsvRows::open(&path, 1.0).unwrap()),
+                Source::Csv(CsvRows::open(&path, &twincar::ride::stream::Columns::default()).unwrap()),
                 None,
                 std::slice::from_ref(&pair),
                 &settings,

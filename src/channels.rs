@@ -146,11 +146,11 @@ impl Traces {
         }
     }
 
-    /// Writes `time` and every channel as CSV.
+    /// Writes `time` and every channel as CSV, each column header with its unit.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
         let mut w = csv::Writer::from_writer(out);
-        let mut header = vec!["time"];
-        header.extend(NAMES);
+        let mut header = vec![column_header("time", "s")];
+        header.extend(NAMES.iter().zip(UNITS).map(|(n, u)| column_header(n, u)));
         w.write_record(&header)?;
         let mut row: Vec<String> = Vec::with_capacity(N_CHANNELS + 1);
         for k in 0..self.len() {

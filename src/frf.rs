@@ -170,16 +170,17 @@ impl Frf {
         out
     }
 
-    /// CSV: `frequency_hz`, then `<output>/<input>_mag` and `<output>/<input>_phase_deg` for every
-    /// pair, inputs outer.
+    /// CSV: `frequency [Hz]`, then `<output>/<input>_mag [unit]` and `<output>/<input>_phase [deg]`
+    /// for every pair, inputs outer.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
+        use crate::channels::column_header;
         let mut w = csv::Writer::from_writer(out);
-        let mut header = vec!["frequency_hz".to_string()];
+        let mut header = vec![column_header("frequency", "Hz")];
         let mut columns: Vec<Vec<f64>> = Vec::new();
         for (i, input) in INPUTS.iter().enumerate() {
-            for (o, (output, _)) in OUTPUTS.iter().enumerate() {
-                header.push(format!("{output}/{}_mag", input.name));
-                header.push(format!("{output}/{}_phase_deg", input.name));
+            for (o, (output, unit)) in OUTPUTS.iter().enumerate() {
+                header.push(column_header(&format!("{output}/{}_mag", input.name), unit));
+                header.push(column_header(&format!("{output}/{}_phase", input.name), "deg"));
                 columns.push(self.magnitude(i, o));
                 columns.push(self.phase_deg(i, o));
             }

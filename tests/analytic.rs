@@ -427,7 +427,15 @@ fn simulate_writes_every_channel_on_the_profile_grid() {
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
-    assert_eq!(header, format!("time,{}", channels::NAMES.join(",")));
+    // Every channel in order, each header with its SI unit.
+    let columns: Vec<&str> = header.split(',').collect();
+    assert_eq!(columns.len(), 1 + channels::N_CHANNELS);
+    assert_eq!(
+        columns[..5],
+        ["time [s]", "heave [m]", "roll [rad]", "pitch [rad]", "heave_acc [m/s^2]"]
+    );
+    assert_eq!(columns[6], "pitch_acc [rad/s^2]");
+    assert_eq!(columns[18], "tyre_rr [N]");
     // 5 m spacing at 5 m/s: dt = 1 s; the front axle reaches 100 m at 20 s: 21 samples.
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
@@ -523,7 +531,10 @@ fn frf_writes_every_pair_and_plots() {
     let text = std::fs::read_to_string(out.join("frf.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     assert_eq!(header.len(), 1 + 2 * INPUTS.len() * twincar::frf::N_OUTPUTS);
-    assert!(header.contains(&"point_acc/front_anti_phase_mag"));
+    // Every column names its unit: a magnitude is output per metre of road input.
+    assert_eq!(header[0], "frequency [Hz]");
+    assert!(header.contains(&"point_acc/front_anti_phase_mag [(m/s^2)/m]"));
+    assert!(header.contains(&"tyre_rr/rr_phase [deg]"));
     let first: f64 = text
         .lines()
         .nth(1)

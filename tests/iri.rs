@@ -351,3 +351,45 @@ fn bad_profiles_are_reported() {
     ));
     assert!(IriStream::new(0.0, 0.25, -1.0).is_err());
 }
+
+/// The shipped TP46 file (`station_m,elevation_mm,…`) is rated by `twincar iri` as shipped, its
+/// columns picked on the command line by name or by number, and matches the published table.
+#[test]
+fn iri_command_reads_the_tp46_file_as_shipped() {
+    let t = tp46();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/roads/tp46/tp46_triangle_bump_iri.csv"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("iri.csv");
+    for left in ["elevation_mm", "1"] {
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_twincar"))
+            .args(["iri", path, "--distance", "station_m", "--left", left])
+            .args(["--units", "mm", "--interval", "10", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let text = std::fs::read_to_string(&out).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("start [m],end [m],iri [m/km]"));
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), 3);
+        // The first interval's IRI is the table's cumulative value at 10 m.
+        assert_eq!(rows[0][..2], [0.0, 10.0]);
+        let expected = t.cumulative[40].unwrap();
+        assert!((rows[0][2] - expected).abs() <= 1e-4, "{} vs {expected}", rows[0][2]);
+    }
+    // Without the options, the header is refused with the way to pick columns.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .args(["iri", path, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr.contains("line 1") && stderr.contains("--distance"), "{stderr}");
+}

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use twincar::road::erd::{self, Erd};
 use twincar::road::spec::{Measured, RoadSpec};
-use twincar::road::table::Table;
+use twincar::road::table::{Scales, Table};
 use twincar::road::{Profile, Road, Side};
 
 fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
@@ -17,7 +17,7 @@ fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
 fn csv_error(text: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let p = write(&dir, "bad.csv", text);
-    let err = Table::read_csv(&p).unwrap_err();
+    let err = Table::read_csv(&p, Scales::METRES).unwrap_err();
     assert_eq!(err.file, p);
     err.to_string()
 }
@@ -170,7 +170,7 @@ fn erd_bad_inputs() {
 fn whitespace_columns_read_the_544_m_profile() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/roads/sorel-544m/profile_1.txt");
-    let t = Table::read_columns(&path).unwrap();
+    let t = Table::read_columns(&path, Scales::METRES).unwrap();
     assert_eq!(t.len(), 2177);
     assert_eq!(t.distance[0], 478.0);
     assert_eq!(t.distance[2176], 1022.0);
@@ -195,7 +195,7 @@ fn whitespace_columns_bad_inputs() {
         ("\n# nothing\n", "no data rows"),
     ] {
         let p = write(&dir, "bad.txt", text);
-        let msg = Table::read_columns(&p).unwrap_err().to_string();
+        let msg = Table::read_columns(&p, Scales::METRES).unwrap_err().to_string();
         assert!(
             msg.contains("bad.txt") && msg.contains(expected),
             "expected `{expected}` in `{msg}`"

@@ -1,6 +1,8 @@
 //! `twincar iri`: the IRI per reporting interval of one or both wheel paths of a profile.
 
+use super::columns::ColumnArgs;
 use super::Outcome;
+use crate::channels::column_header;
 use crate::iri::{IriInterval, IriStream};
 use crate::ride::stream::{CsvRows, Row, Uniform};
 use crate::road::spec::{profile_of, Format};
@@ -11,13 +13,17 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// CSV with `distance,elevation` (one path) or `distance,left,right` (two), streamed; or any
-    /// format `twincar road` reads, loaded into memory (two paths unless both are the same).
+    /// CSV with `distance,elevation` (one path) or `distance,left,right` (two), or the columns
+    /// --distance/--left/--right name, streamed; or any format `twincar road` reads, loaded into
+    /// memory (two paths unless both are the same).
     profile: PathBuf,
+    #[command(flatten)]
+    columns: ColumnArgs,
     /// Reporting interval, m.
     #[arg(long, default_value_t = 100.0)]
     interval: f64,
-    /// Output CSV: `start,end,iri` for one path, `start,end,iri_left,iri_right,iri_mean` for two.
+    /// Output CSV: `start,end,iri` for one path, `start,end,iri_left,iri_right,iri_mean` for two
+    /// (m, m, m/km).
     #[arg(long)]
     out: PathBuf,
 }
@@ -25,9 +31,22 @@ pub struct Args {
 /// The profile's rows one at a time, whichever reader they come from.
 type Rows = Box<dyn FnMut() -> anyhow::Result<Option<Row>>>;
 
+/// Why rating stopped: the profile (reported as it is) or the output file.
+enum Stop {
+    Input(anyhow::Error),
+    Write(std::io::Error),
+}
+
+impl From<std::io::Error> for Stop {
+    fn from(e: std::io::Error) -> Stop {
+        Stop::Write(e)
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
+    let columns = args.columns.columns(&args.profile)?;
     let (mut next, two_paths): (Rows, bool) = if Format::of(&args.profile) == Format::Csv {
-        let mut csv = CsvRows::open(&args.profile, 1.0)?;
+        let mut csv = CsvRows::open(&args.profile, &columns)?;
         let two = csv.two_paths();
         (Box::new(move || Ok(csv.next_row()?)), two)
     } else {
@@ -55,17 +74,25 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .map(|_| IriStream::new(first.distance, spacing, args.interval))
         .collect::<Result<_, _>>()
         .with_context(context)?;
-    super::simulate::write_atomically(&args.out, |file| {
+    // The profile is read while the output is written: its errors are reported as errors of the
+    // profile, not of the output file.
+    let mut refused = None;
+    let written = super::simulate::write_atomically(&args.out, |file| {
         let mut out = std::io::BufWriter::new(file);
-        if two_paths {
-            writeln!(out, "start,end,iri_left,iri_right,iri_mean")?;
-        } else {
-            writeln!(out, "start,end,iri")?;
-        }
-        // Each path's intervals, held until the other path has the same one.
-        let mut queues: [VecDeque<IriInterval>; 2] = Default::default();
-        let flush =
-            |queues: &mut [VecDeque<IriInterval>; 2], out: &mut dyn Write| -> std::io::Result<()> {
+        let mut rate = || -> Result<(), Stop> {
+            let m = |name: &str| column_header(name, "m");
+            let iri = |name: &str| column_header(name, "m/km");
+            let header = if two_paths {
+                vec![m("start"), m("end"), iri("iri_left"), iri("iri_right"), iri("iri_mean")]
+            } else {
+                vec![m("start"), m("end"), iri("iri")]
+            };
+            writeln!(out, "{}", header.join(","))?;
+            // Each path's intervals, held until the other path has the same one.
+            let mut queues: [VecDeque<IriInterval>; 2] = Default::default();
+            let flush = |queues: &mut [VecDeque<IriInterval>; 2],
+                         out: &mut dyn Write|
+             -> std::io::Result<()> {
                 use crate::channels::format_number as f;
                 while queues[..paths].iter().all(|q| !q.is_empty()) {
                     let l = queues[0].pop_front().expect("not empty");
@@ -87,34 +114,50 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
                 }
                 Ok(())
             };
-        let mut uniform = Uniform::new(spacing);
-        let mut grid = Vec::new();
-        let mut row = Some(first);
-        let mut pending = Some(second);
-        while let Some(r) = row {
-            uniform.push(r, &mut grid);
-            for g in grid.drain(..) {
-                for (side, stream) in streams.iter_mut().enumerate() {
-                    let z = if side == 0 { g.left } else { g.right };
-                    stream
-                        .push(z, &mut |i| queues[side].push_back(i))
-                        .with_context(context)?;
+            let input = |e: anyhow::Error| Stop::Input(e);
+            let mut uniform = Uniform::new(spacing);
+            let mut grid = Vec::new();
+            let mut row = Some(first);
+            let mut pending = Some(second);
+            while let Some(r) = row {
+                uniform.push(r, &mut grid);
+                for g in grid.drain(..) {
+                    for (side, stream) in streams.iter_mut().enumerate() {
+                        let z = if side == 0 { g.left } else { g.right };
+                        stream
+                            .push(z, &mut |i| queues[side].push_back(i))
+                            .with_context(context)
+                            .map_err(input)?;
+                    }
                 }
+                flush(&mut queues, &mut out)?;
+                row = match pending.take() {
+                    Some(p) => Some(p),
+                    None => next().map_err(input)?,
+                };
+            }
+            for (side, stream) in std::mem::take(&mut streams).into_iter().enumerate() {
+                stream
+                    .finish(&mut |i| queues[side].push_back(i))
+                    .with_context(context)
+                    .map_err(input)?;
             }
             flush(&mut queues, &mut out)?;
-            row = match pending.take() {
-                Some(p) => Some(p),
-                None => next()?,
-            };
+            out.flush()?;
+            Ok(())
+        };
+        match rate() {
+            Ok(()) => Ok(()),
+            Err(Stop::Write(e)) => Err(e.into()),
+            Err(Stop::Input(e)) => {
+                refused = Some(e);
+                Err(anyhow::anyhow!("the profile was refused"))
+            }
         }
-        for (side, stream) in streams.into_iter().enumerate() {
-            stream
-                .finish(&mut |i| queues[side].push_back(i))
-                .with_context(context)?;
-        }
-        flush(&mut queues, &mut out)?;
-        out.flush()?;
-        Ok(())
-    })?;
+    });
+    if let Some(e) = refused {
+        return Err(e);
+    }
+    written?;
     Ok(Outcome::Success)
 }

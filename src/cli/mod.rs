@@ -4,6 +4,7 @@
 
 mod baseline;
 mod check;
+mod columns;
 mod converge;
 mod envelope;
 mod frf;

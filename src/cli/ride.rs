@@ -1,9 +1,11 @@
 //! `twincar ride`: the RIDE indices and IRI per reporting interval along a measured lane, for one
 //! or several vehicle/speed pairs, streamed so that a road of any length runs in bounded memory.
 
+use super::columns::ColumnArgs;
 use super::Outcome;
+use crate::error::InputError;
 use crate::report::plot::{line_chart, Axes, Series};
-use crate::ride::stream::{CsvRows, Row, Uniform};
+use crate::ride::stream::{Columns, CsvRows, Row, Uniform};
 use crate::ride::{self, check, runs, Pair, RideRow, Settings, Source};
 use crate::road::filter::Filter;
 use crate::road::spec::{profile_of, Format};
@@ -21,9 +23,11 @@ pub enum CheckBuild {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Measured lane: CSV with `distance,left,right` or `distance,elevation` (streamed), or any
-    /// format `twincar road` reads (ERD, whitespace columns, a road file), loaded into memory.
+    /// Measured lane: CSV with `distance,left,right` or `distance,elevation`, or the columns
+    /// --distance/--left/--right name (streamed), or any format `twincar road` reads (ERD, whitespace columns, a road file), loaded into memory.
     profile: PathBuf,
+    #[command(flatten)]
+    columns: ColumnArgs,
     /// Vehicle file (TOML); with --speed, the one pair of the run.
     #[arg(long, requires = "speed", conflicts_with = "runs")]
     vehicle: Option<PathBuf>,
@@ -155,8 +159,10 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
             bail!("--spacing must be positive and finite, got {dx}");
         }
     }
+    let columns = args.columns.columns(&args.profile)?;
     let source = open_source(
         &args.profile,
+        &columns,
         args.spacing,
         &args.prefilter,
         args.check_with.is_some(),
@@ -166,10 +172,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
             let Source::Rows(rows) = &source else {
                 unreachable!("a checked run holds its profile in memory")
             };
-            Some(
-                check::Stretch::new(rows, from, to)
-                    .with_context(|| args.profile.display().to_string())?,
-            )
+            Some(check::Stretch::new(rows, from, to).map_err(|e| about(&args.profile, e))?)
         }
         _ => None,
     };
@@ -188,16 +191,17 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
 /// profile to pre-filter or check (`in_memory`), loaded whole.
 fn open_source(
     path: &Path,
+    columns: &Columns,
     spacing: Option<f64>,
     prefilter: &[Filter],
     in_memory: bool,
 ) -> anyhow::Result<Source> {
     let in_memory = in_memory || !prefilter.is_empty() || Format::of(path) != Format::Csv;
     if !in_memory {
-        return Ok(Source::Csv(CsvRows::open(path, 1.0)?));
+        return Ok(Source::Csv(CsvRows::open(path, columns)?));
     }
     let mut rows = if Format::of(path) == Format::Csv {
-        let mut csv = CsvRows::open(path, 1.0)?;
+        let mut csv = CsvRows::open(path, columns)?;
         let mut rows = Vec::new();
         while let Some(row) = csv.next_row()? {
             rows.push(row);
@@ -244,6 +248,16 @@ fn open_source(
     Ok(Source::Rows(grid))
 }
 
+/// An error of the run, naming the profile unless it already names its file (a refused row of a
+/// profile is an [`InputError`], which does).
+fn about(profile: &Path, e: anyhow::Error) -> anyhow::Error {
+    if e.chain().any(|c| c.is::<InputError>()) {
+        e
+    } else {
+        e.context(profile.display().to_string())
+    }
+}
+
 fn write_outputs(
     args: &Args,
     source: Source,
@@ -279,7 +293,7 @@ fn write_outputs(
         },
         &|position| bar.set_position(position),
     )
-    .with_context(|| args.profile.display().to_string())?;
+    .map_err(|e| about(&args.profile, e))?;
     bar.finish_and_clear();
     let temp = writer.into_inner().map_err(|e| e.into_error())?;
     // Everything that can fail runs before the first file is put in place.

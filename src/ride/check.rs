@@ -137,9 +137,46 @@ pub fn run(stretch: &Stretch, pairs: &[Pair], settings: &Settings) -> anyhow::Re
     Ok(CheckReport { pairs: checks })
 }
 
+/// Below this fraction of the largest value of the same statistic over the pair's four signals, an
+/// index is zero to rounding. The roll indices of a symmetric car on one path under both wheels
+/// are ~1e-17 in both builds, whose relative difference then read 99.97 %; a real roll response
+/// is within a few decades of the heave one (m/s² and rad/s² compare directly here because a
+/// car's half-track and axle distances are of order 1 m).
+pub const ROUNDING: f64 = 1e-9;
+
+/// How an index compares over a stretch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Agreement {
+    /// Both builds give zero to rounding in every interval.
+    ZeroToRounding,
+    /// The largest relative difference over the intervals where the index is not zero to rounding.
+    Worst(f64),
+}
+
+impl PairCheck {
+    /// [`ROUNDING`] times the largest value of statistic `t` over every signal, interval and build.
+    fn floor(&self, t: usize) -> f64 {
+        let n_stats = super::STATISTICS.len();
+        self.analytic
+            .iter()
+            .chain(&self.multibody)
+            .flat_map(|i| (0..super::SIGNALS.len()).map(move |s| i.values[s * n_stats + t].abs()))
+            .fold(0.0, f64::max)
+            * ROUNDING
+    }
+
+    /// The relative difference of value `v` in an interval, or None when both are zero to
+    /// rounding.
+    fn difference(&self, a: &RideInterval, m: &RideInterval, v: usize) -> Option<f64> {
+        let floor = self.floor(v % super::STATISTICS.len());
+        let (x, y) = (a.values[v], m.values[v]);
+        (x.abs().max(y.abs()) > floor).then(|| relative_difference(x, y))
+    }
+}
+
 impl CheckReport {
-    /// Per pair and index: the largest relative difference over the stretch's intervals.
-    pub fn worst(&self) -> Vec<(String, Vec<f64>)> {
+    /// Per pair and index (in the order of [`index_names`]): how the builds compare.
+    pub fn worst(&self) -> Vec<(String, Vec<Agreement>)> {
         self.pairs
             .iter()
             .map(|c| {
@@ -149,8 +186,9 @@ impl CheckReport {
                         c.analytic
                             .iter()
                             .zip(&c.multibody)
-                            .map(|(a, m)| relative_difference(a.values[v], m.values[v]))
-                            .fold(0.0, f64::max)
+                            .filter_map(|(a, m)| c.difference(a, m, v))
+                            .reduce(f64::max)
+                            .map_or(Agreement::ZeroToRounding, Agreement::Worst)
                     })
                     .collect();
                 (c.label.clone(), worst)
@@ -166,26 +204,33 @@ impl CheckReport {
         for (label, worst) in self.worst() {
             out.push_str(&format!("{label}:\n"));
             for (name, w) in index_names().iter().zip(worst) {
-                out.push_str(&format!("  {name:<22} {w:.3e}\n"));
+                match w {
+                    Agreement::Worst(w) => out.push_str(&format!("  {name:<22} {w:.3e}\n")),
+                    Agreement::ZeroToRounding => {
+                        out.push_str(&format!("  {name:<22} zero to rounding in both\n"))
+                    }
+                }
             }
         }
         out
     }
 
     /// `pair,start,end,complete,index,analytic,multibody,relative_difference`, one row per pair,
-    /// interval and index.
+    /// interval and index; the difference is empty where both values are zero to rounding.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
         use crate::channels::format_number;
         let mut w = csv::Writer::from_writer(out);
+        use crate::channels::column_header;
         w.write_record([
-            "pair",
-            "start",
-            "end",
-            "complete",
-            "index",
-            "analytic",
-            "multibody",
-            "relative_difference",
+            "pair".to_string(),
+            column_header("start", "m"),
+            column_header("end", "m"),
+            "complete".to_string(),
+            "index".to_string(),
+            // The unit of these two is the index's own, which varies by row.
+            "analytic".to_string(),
+            "multibody".to_string(),
+            "relative_difference".to_string(),
         ])?;
         let names = index_names();
         for c in &self.pairs {
@@ -200,7 +245,7 @@ impl CheckReport {
                         name.clone(),
                         format_number(a.values[v]),
                         format_number(m.values[v]),
-                        format_number(relative_difference(a.values[v], m.values[v])),
+                        c.difference(a, m, v).map_or(String::new(), format_number),
                     ])?;
                 }
             }

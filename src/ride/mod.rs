@@ -461,20 +461,39 @@ pub fn run(
     })
 }
 
+/// The SI unit of the `n`-th index of [`index_names`]: its signal's acceleration unit, or for the
+/// VDV (the fourth root of the time integral of a⁴) that unit times s^0.25.
+pub fn index_unit(n: usize) -> &'static str {
+    let (t, s) = (n / SIGNALS.len(), n % SIGNALS.len());
+    let angular = SIGNALS[s] == "roll_acc" || SIGNALS[s] == "pitch_acc";
+    match (STATISTICS[t] == "vdv", angular) {
+        (false, false) => "m/s^2",
+        (false, true) => "rad/s^2",
+        (true, false) => "m/s^1.75",
+        (true, true) => "rad/s^1.75",
+    }
+}
+
 /// The header of `ride.csv`: `start,end,complete`, the indices of each pair (suffixed
-/// `@label` when there are several), then `iri_left,iri_right,iri_mean`.
+/// `@label` when there are several), then `iri_left,iri_right,iri_mean`, each with its unit.
 pub fn csv_header(pairs: &[Pair]) -> Vec<String> {
-    let mut header: Vec<String> = ["start", "end", "complete"].map(String::from).to_vec();
+    use crate::channels::column_header;
+    let mut header = vec![
+        column_header("start", "m"),
+        column_header("end", "m"),
+        column_header("complete", ""),
+    ];
     for pair in pairs {
-        for name in index_names() {
-            header.push(if pairs.len() > 1 {
+        for (n, name) in index_names().into_iter().enumerate() {
+            let name = if pairs.len() > 1 {
                 format!("{name}@{}", pair.label)
             } else {
                 name
-            });
+            };
+            header.push(column_header(&name, index_unit(n)));
         }
     }
-    header.extend(["iri_left", "iri_right", "iri_mean"].map(String::from));
+    header.extend(["iri_left", "iri_right", "iri_mean"].map(|n| column_header(n, "m/km")));
     header
 }
 

@@ -2,6 +2,9 @@
 //! read, checked and resampled onto a uniform grid in blocks, never held whole.
 
 use crate::error::InputError;
+use crate::road::table::{
+    distance_in_domain, height_in_domain, next_distance, parse_cell, Column, Scales,
+};
 use std::path::{Path, PathBuf};
 
 /// One row of a two-path profile.
@@ -12,22 +15,49 @@ pub struct Row {
     pub right: f64,
 }
 
-/// Reads `distance,left,right` or `distance,elevation` CSV rows one at a time, with the same
-/// rules and messages as the in-memory reader: a header, finite numbers, increasing distances.
+/// Which columns of a CSV make the profile, and their units: by default `distance,left,right` or
+/// `distance,elevation` in metres; otherwise a named distance column and height columns picked by
+/// name or by channel number (1 = the first column besides the distance), as in a road file's
+/// `measured` layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns {
+    pub distance: String,
+    /// The left path's column; None: the header decides (`left,right` or `elevation`).
+    pub left: Option<Column>,
+    /// The right path's column; None: the left one (one path under both wheels).
+    pub right: Option<Column>,
+    pub scales: Scales,
+}
+
+impl Default for Columns {
+    fn default() -> Self {
+        Columns {
+            distance: "distance".to_string(),
+            left: None,
+            right: None,
+            scales: Scales::METRES,
+        }
+    }
+}
+
+/// Reads the chosen columns of a CSV one row at a time, with the same rules and messages as the
+/// in-memory reader: a header, numbers in the profile's domain, increasing distances without gaps.
 pub struct CsvRows {
     path: PathBuf,
     reader: csv::Reader<std::fs::File>,
     record: csv::ByteRecord,
+    /// Field index and header name of the distance, left and right columns.
+    fields: [(usize, String); 3],
     two_paths: bool,
-    /// Metres per file unit.
-    scale: f64,
+    scales: Scales,
     line: u64,
     previous: Option<f64>,
+    first_step: Option<f64>,
     size: u64,
 }
 
 impl CsvRows {
-    pub fn open(path: impl AsRef<Path>, scale: f64) -> Result<CsvRows, InputError> {
+    pub fn open(path: impl AsRef<Path>, columns: &Columns) -> Result<CsvRows, InputError> {
         let path = path.as_ref().to_path_buf();
         let file = std::fs::File::open(&path).map_err(|e| InputError::io(&path, &e))?;
         let size = file.metadata().map_or(0, |m| m.len());
@@ -42,16 +72,18 @@ impl CsvRows {
             .iter()
             .map(|h| h.trim().to_string())
             .collect();
-        let names: Vec<&str> = header.iter().map(String::as_str).collect();
-        let two_paths = crate::road::profile::profile_header(&path, &names)?;
+        let fields = select(&path, &header, columns)?;
+        let two_paths = fields[1].0 != fields[2].0;
         Ok(CsvRows {
             path,
             reader,
             record: csv::ByteRecord::new(),
+            fields,
             two_paths,
-            scale,
+            scales: columns.scales,
             line: 1,
             previous: None,
+            first_step: None,
             size,
         })
     }
@@ -60,7 +92,7 @@ impl CsvRows {
         &self.path
     }
 
-    /// Whether the file has two wheel paths (`distance,left,right`).
+    /// Whether the file has two wheel paths (different left and right columns).
     pub fn two_paths(&self) -> bool {
         self.two_paths
     }
@@ -84,19 +116,19 @@ impl CsvRows {
         InputError::new(&self.path, location, rule)
     }
 
-    fn number(&self, field: usize, name: &str) -> Result<f64, InputError> {
-        let bytes = self.record[field].trim_ascii();
-        let text = std::str::from_utf8(bytes).unwrap_or("");
-        let v: f64 = text.parse().map_err(|_| {
-            self.error(
-                name,
-                format!("`{}` is not a number", String::from_utf8_lossy(bytes)),
-            )
-        })?;
-        if !v.is_finite() {
-            return Err(self.error(name, format!("must be finite, got {text}")));
-        }
-        Ok(v)
+    /// The number in column `k` of [`CsvRows::fields`], in metres and in its domain.
+    fn number(&self, k: usize) -> Result<f64, InputError> {
+        let (field, name) = &self.fields[k];
+        let bytes = self.record[*field].trim_ascii();
+        let text = String::from_utf8_lossy(bytes);
+        let checked = parse_cell(bytes).and_then(|v| {
+            if k == 0 {
+                distance_in_domain(&text, v * self.scales.distance)
+            } else {
+                height_in_domain(&text, v * self.scales.height)
+            }
+        });
+        checked.map_err(|rule| self.error(name, rule))
     }
 
     /// The next row, or None at the end of the file.
@@ -104,33 +136,102 @@ impl CsvRows {
         let more = self
             .reader
             .read_byte_record(&mut self.record)
-            .map_err(|e| self.error("", e.to_string()))?;
+            .map_err(|e| {
+                // The error is about the record being read, not the last one read.
+                if let Some(p) = e.position() {
+                    self.line = p.line();
+                }
+                self.error("", e.to_string())
+            })?;
         if !more {
             return Ok(None);
         }
         self.line = self.record.position().map_or(self.line + 1, |p| p.line());
-        let distance = self.number(0, "distance")?;
+        let distance = self.number(0)?;
         if let Some(prev) = self.previous {
-            if distance <= prev {
-                return Err(self.error(
-                    "distance",
-                    format!("distances must increase: {distance} follows {prev}"),
-                ));
-            }
+            next_distance(prev, distance, self.first_step)
+                .map_err(|rule| self.error(&self.fields[0].1, rule))?;
+            self.first_step.get_or_insert(distance - prev);
         }
         self.previous = Some(distance);
-        let left = self.number(1, if self.two_paths { "left" } else { "elevation" })? * self.scale;
-        let right = if self.two_paths {
-            self.number(2, "right")? * self.scale
-        } else {
-            left
-        };
+        let left = self.number(1)?;
+        let right = if self.two_paths { self.number(2)? } else { left };
         Ok(Some(Row {
             distance,
             left,
             right,
         }))
     }
+}
+
+/// How a user picks other columns, for the messages about a header.
+pub const PICK: &str = "`iri` and `ride` take other columns with --distance, --left and --right, \
+                        and so does a road file's `measured` layer";
+
+/// The field indices and names of the distance, left and right columns of a CSV header.
+fn select(
+    path: &Path,
+    header: &[String],
+    columns: &Columns,
+) -> Result<[(usize, String); 3], InputError> {
+    let listed = || header.join(",");
+    let distance = header
+        .iter()
+        .position(|h| *h == columns.distance)
+        .ok_or_else(|| {
+            InputError::new(
+                path,
+                "line 1",
+                format!(
+                    "no distance column `{}` in the header `{}` ({PICK})",
+                    columns.distance,
+                    listed()
+                ),
+            )
+        })?;
+    // The height channels: every column but the distance, in file order.
+    let channels: Vec<usize> = (0..header.len()).filter(|&i| i != distance).collect();
+    let pick = |column: &Column| -> Result<usize, InputError> {
+        let found = match column {
+            Column::Number(k) => (*k >= 1).then(|| channels.get(k - 1)).flatten().copied(),
+            Column::Name(n) => channels.iter().copied().find(|&i| header[i] == *n),
+        };
+        found.ok_or_else(|| {
+            InputError::new(
+                path,
+                "line 1",
+                format!(
+                    "no height column {column} in the header `{}` (numbers count from 1 over \
+                     the columns besides the distance)",
+                    listed()
+                ),
+            )
+        })
+    };
+    let (left, right) = match (&columns.left, &columns.right) {
+        (Some(l), r) => {
+            let left = pick(l)?;
+            (left, r.as_ref().map_or(Ok(left), pick)?)
+        }
+        (None, Some(_)) => {
+            return Err(InputError::new(
+                path,
+                "line 1",
+                "a right column needs a left one as well",
+            ))
+        }
+        (None, None) => {
+            let mut names = vec!["distance"];
+            names.extend(channels.iter().map(|&i| header[i].as_str()));
+            if crate::road::profile::profile_header(path, &names)? {
+                (channels[0], channels[1])
+            } else {
+                (channels[0], channels[0])
+            }
+        }
+    };
+    let named = |i: usize| (i, header[i].clone());
+    Ok([named(distance), named(left), named(right)])
 }
 
 /// Linear resampling of a row stream onto distances x₀ + k·spacing, so the exact discretisation

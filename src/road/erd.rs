@@ -14,7 +14,9 @@
 //! not read.
 
 use super::profile::Profile;
-use super::table::{parse_cell, unit_scale, without_bom, Table};
+use super::table::{
+    distance_in_domain, height_in_domain, parse_cell, unit_scale, without_bom, Table, MAX_HEIGHT,
+};
 use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
@@ -30,6 +32,8 @@ pub struct Erd {
     /// Sample interval in `x_units`.
     pub interval: f64,
     pub channels: Vec<Vec<f64>>,
+    /// The file line of each sample, for errors found once the units are known.
+    pub lines: Vec<usize>,
 }
 
 impl Erd {
@@ -106,6 +110,7 @@ impl Erd {
             x_units: None,
             interval,
             channels: vec![Vec::with_capacity(n_samples); n_channels],
+            lines: Vec::with_capacity(n_samples),
         };
         let per_channel =
             |line: usize, key: &str, value: &str| -> Result<Vec<String>, InputError> {
@@ -173,6 +178,7 @@ impl Erd {
                 })?;
                 erd.channels[j].push(v);
             }
+            erd.lines.push(line);
             rows += 1;
         }
         if rows != n_samples {
@@ -225,6 +231,25 @@ impl Erd {
         };
         let dx = self.interval * x_scale;
         let n = self.channels[0].len();
+        let last = (n - 1) as f64 * dx;
+        distance_in_domain(&format!("{last}"), last).map_err(|rule| {
+            InputError::new(
+                path,
+                "line 2",
+                format!("{n} samples at the interval of field 6: the last sample's {rule}"),
+            )
+        })?;
+        for (j, (channel, scale)) in self.channels.iter().zip(&scales).enumerate() {
+            if let Some(k) = channel.iter().position(|v| (v * scale).abs() > MAX_HEIGHT) {
+                let text = format!("{:?}", channel[k]);
+                let rule = height_in_domain(&text, channel[k] * scale).unwrap_err();
+                return Err(InputError::new(
+                    path,
+                    format!("line {}, channel {}", self.lines[k], j + 1),
+                    rule,
+                ));
+            }
+        }
         Ok(Table {
             distance: (0..n).map(|k| k as f64 * dx).collect(),
             names: self.names.clone(),

@@ -2,7 +2,7 @@
 //! interpolated between samples.
 
 use super::inputs::{Road, Side};
-use super::table::Table;
+use super::table::{Scales, Table};
 use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
@@ -29,9 +29,9 @@ pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> 
             path,
             "line 1",
             format!(
-                "header must be `distance,left,right` or `distance,elevation`, got `{}` (a road \
-                 file's `measured` layer can pick other columns)",
-                header.join(",")
+                "header must be `distance,left,right` or `distance,elevation`, got `{}` ({})",
+                header.join(","),
+                crate::ride::stream::PICK
             ),
         )),
     }
@@ -42,7 +42,7 @@ impl Profile {
     /// both sides), metres.
     pub fn read_csv(path: impl AsRef<Path>) -> Result<Profile, InputError> {
         let path = path.as_ref();
-        let table = Table::read_csv(path)?;
+        let table = Table::read_csv(path, Scales::METRES)?;
         let mut header = vec!["distance"];
         header.extend(table.names.iter().map(String::as_str));
         profile_header(path, &header)?;

@@ -8,7 +8,7 @@ use super::inputs::{Road, Side};
 use super::iso8608::{self, Coherence, Iso8608, PathRelation};
 use super::profile::Profile;
 use super::shapes::{Bump, BumpShape, Sine, Sweep, WheelPaths};
-use super::table::{unit_scale, Column, Table};
+use super::table::{unit_scale, Column, Scales, Table};
 use crate::error::{toml_error, InputError};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -746,27 +746,23 @@ impl Measured {
                 self.select(table, &c)?
             }
             Format::Csv | Format::Columns => {
-                let mut table = if self.format == Format::Csv {
-                    Table::read_csv(path)?
-                } else {
-                    Table::read_columns(path)?
+                let scales = Scales {
+                    distance: unit_scale(
+                        road_file,
+                        c.at("distance_units"),
+                        self.distance_units.as_deref().unwrap_or("m"),
+                    )?,
+                    height: unit_scale(
+                        road_file,
+                        c.at("units"),
+                        self.units.as_deref().unwrap_or("m"),
+                    )?,
                 };
-                let z = unit_scale(
-                    road_file,
-                    c.at("units"),
-                    self.units.as_deref().unwrap_or("m"),
-                )?;
-                let x = unit_scale(
-                    road_file,
-                    c.at("distance_units"),
-                    self.distance_units.as_deref().unwrap_or("m"),
-                )?;
-                if x != 1.0 {
-                    table.distance.iter_mut().for_each(|d| *d *= x);
-                }
-                if z != 1.0 {
-                    table.channels.iter_mut().flatten().for_each(|v| *v *= z);
-                }
+                let table = if self.format == Format::Csv {
+                    Table::read_csv(path, scales)?
+                } else {
+                    Table::read_columns(path, scales)?
+                };
                 self.select(table, &c)?
             }
         };

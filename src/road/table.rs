@@ -5,6 +5,83 @@
 use crate::error::InputError;
 use std::path::Path;
 
+/// Largest size of a height read from a profile file, m. 10 km holds any road on Earth even as an
+/// absolute elevation (`datum = "file"`), so a cell beyond it is a corrupt or mis-scaled file; and
+/// it keeps what the models form from heights (squares in RMS and IRI sums, tyre forces) finite,
+/// where a 1e308 cell came out as NaN many samples later.
+pub const MAX_HEIGHT: f64 = 1e4;
+
+/// Largest size of a distance read from a profile file, m: 10 000 km, longer than any road
+/// survey, and small enough that times (distance over speed) and sample counts stay printable.
+pub const MAX_DISTANCE: f64 = 1e7;
+
+/// Largest step between rows, in multiples of the profile's first step. Between rows the road is
+/// interpolated linearly; over a few missing samples that is a fair repair, over a gap of this
+/// many spacings (2.5 m at a 25 mm spacing) it would invent road that was never measured.
+pub const MAX_GAP_STEPS: f64 = 100.0;
+
+/// Metres per file unit of the distance column and of the height columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    pub distance: f64,
+    pub height: f64,
+}
+
+impl Scales {
+    /// A file in metres.
+    pub const METRES: Scales = Scales {
+        distance: 1.0,
+        height: 1.0,
+    };
+}
+
+/// A height cell in metres (`text` as the file has it), or the rule it breaks.
+pub fn height_in_domain(text: &str, metres: f64) -> Result<f64, String> {
+    if metres.abs() <= MAX_HEIGHT {
+        Ok(metres)
+    } else {
+        Err(format!(
+            "height `{text}` ({metres:e} m) is beyond ±{MAX_HEIGHT} m, the most a road profile \
+             can hold (check the file and its units)"
+        ))
+    }
+}
+
+/// A distance cell in metres (`text` as the file has it), or the rule it breaks.
+pub fn distance_in_domain(text: &str, metres: f64) -> Result<f64, String> {
+    if metres.abs() <= MAX_DISTANCE {
+        Ok(metres)
+    } else {
+        Err(format!(
+            "distance `{text}` ({metres:e} m) is beyond ±{MAX_DISTANCE:e} m, the most a road \
+             profile can span (check the file and its units)"
+        ))
+    }
+}
+
+/// The rules for the next distance of a profile after `previous` (m), given the profile's first
+/// step `first_step` once known: distances increase, and no step is a gap of more than
+/// [`MAX_GAP_STEPS`] first steps. Every profile reader calls it, so all refuse the same files.
+pub fn next_distance(previous: f64, x: f64, first_step: Option<f64>) -> Result<(), String> {
+    if x == previous {
+        return Err(format!(
+            "distance {x} repeats the previous row's; distances must increase"
+        ));
+    }
+    if x < previous {
+        return Err(format!("distances must increase: {x} follows {previous}"));
+    }
+    match first_step {
+        Some(dx) if x - previous > MAX_GAP_STEPS * dx => Err(format!(
+            "a gap of {} m after distance {previous}, more than {MAX_GAP_STEPS} times the \
+             profile's first step ({dx} m): the road between was not measured, and \
+             interpolating it would invent it; split the file at the gap",
+            x - previous
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A measured file: strictly increasing distances (m) and channels of heights (m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -61,8 +138,9 @@ impl Table {
         }
     }
 
-    /// Reads a CSV whose header names `distance` first and then the height channels.
-    pub fn read_csv(path: &Path) -> Result<Table, InputError> {
+    /// Reads a CSV whose header names `distance` first and then the height channels, in the
+    /// units of `scales`.
+    pub fn read_csv(path: &Path, scales: Scales) -> Result<Table, InputError> {
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(true)
@@ -91,7 +169,7 @@ impl Table {
                 format!("column {} has no name", blank + 2),
             ));
         }
-        let mut builder = Builder::new(path, names);
+        let mut builder = Builder::new(path, names, scales);
         let mut record = csv::ByteRecord::new();
         loop {
             match reader.read_byte_record(&mut record) {
@@ -109,8 +187,9 @@ impl Table {
     }
 
     /// Reads whitespace-separated columns without a header: distance then the height channels
-    /// (named `1`, `2`, …). Blank lines and lines starting with `#` are skipped.
-    pub fn read_columns(path: &Path) -> Result<Table, InputError> {
+    /// (named `1`, `2`, …), in the units of `scales`. Blank lines and lines starting with `#` are
+    /// skipped.
+    pub fn read_columns(path: &Path, scales: Scales) -> Result<Table, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         let mut builder: Option<Builder> = None;
         for (i, line) in without_bom(&text).lines().enumerate() {
@@ -120,7 +199,11 @@ impl Table {
             }
             let b = builder.get_or_insert_with(|| {
                 let width = trimmed.split_whitespace().count();
-                Builder::new(path, (1..width.max(2)).map(|k| k.to_string()).collect())
+                Builder::new(
+                    path,
+                    (1..width.max(2)).map(|k| k.to_string()).collect(),
+                    scales,
+                )
             });
             b.row(i as u64 + 1, trimmed.split_whitespace().map(str::as_bytes))?;
         }
@@ -139,6 +222,17 @@ pub enum Column {
     Name(String),
 }
 
+impl std::str::FromStr for Column {
+    type Err = std::convert::Infallible;
+    /// A whole number is a channel number, anything else a header name.
+    fn from_str(s: &str) -> Result<Column, Self::Err> {
+        Ok(match s.trim().parse::<usize>() {
+            Ok(k) => Column::Number(k),
+            Err(_) => Column::Name(s.trim().to_string()),
+        })
+    }
+}
+
 impl std::fmt::Display for Column {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -152,11 +246,12 @@ impl std::fmt::Display for Column {
 pub(crate) struct Builder<'a> {
     path: &'a Path,
     table: Table,
+    scales: Scales,
     first_line: Option<u64>,
 }
 
 impl<'a> Builder<'a> {
-    pub(crate) fn new(path: &'a Path, names: Vec<String>) -> Self {
+    pub(crate) fn new(path: &'a Path, names: Vec<String>, scales: Scales) -> Self {
         let channels = vec![Vec::new(); names.len()];
         Builder {
             path,
@@ -165,6 +260,7 @@ impl<'a> Builder<'a> {
                 names,
                 channels,
             },
+            scales,
             first_line: None,
         }
     }
@@ -191,29 +287,23 @@ impl<'a> Builder<'a> {
                 continue;
             }
             n = j + 1;
-            let v = parse_cell(cell).map_err(|rule| {
-                InputError::new(
-                    self.path,
-                    format!("line {line}, column `{}`", self.column_name(j)),
-                    rule,
-                )
-            })?;
-            if j == 0 {
-                if let Some(&prev) = self.table.distance.last() {
-                    if v <= prev {
-                        let rule = if v == prev {
-                            format!(
-                                "distance {v} repeats the previous row's; distances must increase"
-                            )
-                        } else {
-                            format!("distances must increase: {v} follows {prev}")
-                        };
-                        return Err(InputError::new(
-                            self.path,
-                            format!("line {line}, column `distance`"),
-                            rule,
-                        ));
+            let at = || format!("line {line}, column `{}`", self.column_name(j));
+            let text = String::from_utf8_lossy(cell);
+            let v = parse_cell(cell)
+                .and_then(|v| {
+                    if j == 0 {
+                        distance_in_domain(text.trim(), v * self.scales.distance)
+                    } else {
+                        height_in_domain(text.trim(), v * self.scales.height)
                     }
+                })
+                .map_err(|rule| InputError::new(self.path, at(), rule))?;
+            if j == 0 {
+                let d = &self.table.distance;
+                if let Some(&prev) = d.last() {
+                    let first_step = (d.len() >= 2).then(|| d[1] - d[0]);
+                    next_distance(prev, v, first_step)
+                        .map_err(|rule| InputError::new(self.path, at(), rule))?;
                 }
                 self.table.distance.push(v);
             } else {
