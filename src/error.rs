@@ -60,10 +60,32 @@ impl std::error::Error for InputError {}
 pub fn toml_error(file: impl AsRef<Path>, text: &str, err: &toml::de::Error) -> InputError {
     let location = match err.span() {
         Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            let start = unknown_key_within(text, span.clone(), err.message()).unwrap_or(span.start);
+            let line = text[..start.min(text.len())].matches('\n').count() + 1;
             format!("line {line}")
         }
         None => String::new(),
     };
     InputError::new(file, location, err.message().trim().to_string())
+}
+
+/// Where the unknown key of an `unknown field` error is written within `span`. A table read
+/// through an internally tagged enum (a road layer, chosen by its `kind`) is buffered before its
+/// fields are matched, so toml's span is the whole table's: a misspelt key on line 11 was
+/// reported at the table's header on line 4.
+fn unknown_key_within(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
+    let key = message.strip_prefix("unknown field `")?.split('`').next()?;
+    let mut offset = span.start;
+    for line in text.get(span)?.split_inclusive('\n') {
+        let t = line.trim_start();
+        let rest = match t.strip_prefix('"') {
+            Some(quoted) => quoted.strip_prefix(key).and_then(|r| r.strip_prefix('"')),
+            None => t.strip_prefix(key),
+        };
+        if rest.is_some_and(|r| r.trim_start().starts_with('=')) {
+            return Some(offset + line.len() - t.len());
+        }
+        offset += line.len();
+    }
+    None
 }

@@ -94,6 +94,10 @@ impl Scenario {
 
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, InputError> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+        if let RoadRef::Inline(_) = raw.road {
+            // Checked here, where the scenario's text gives every error its line.
+            crate::road::RoadSpec::from_scenario_toml(text, path)?;
+        }
         let err = |key: &str, rule: String| InputError::new(path, format!("key `{key}`"), rule);
         let dir = path.parent().unwrap_or(Path::new("."));
         let speed = parse_speed(&raw.speed).map_err(|e| err("speed", e))?;

@@ -126,3 +126,47 @@ fn bad_input_exits_2_naming_the_file() {
     );
     assert!(!dir.path().join("x.csv").exists());
 }
+
+/// Without --spacing, `road generate` samples at the spacing the road's layers state: an ISO 8608
+/// layer generated at 0.2 m comes out as its own samples, not resampled to 0.05 m.
+#[test]
+fn generate_honours_a_layers_own_spacing() {
+    let dir = tempfile::tempdir().unwrap();
+    let road = dir.path().join("iso.toml");
+    std::fs::write(
+        &road,
+        "[[layer]]\nkind = \"iso8608\"\nclass = \"C\"\nlength = 40.0\nspacing = 0.2\nseed = 3\n",
+    )
+    .unwrap();
+    let out = dir.path().join("iso.csv");
+    let run = bin()
+        .args(["road", "generate"])
+        .arg(&road)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let written = Profile::read_csv(&out).unwrap();
+    let spec = twincar::road::spec::RoadSpec::load(&road).unwrap();
+    let twincar::road::spec::LayerSpec::Iso8608 { road: iso, .. } = &spec.layers[0] else {
+        panic!("an ISO 8608 layer");
+    };
+    let own = iso.generate();
+    assert_eq!(written.len(), own.len());
+    for i in 0..own.len() {
+        assert!((written.distance[i] - own.distance[i]).abs() < 1e-12);
+        assert!((written.left[i] - own.left[i]).abs() < 1e-15, "sample {i}");
+    }
+    // --spacing still rules when given.
+    let run = bin()
+        .args(["road", "generate"])
+        .arg(&road)
+        .arg("--out")
+        .arg(&out)
+        .args(["--spacing", "0.1"])
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert_eq!(Profile::read_csv(&out).unwrap().len(), 2 * own.len() - 1);
+}

@@ -35,9 +35,9 @@ enum RoadCommand {
         road: PathBuf,
         #[arg(long)]
         out: PathBuf,
-        /// Sample spacing, m.
-        #[arg(long, default_value_t = 0.05)]
-        spacing: f64,
+        /// Sample spacing, m [default: the finest `spacing` of the road's layers, else 0.05].
+        #[arg(long)]
+        spacing: Option<f64>,
     },
     /// Plot both wheel paths of a measured file or road file as SVG.
     Show {
@@ -196,9 +196,10 @@ fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> anyhow::Result<Stri
     )?)
 }
 
-fn generate(road_file: &Path, out: &Path, spacing: f64) -> anyhow::Result<Outcome> {
-    check_spacing(Some(spacing))?;
+fn generate(road_file: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Result<Outcome> {
+    check_spacing(spacing)?;
     let spec = RoadSpec::load(road_file)?;
+    let spacing = spec.sampling_spacing(spacing);
     let road = spec.build()?;
     let (a, b) = road.extent();
     let profile = Profile::sample(&road, a, b, spacing);

@@ -352,6 +352,31 @@ impl RoadSpec {
     pub fn from_toml(text: &str, file: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
         let file = file.as_ref();
         let raw: RawRoad = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
+        RoadSpec::from_raw(raw, file)
+    }
+
+    /// Parses and checks the inline `[road]` table of a scenario file's `text`, read in place so
+    /// that errors name the scenario's own lines (a re-serialised copy of the table numbered
+    /// its lines from 1).
+    pub fn from_scenario_toml(text: &str, file: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
+        /// The scenario's other keys are the scenario's to check.
+        #[derive(Deserialize)]
+        struct WithRoad {
+            road: RawRoad,
+        }
+        let file = file.as_ref();
+        let raw: WithRoad = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
+        RoadSpec::from_raw(raw.road, file).map_err(|e| {
+            if e.location.starts_with("line") {
+                e
+            } else {
+                let location = format!("table `road`, {}", e.location);
+                InputError::new(&e.file, location.trim_end_matches(", "), e.rule)
+            }
+        })
+    }
+
+    fn from_raw(raw: RawRoad, file: &Path) -> Result<RoadSpec, InputError> {
         let whole = |key: &str, rule: String| InputError::new(file, format!("key `{key}`"), rule);
         if !(raw.lead_in.is_finite() && raw.lead_in >= 0.0) {
             return Err(whole(
@@ -389,6 +414,20 @@ impl RoadSpec {
             lead_out: raw.lead_out,
             layers,
         })
+    }
+
+    /// The spacing to sample the road at: `given`, else the finest `spacing` a layer states (an
+    /// ISO 8608 road's, or the resampling of a measured file), else [`DEFAULT_SPACING`], so that a
+    /// road generated or shown from the file keeps the detail its layers have.
+    pub fn sampling_spacing(&self, given: Option<f64>) -> f64 {
+        let stated = self.layers.iter().filter_map(|l| match l {
+            LayerSpec::Iso8608 { road, .. } => Some(road.spacing),
+            LayerSpec::Measured(m) => m.spacing,
+            LayerSpec::Bump(_) | LayerSpec::Sine(_) => None,
+        });
+        given
+            .or_else(|| stated.reduce(f64::min))
+            .unwrap_or(DEFAULT_SPACING)
     }
 
     /// Reads the measured files, generates the random roads, and sums the layers.
@@ -869,14 +908,18 @@ impl Measured {
     }
 }
 
-/// A profile from either a road file (`.toml`, sampled at `spacing`, default 0.05 m) or a measured
-/// file read with the defaults of [`Measured::plain`].
+/// Spacing a road of shapes alone is sampled at, m.
+pub const DEFAULT_SPACING: f64 = 0.05;
+
+/// A profile from either a road file (`.toml`, sampled at [`RoadSpec::sampling_spacing`]) or a
+/// measured file read with the defaults of [`Measured::plain`].
 pub fn profile_of(path: &Path, spacing: Option<f64>) -> Result<Profile, InputError> {
     let is_toml = path.extension().and_then(|e| e.to_str()) == Some("toml");
     if is_toml {
-        let road = RoadSpec::load(path)?.build()?;
+        let spec = RoadSpec::load(path)?;
+        let road = spec.build()?;
         let (a, b) = road.extent();
-        Ok(Profile::sample(&road, a, b, spacing.unwrap_or(0.05)))
+        Ok(Profile::sample(&road, a, b, spec.sampling_spacing(spacing)))
     } else {
         let p = Measured::plain(path).read(path, 0)?;
         Ok(match spacing {
