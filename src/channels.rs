@@ -69,6 +69,14 @@ pub fn column_header(name: &str, unit: &str) -> String {
     }
 }
 
+/// The name part of a header written by [`column_header`]: `heave_acc` of `heave_acc [m/s^2]`.
+pub fn header_name(header: &str) -> &str {
+    match header.strip_suffix(']').and_then(|h| h.rsplit_once(" [")) {
+        Some((name, _)) => name,
+        None => header,
+    }
+}
+
 /// Index of a channel by name.
 pub fn index_of(name: &str) -> Option<usize> {
     NAMES.iter().position(|n| *n == name)

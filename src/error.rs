@@ -69,15 +69,19 @@ pub fn toml_error(file: impl AsRef<Path>, text: &str, err: &toml::de::Error) -> 
     InputError::new(file, location, err.message().trim().to_string())
 }
 
-/// Where the unknown key of an `unknown field` error is written within `span`. A table read
-/// through an internally tagged enum (a road layer, chosen by its `kind`) is buffered before its
-/// fields are matched, so toml's span is the whole table's: a misspelt key on line 11 was
-/// reported at the table's header on line 4.
+/// Where the unknown key of an `unknown field` error is written in the table that starts at
+/// `span`. A table read through an internally tagged enum (a road layer, chosen by its `kind`) is
+/// buffered before its fields are matched, so toml's span is the table's header: a misspelt key
+/// on line 11 was reported at the header on line 4.
 fn unknown_key_within(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
     let key = message.strip_prefix("unknown field `")?.split('`').next()?;
     let mut offset = span.start;
-    for line in text.get(span)?.split_inclusive('\n') {
+    for (i, line) in text.get(span.start..)?.split_inclusive('\n').enumerate() {
         let t = line.trim_start();
+        if i > 0 && t.starts_with('[') {
+            // The next table: the key is not in this one.
+            return None;
+        }
         let rest = match t.strip_prefix('"') {
             Some(quoted) => quoted.strip_prefix(key).and_then(|r| r.strip_prefix('"')),
             None => t.strip_prefix(key),

@@ -15,8 +15,10 @@
 //! scale = { from = 0.6, to = 1.4, steps = 9 }   # or factors = [...], range = {...}, values = [...]
 //! ```
 //!
-//! The table's first line is a `#` comment naming the sweep, its point count and a hash of every
-//! file it depends on; shards add `shard=i/n`. Merging refuses shards whose hashes differ.
+//! The table is a plain CSV, its headers carrying units; beside it a JSON sidecar (same name,
+//! `.json`) names the sweep, its point count, a SHA-256 of every file it depends on, the shard, and
+//! a SHA-256 of the table itself. Merging refuses shards whose inputs differ or whose table no
+//! longer matches its sidecar.
 
 use crate::channels::{self, Traces};
 use crate::compare::Status;
@@ -27,7 +29,8 @@ use crate::modes::{self, modes};
 use crate::road::Road;
 use crate::scenario::{RoadRef, Scenario, INTERNAL_BUILDS};
 use crate::vehicle::{Corner, CornerParams, Vehicle};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -70,7 +73,7 @@ struct Steps {
 }
 
 /// How several `[[vary]]` entries combine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Combine {
     /// Every combination; the last entry varies fastest.
@@ -96,11 +99,11 @@ pub struct Vary {
 }
 
 impl Vary {
-    /// The table column: the key for set values, `key/base` for factors.
+    /// The table column: the key with its unit for set values, `key/base` for factors.
     pub fn column(&self) -> String {
         match self.levels.first() {
             Some(Level::Scale(_)) => format!("{}/base", self.key),
-            _ => self.key.clone(),
+            _ => channels::column_header(&self.key, key_unit(&self.key)),
         }
     }
 }
@@ -115,7 +118,7 @@ pub struct Sweep {
     pub mode: Combine,
     pub vary: Vec<Vary>,
     pub plot: String,
-    /// FNV-1a of the twincar version and of the sweep, scenario, vehicle and road files, as hex.
+    /// SHA-256 of the twincar version and of the sweep, scenario, vehicle and road files, as hex.
     pub hash: String,
 }
 
@@ -138,12 +141,41 @@ pub fn mode_columns() -> Vec<String> {
         .collect()
 }
 
+/// The SI unit of each of [`FIGURES`].
+const FIGURE_UNITS: [&str; 5] = ["m/s^2", "rad/s^2", "rad/s^2", "N", "N"];
+
+/// The figures' names (what `run.plot` names), without units.
 fn figure_columns() -> Vec<String> {
     FIGURES
         .iter()
         .map(|s| s.to_string())
         .chain(mode_columns())
         .collect()
+}
+
+/// The figures' table headers, with units: frequencies in Hz, damping ratios bare.
+fn figure_headers() -> Vec<String> {
+    let figures = FIGURES
+        .iter()
+        .zip(FIGURE_UNITS)
+        .map(|(f, u)| channels::column_header(f, u));
+    let modes = mode_columns().into_iter().map(|m| {
+        let unit = if m.starts_with("hz_") { "Hz" } else { "" };
+        channels::column_header(&m, unit)
+    });
+    figures.chain(modes).collect()
+}
+
+/// The SI unit of a vehicle key the sweep sets (see [`apply`] for the keys).
+fn key_unit(key: &str) -> &'static str {
+    match key.rsplit('.').next().unwrap_or(key) {
+        "gravity" => "m/s^2",
+        "mass" | "unsprung_mass" => "kg",
+        "roll_inertia" | "pitch_inertia" | "yaw_inertia" => "kg*m^2",
+        "spring_stiffness" | "tyre_stiffness" => "N/m",
+        "damping" | "tyre_damping" => "N*s/m",
+        _ => "m",
+    }
 }
 
 impl Sweep {
@@ -246,7 +278,7 @@ impl Sweep {
             mode: raw.mode,
             vary,
             plot,
-            hash: format!("{:016x}", fnv1a(&hashed)),
+            hash: sha256_of_parts(&hashed),
         };
         // Every point's vehicle is valid, or the sweep is refused before anything runs.
         for p in 0..sweep.len() {
@@ -305,12 +337,12 @@ impl Sweep {
         let mut h = vec!["point".to_string()];
         h.extend(self.vary.iter().map(Vary::column));
         h.extend(["verdict", "worst_nrmse", "worst_channel"].map(String::from));
-        h.extend(figure_columns());
+        h.extend(figure_headers());
         h.push("error".into());
         h
     }
 
-    /// The `#` line that heads every table of this sweep.
+    /// What the sidecar of every table of this sweep says.
     pub fn meta(&self, shard: Option<Shard>) -> Meta {
         Meta {
             sweep: self.name.clone(),
@@ -501,7 +533,7 @@ impl Shard {
     }
 }
 
-/// The `#` line of a table: `# twincar-sweep sweep=… mode=… points=… hash=… plot=… [shard=i/n]`.
+/// What a table's sidecar says of it (besides the table's own hash).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Meta {
     pub sweep: String,
@@ -512,52 +544,23 @@ pub struct Meta {
     pub shard: Option<Shard>,
 }
 
-const META_TAG: &str = "# twincar-sweep";
-
-impl Meta {
-    pub fn line(&self) -> String {
-        let mut s = format!(
-            "{META_TAG} sweep={} mode={} points={} hash={} plot={}",
-            self.sweep,
-            match self.mode {
-                Combine::Grid => "grid",
-                Combine::Zip => "zip",
-            },
-            self.points,
-            self.hash,
-            self.plot
-        );
-        if let Some(sh) = self.shard {
-            s.push_str(&format!(" shard={}/{}", sh.index, sh.count));
-        }
-        s
-    }
-
-    pub fn parse(line: &str) -> Option<Meta> {
-        let fields: BTreeMap<&str, &str> = line
-            .strip_prefix(META_TAG)?
-            .split_whitespace()
-            .filter_map(|kv| kv.split_once('='))
-            .collect();
-        Some(Meta {
-            sweep: fields.get("sweep")?.to_string(),
-            mode: match *fields.get("mode")? {
-                "grid" => Combine::Grid,
-                "zip" => Combine::Zip,
-                _ => return None,
-            },
-            points: fields.get("points")?.parse().ok()?,
-            hash: fields.get("hash")?.to_string(),
-            plot: fields.get("plot")?.to_string(),
-            shard: match fields.get("shard") {
-                Some(s) => Some(s.parse().ok()?),
-                None => None,
-            },
-        })
-    }
+/// The sidecar as written: JSON, so that the CSV stays a plain table every reader takes.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Sidecar {
+    sweep: String,
+    mode: Combine,
+    points: usize,
+    /// SHA-256 of the twincar version and every input file of the sweep.
+    inputs_sha256: String,
+    plot: String,
+    /// `i/n`, or none for a whole table.
+    shard: Option<String>,
+    /// SHA-256 of the CSV's bytes: a table edited after it was written is refused by `merge`.
+    table_sha256: String,
 }
 
-/// One table: its `#` line, the header and one row per point, in point order.
+/// One table: what its sidecar says, the header and one row per point, in point order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     pub meta: Meta,
@@ -566,41 +569,96 @@ pub struct Table {
 }
 
 impl Table {
+    /// The table as CSV: the header, then one row per point.
     pub fn to_csv(&self) -> String {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(&self.header).expect("writing to memory");
         for r in &self.rows {
             w.write_record(r).expect("writing to memory");
         }
-        let body = String::from_utf8(w.into_inner().expect("writing to memory"))
-            .expect("the table is UTF-8");
-        format!("{}\n{body}", self.meta.line())
+        String::from_utf8(w.into_inner().expect("writing to memory")).expect("the table is UTF-8")
     }
 
+    /// The sidecar of the table whose CSV text is `csv` ([`Table::to_csv`]).
+    pub fn sidecar(&self, csv: &str) -> String {
+        let m = &self.meta;
+        let sidecar = Sidecar {
+            sweep: m.sweep.clone(),
+            mode: m.mode,
+            points: m.points,
+            inputs_sha256: m.hash.clone(),
+            plot: m.plot.clone(),
+            shard: m.shard.map(|s| format!("{}/{}", s.index, s.count)),
+            table_sha256: sha256_of_parts(&[csv.as_bytes().to_vec()]),
+        };
+        serde_json::to_string_pretty(&sidecar).expect("a sidecar serialises") + "\n"
+    }
+
+    /// Where the sidecar of the table at `csv` is: beside it, with the extension `.json`.
+    pub fn sidecar_path(csv: &Path) -> PathBuf {
+        csv.with_extension("json")
+    }
+
+    /// Reads a table and its sidecar, refusing a table that no longer matches the sidecar's hash.
     pub fn read(path: &Path) -> Result<Table, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
-        let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
-        let meta = Meta::parse(first).ok_or_else(|| {
-            InputError::new(path, "line 1", format!("not a twincar sweep table: line 1 must start `{META_TAG} sweep=… points=… hash=…`"))
+        let side_path = Table::sidecar_path(path);
+        let side_text = std::fs::read_to_string(&side_path).map_err(|e| {
+            InputError::whole_file(
+                path,
+                format!(
+                    "not a twincar sweep table: its sidecar {} cannot be read ({e})",
+                    side_path.display()
+                ),
+            )
         })?;
+        let side: Sidecar = serde_json::from_str(&side_text).map_err(|e| {
+            InputError::new(&side_path, format!("line {}", e.line()), e.to_string())
+        })?;
+        let found = sha256_of_parts(&[text.as_bytes().to_vec()]);
+        if found != side.table_sha256 {
+            return Err(InputError::whole_file(
+                path,
+                format!(
+                    "the table's SHA-256 ({found}) is not the one twincar recorded in {} ({}): \
+                     it was edited after it was written; rerun the shard",
+                    side_path.display(),
+                    side.table_sha256
+                ),
+            ));
+        }
+        let shard = match &side.shard {
+            Some(s) => Some(s.parse().map_err(|rule| {
+                InputError::new(&side_path, "key `shard`", rule)
+            })?),
+            None => None,
+        };
+        let meta = Meta {
+            sweep: side.sweep,
+            mode: side.mode,
+            points: side.points,
+            hash: side.inputs_sha256,
+            plot: side.plot,
+            shard,
+        };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
-            .from_reader(rest.as_bytes());
+            .from_reader(text.as_bytes());
         let mut records = Vec::new();
         for (i, r) in reader.records().enumerate() {
             let r =
-                r.map_err(|e| InputError::new(path, format!("line {}", i + 2), e.to_string()))?;
+                r.map_err(|e| InputError::new(path, format!("line {}", i + 1), e.to_string()))?;
             records.push(r.iter().map(String::from).collect::<Vec<_>>());
         }
         if records.is_empty() {
-            return Err(InputError::new(path, "line 2", "missing the header"));
+            return Err(InputError::new(path, "line 1", "missing the header"));
         }
         let header = records.remove(0);
         for column in ["point", "verdict", meta.plot.as_str()] {
-            if !header.iter().any(|h| h == column) {
+            if column_of(&header, column).is_none() {
                 return Err(InputError::new(
                     path,
-                    "line 2",
+                    "line 1",
                     format!("the header lacks the column `{column}`"),
                 ));
             }
@@ -611,6 +669,11 @@ impl Table {
             rows: records,
         })
     }
+}
+
+/// The index of the column named `name` (its unit aside) in a table header.
+fn column_of(header: &[String], name: &str) -> Option<usize> {
+    header.iter().position(|h| channels::header_name(h) == name)
 }
 
 /// What went wrong joining shards; every message names the files.
@@ -842,8 +905,8 @@ pub fn table(
 /// without the figure (a failed build) are left out.
 pub fn plot(table: &Table, varied: usize) -> Result<String, crate::report::plot::PlotError> {
     use crate::report::plot::{line_chart, Axes, Series};
-    let col = |name: &str| table.header.iter().position(|h| h == name);
-    let y_col = col(&table.meta.plot).expect("a table names its plotted column (Table::read)");
+    let y_col = column_of(&table.header, &table.meta.plot)
+        .expect("a table names its plotted column (Table::read)");
     let mut groups: BTreeMap<Vec<String>, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     for r in &table.rows {
         let (Ok(x), Ok(y)) = (r[1].parse::<f64>(), r[y_col].parse::<f64>()) else {
@@ -881,7 +944,7 @@ pub fn plot(table: &Table, varied: usize) -> Result<String, crate::report::plot:
         &Axes {
             title: &title,
             x_label: &table.header[1],
-            y_label: &table.meta.plot,
+            y_label: &table.header[y_col],
             log_x: false,
             log_y: false,
         },
@@ -891,23 +954,15 @@ pub fn plot(table: &Table, varied: usize) -> Result<String, crate::report::plot:
 
 /// Number of varied columns of a table: those between `point` and `verdict`.
 pub fn varied_columns(table: &Table) -> usize {
-    table
-        .header
-        .iter()
-        .position(|h| h == "verdict")
-        .map_or(0, |i| i - 1)
+    column_of(&table.header, "verdict").map_or(0, |i| i - 1)
 }
 
-/// 64-bit FNV-1a over the parts, each followed by its length so that part boundaries count. No
-/// hashing crate is a dependency, and the std hasher is not stable across Rust releases, while
-/// shards made by two builds of the same twincar version must agree.
-fn fnv1a(parts: &[Vec<u8>]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+/// SHA-256 over the parts, each followed by its length so that part boundaries count, as hex.
+fn sha256_of_parts(parts: &[Vec<u8>]) -> String {
+    let mut h = Sha256::new();
     for p in parts {
-        for b in p.iter().chain(&(p.len() as u64).to_le_bytes()) {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        h.update(p);
+        h.update((p.len() as u64).to_le_bytes());
     }
-    h
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -603,7 +603,7 @@ fn heights_and_distances_beyond_the_profile_domain_are_refused_where_they_are() 
     std::fs::write(&road, "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"mm\"\n")
         .unwrap();
     let p = twincar::road::spec::profile_of(&road, None).unwrap();
-    assert_eq!(p.left[1], 15.0);
+    assert_eq!(p.left.iter().copied().fold(0.0, f64::max), 15.0);
     std::fs::write(&mm, "distance,elevation\n0,0\n0.25,15000\n0.5,0\n").unwrap();
     std::fs::write(&road, "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"km\"\n")
         .unwrap();

@@ -237,7 +237,7 @@ fn multi_laser_averaging() {
     let road = write(
         &dir,
         "bad.toml",
-        "[[layer]]\nkind = \"measured\"\nfile = \"lasers.csv\"\nleft = [3, 18]\nright = [11]\n",
+        "[[layer]]\nkind = \"measured\"\nfile = \"lasers.csv\"\nunits = \"mm\"\nleft = [3, 18]\nright = [11]\n",
     );
     let msg = RoadSpec::load(&road)
         .unwrap()
@@ -269,4 +269,51 @@ fn byte_order_mark_is_accepted_by_every_reader() {
         assert_eq!(p.distance, [0.0, 0.5, 1.0], "{}", path.display());
         assert_eq!(p.left, [0.0, 1.0, 2.0], "{}", path.display());
     }
+}
+
+/// Samples that fall on a profile's knots take the right-hand slope there, as `Road::slope`
+/// promises: x0 + v·k·dt rounds a few ulps short of about a fifth of the knots, which took the
+/// left-hand slope (the state is unaffected; the tyre damping force, and so the tyre load, was).
+#[test]
+fn wheel_inputs_at_knots_take_the_right_hand_slope() {
+    use twincar::road::WheelInputs;
+    use twincar::vehicle::{Corner, Vehicle};
+    let car = Vehicle::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/vehicles/sedan.toml"))
+        .unwrap();
+    // Knots every 0.1 m, a different slope on every segment; at 20 m/s and 5 ms every sample is a
+    // knot, and the 2.7 m wheelbase is 27 knots, so the rear wheels are on knots too.
+    let dx = 0.1;
+    let n_knots = 400;
+    let z = |j: usize| 1e-3 * ((j * j) % 7) as f64;
+    let p = Profile {
+        distance: (0..n_knots).map(|j| j as f64 * dx).collect(),
+        left: (0..n_knots).map(z).collect(),
+        right: (0..n_knots).map(|j| -z(j)).collect(),
+    };
+    let (speed, dt) = (20.0, 0.005);
+    let inputs = WheelInputs::sample(&p, &car, speed, dt, 300);
+    let mut short = 0;
+    for corner in Corner::ALL {
+        let behind = if corner.is_front() { 0.0 } else { car.wheelbase() };
+        let sign = if corner.is_left() { 1.0 } else { -1.0 };
+        for k in 0..inputs.len() {
+            let x = speed * (k as f64 * dt) - behind;
+            let j = (x / dx).round();
+            if j < 0.0 {
+                continue;
+            }
+            let j = j as usize;
+            short += usize::from(x < p.distance[j]);
+            let right_hand = sign * (z(j + 1) - z(j)) / dx;
+            let rate = inputs.rate[corner.index()][k];
+            assert!(
+                (rate - speed * right_hand).abs() <= 1e-9 * speed,
+                "{corner:?} k = {k} at knot {j}: rate {rate} vs right-hand {}",
+                speed * right_hand
+            );
+            assert!((inputs.height[corner.index()][k] - sign * z(j)).abs() < 1e-15);
+        }
+    }
+    // The case arises: some instants do land short of their knot.
+    assert!(short > 50, "only {short} instants short of a knot");
 }

@@ -153,6 +153,13 @@ fn small_sweep(dir: &Path, name: &str, extra: &str) -> Sweep {
     Sweep::load(sweep_file(dir, name, &body)).unwrap()
 }
 
+/// Writes a table and its sidecar as `twincar sweep` does.
+fn write_table(t: &Table, path: &Path) {
+    let csv = t.to_csv();
+    std::fs::write(path, &csv).unwrap();
+    std::fs::write(Table::sidecar_path(path), t.sidecar(&csv)).unwrap();
+}
+
 #[test]
 fn merged_shards_equal_the_unsharded_table_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
@@ -164,7 +171,7 @@ fn merged_shards_equal_the_unsharded_table_byte_for_byte() {
     for index in [2, 0, 1] {
         let t = sweep::table(&s, Some(Shard { index, count: 3 }), || {}).unwrap();
         let path = dir.path().join(format!("shard-{index}.csv"));
-        std::fs::write(&path, t.to_csv()).unwrap();
+        write_table(&t, &path);
         shards.push((path.clone(), Table::read(&path).unwrap()));
     }
     let merged = sweep::merge(&shards).unwrap();
@@ -189,6 +196,45 @@ fn merged_shards_equal_the_unsharded_table_byte_for_byte() {
     let err = sweep::merge(&mixed).unwrap_err();
     assert!(matches!(err, MergeError::Mismatch { .. }), "{err}");
     assert!(err.to_string().contains("foreign.csv"), "{err}");
+}
+
+/// The table is a plain CSV (no `#` line, so every CSV reader takes it) with units in its header;
+/// its sidecar records a SHA-256 of it, and a shard whose numbers were edited is refused.
+#[test]
+fn tables_are_plain_csv_and_an_edited_shard_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = small_sweep(dir.path(), "plain", "");
+    let t = sweep::table(&s, Some(Shard { index: 0, count: 2 }), || {}).unwrap();
+    let path = dir.path().join("plain.shard-0-of-2.csv");
+    write_table(&t, &path);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(!text.starts_with('#'));
+    // The csv crate with default settings, as any reader would: every row as wide as the header.
+    let mut reader = csv::Reader::from_path(&path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header[..3], ["point", "front.spring_stiffness/base", "body.mass [kg]"]);
+    for h in ["rms_heave_acc [m/s^2]", "min_tyre_load [N]", "hz_bounce [Hz]", "zeta_bounce"] {
+        assert!(header.iter().any(|c| c == h), "no `{h}` in {header:?}");
+    }
+    assert_eq!(reader.records().map(|r| r.unwrap().len()).sum::<usize>(), 3 * header.len());
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("plain.shard-0-of-2.json")).unwrap())
+            .unwrap();
+    assert_eq!(sidecar["shard"], "0/2");
+    assert_eq!(sidecar["points"], 6);
+    assert_eq!(Table::read(&path).unwrap(), t);
+    // One digit of one figure changed: refused, naming the file and the sidecar.
+    let row = text.lines().nth(1).unwrap();
+    let edited_row = row.replacen(",1100.0,", ",1101.0,", 1);
+    assert_ne!(row, edited_row);
+    std::fs::write(&path, text.replacen(row, &edited_row, 1)).unwrap();
+    let err = Table::read(&path).unwrap_err().to_string();
+    assert!(err.contains("plain.shard-0-of-2.csv") && err.contains("edited"), "{err}");
+    assert!(err.contains("plain.shard-0-of-2.json"), "{err}");
+    // A table without its sidecar is refused too.
+    std::fs::write(&path, &text).unwrap();
+    std::fs::remove_file(dir.path().join("plain.shard-0-of-2.json")).unwrap();
+    assert!(Table::read(&path).unwrap_err().to_string().contains("sidecar"));
 }
 
 #[test]

@@ -14,7 +14,8 @@ pub struct Args {
     /// The sweep file.
     #[arg(required = true)]
     file: Option<PathBuf>,
-    /// Folder for `<sweep>.csv` and `<sweep>.svg` (a shard writes `<sweep>.shard-<i>-of-<n>.csv`).
+    /// Folder for `<sweep>.csv`, its sidecar `<sweep>.json` and `<sweep>.svg` (a shard writes
+    /// `<sweep>.shard-<i>-of-<n>.csv` and `.json`).
     #[arg(long, default_value = "reports/sweeps")]
     out: PathBuf,
     /// Run only the points with index ≡ i (mod n), 0 <= i < n, and write a shard table.
@@ -29,9 +30,11 @@ pub struct Args {
 enum Merge {
     /// Join shard tables into the table an unsharded run writes (and its plot beside it).
     Merge {
+        /// Shard tables, each with the sidecar JSON its run wrote beside it.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
-        /// The merged CSV; the plot goes beside it with the extension `.svg`.
+        /// The merged CSV; its sidecar goes beside it with the extension `.json`, the plot with
+        /// `.svg`.
         #[arg(long)]
         out: PathBuf,
     },
@@ -79,8 +82,12 @@ fn write_table(table: &Table, path: &Path, with_plot: bool) -> anyhow::Result<Ou
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    crate::report::write_file(path, table.to_csv())?;
+    let csv = table.to_csv();
+    crate::report::write_file(path, &csv)?;
     println!("table: {}", path.display());
+    let sidecar = Table::sidecar_path(path);
+    crate::report::write_file(&sidecar, table.sidecar(&csv))?;
+    println!("sidecar: {}", sidecar.display());
     if with_plot {
         let svg = sweep::plot(table, sweep::varied_columns(table))?;
         let svg_path = path.with_extension("svg");

@@ -2,6 +2,7 @@
 //! read, checked and resampled onto a uniform grid in blocks, never held whole.
 
 use crate::error::InputError;
+use crate::road::profile::AT_KNOT;
 use crate::road::table::{
     distance_in_domain, height_in_domain, next_distance, parse_cell, Column, Scales,
 };
@@ -265,7 +266,7 @@ impl Uniform {
         loop {
             let x = self.origin + self.next_k as f64 * self.spacing;
             // A grid point within rounding of the row is the row itself: no interpolation noise.
-            if (x - row.distance).abs() <= 1e-9 * self.spacing {
+            if (x - row.distance).abs() <= AT_KNOT * self.spacing {
                 out.push(Row { distance: x, ..row });
                 self.next_k += 1;
                 break;

@@ -18,6 +18,11 @@ pub struct Profile {
 /// print distances to a few decimals).
 const UNIFORM_TOLERANCE: f64 = 1e-6;
 
+/// Fraction of a segment's length within which a distance counts as the segment's knot: far
+/// above the rounding of sampling arithmetic (1e-16 relative), far below any length that matters
+/// (1e-9 of a 25 mm spacing is 25 pm).
+pub const AT_KNOT: f64 = 1e-9;
+
 /// Checks the header of a profile CSV: `distance,left,right` (true: two paths) or
 /// `distance,elevation` (false: one path under both wheels). The in-memory reader and the ride
 /// pipeline's streaming reader share it, so both accept and refuse the same files.
@@ -133,13 +138,24 @@ impl Profile {
         }
     }
 
-    /// Index of the segment [x_i, x_{i+1}) holding `x`, or None outside the profile.
+    /// Index of the segment [x_i, x_{i+1}) holding `x`, or None outside the profile. A distance
+    /// within [`AT_KNOT`] of a segment's length short of its right knot is at that knot: sample
+    /// instants x0 + v·k·dt that fall on knots land a few ulps short of ~20 % of them, which took
+    /// the left-hand slope there instead of the right-hand one the rule promises.
     fn segment(&self, x: f64) -> Option<usize> {
         let d = &self.distance;
-        if x < d[0] || x >= d[d.len() - 1] {
-            return None;
+        let mut next = d.partition_point(|&xi| xi <= x);
+        if next < d.len() {
+            let length = if next > 0 {
+                d[next] - d[next - 1]
+            } else {
+                d[1] - d[0]
+            };
+            if d[next] - x <= AT_KNOT * length {
+                next += 1;
+            }
         }
-        Some(d.partition_point(|&xi| xi <= x) - 1)
+        (next >= 1 && next < d.len()).then(|| next - 1)
     }
 }
 
