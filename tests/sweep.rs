@@ -37,7 +37,7 @@ fn a_grid_has_the_product_of_its_levels_and_the_last_entry_varies_fastest() {
     assert_eq!(s.point(11), vec![Level::Set(1400.0), Level::Set(1600.0)]);
     assert_eq!(
         s.header()[..4],
-        ["point", "body.mass", "rear.damping", "verdict"].map(String::from)
+        ["point", "body.mass [kg]", "rear.damping [N*s/m]", "verdict"].map(String::from)
     );
     // A sweep of the scenario's own builds unless it names others.
     assert_eq!(s.scenario.builds, ["analytic", "multibody"]);
