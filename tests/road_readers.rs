@@ -317,3 +317,16 @@ fn wheel_inputs_at_knots_take_the_right_hand_slope() {
     // The case arises: some instants do land short of their knot.
     assert!(short > 50, "only {short} instants short of a knot");
 }
+
+/// The ERD reader holds heights to the same domain, in metres after `UNITSNAM`, naming the line.
+#[test]
+fn erd_heights_beyond_the_domain_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = "ERDFILEV2.00\n     1,     3,     -1,      1,      5,       0.25,     -1,\nUNITSNAMmm\nXUNITS  m\nEND\n";
+    let ok = write(&dir, "ok.erd", &format!("{head}0\n15000\n0\n"));
+    assert_eq!(Measured::plain(&ok).read(&ok, 0).unwrap().left[1], 15.0);
+    let bad = write(&dir, "bad.erd", &format!("{head}0\n1e308\n0\n"));
+    let e = Measured::plain(&bad).read(&bad, 0).unwrap_err();
+    assert_eq!(e.location, "line 7, channel 1", "{e}");
+    assert!(e.rule.contains("beyond ±10000 m"), "{e}");
+}
