@@ -120,13 +120,12 @@ impl CsvRows {
     /// The number in column `k` of [`CsvRows::fields`], in metres and in its domain.
     fn number(&self, k: usize) -> Result<f64, InputError> {
         let (field, name) = &self.fields[k];
-        let bytes = self.record[*field].trim_ascii();
-        let text = String::from_utf8_lossy(bytes);
+        let bytes = &self.record[*field];
         let checked = parse_cell(bytes).and_then(|v| {
             if k == 0 {
-                distance_in_domain(&text, v * self.scales.distance)
+                distance_in_domain(bytes, v * self.scales.distance)
             } else {
-                height_in_domain(&text, v * self.scales.height)
+                height_in_domain(bytes, v * self.scales.height)
             }
         });
         checked.map_err(|rule| self.error(name, rule))

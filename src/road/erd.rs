@@ -232,7 +232,7 @@ impl Erd {
         let dx = self.interval * x_scale;
         let n = self.channels[0].len();
         let last = (n - 1) as f64 * dx;
-        distance_in_domain(&format!("{last}"), last).map_err(|rule| {
+        distance_in_domain(format!("{last}").as_bytes(), last).map_err(|rule| {
             InputError::new(
                 path,
                 "line 2",
@@ -242,7 +242,7 @@ impl Erd {
         for (j, (channel, scale)) in self.channels.iter().zip(&scales).enumerate() {
             if let Some(k) = channel.iter().position(|v| (v * scale).abs() > MAX_HEIGHT) {
                 let text = format!("{:?}", channel[k]);
-                let rule = height_in_domain(&text, channel[k] * scale).unwrap_err();
+                let rule = height_in_domain(text.as_bytes(), channel[k] * scale).unwrap_err();
                 return Err(InputError::new(
                     path,
                     format!("line {}, channel {}", self.lines[k], j + 1),

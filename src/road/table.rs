@@ -35,11 +35,14 @@ impl Scales {
     };
 }
 
-/// A height cell in metres (`text` as the file has it), or the rule it breaks.
-pub fn height_in_domain(text: &str, metres: f64) -> Result<f64, String> {
+/// A height cell in metres (`cell` as the file has it, read only for the message), or the rule it
+/// breaks.
+pub fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, String> {
     if metres.abs() <= MAX_HEIGHT {
         Ok(metres)
     } else {
+        let text = String::from_utf8_lossy(cell);
+        let text = text.trim();
         Err(format!(
             "height `{text}` ({metres:e} m) is beyond ±{MAX_HEIGHT} m, the most a road profile \
              can hold (check the file and its units)"
@@ -47,11 +50,14 @@ pub fn height_in_domain(text: &str, metres: f64) -> Result<f64, String> {
     }
 }
 
-/// A distance cell in metres (`text` as the file has it), or the rule it breaks.
-pub fn distance_in_domain(text: &str, metres: f64) -> Result<f64, String> {
+/// A distance cell in metres (`cell` as the file has it, read only for the message), or the rule
+/// it breaks.
+pub fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, String> {
     if metres.abs() <= MAX_DISTANCE {
         Ok(metres)
     } else {
+        let text = String::from_utf8_lossy(cell);
+        let text = text.trim();
         Err(format!(
             "distance `{text}` ({metres:e} m) is beyond ±{MAX_DISTANCE:e} m, the most a road \
              profile can span (check the file and its units)"
@@ -288,13 +294,12 @@ impl<'a> Builder<'a> {
             }
             n = j + 1;
             let at = || format!("line {line}, column `{}`", self.column_name(j));
-            let text = String::from_utf8_lossy(cell);
             let v = parse_cell(cell)
                 .and_then(|v| {
                     if j == 0 {
-                        distance_in_domain(text.trim(), v * self.scales.distance)
+                        distance_in_domain(cell, v * self.scales.distance)
                     } else {
-                        height_in_domain(text.trim(), v * self.scales.height)
+                        height_in_domain(cell, v * self.scales.height)
                     }
                 })
                 .map_err(|rule| InputError::new(self.path, at(), rule))?;
