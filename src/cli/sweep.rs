@@ -3,7 +3,6 @@
 
 use super::Outcome;
 use crate::sweep::{self, Shard, Sweep, Table};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -24,13 +23,18 @@ pub struct Args {
     /// Points run at once (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Run the external commands of the sweep's scenario: the scenario is named by the sweep
+    /// file, not on the command line, so they need this consent.
+    #[arg(long)]
+    allow_external: bool,
 }
 
 #[derive(clap::Subcommand)]
 enum Merge {
     /// Join shard tables into the table an unsharded run writes (and its plot beside it).
     Merge {
-        /// Shard tables, each with the sidecar JSON its run wrote beside it.
+        /// The shard tables `twincar sweep FILE --shard i/n` wrote, every one of the same sweep, each
+        /// with the sidecar JSON its run wrote beside it.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
         /// The merged CSV; its sidecar goes beside it with the extension `.json`, the plot with
@@ -53,14 +57,11 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .file
         .expect("clap requires the file without a subcommand");
     let sweep = Sweep::load(&file)?;
+    super::check::consent_to_external([(&sweep.scenario, false)], args.allow_external)?;
     let count = args
         .shard
         .map_or(sweep.len(), |s| s.points(sweep.len()).len());
-    let bar = ProgressBar::new(count as u64).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} eta {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress::bar(count as u64, super::progress::RUNS);
     bar.set_prefix(format!("sweep {}", sweep.name));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
