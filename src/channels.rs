@@ -70,6 +70,14 @@ pub fn column_header(name: &str, unit: &str) -> String {
     }
 }
 
+/// The name part of a header written by [`column_header`]: `heave_acc` of `heave_acc [m/s^2]`.
+pub fn header_name(header: &str) -> &str {
+    match header.strip_suffix(']').and_then(|h| h.rsplit_once(" [")) {
+        Some((name, _)) => name,
+        None => header,
+    }
+}
+
 /// Index of a channel by name.
 pub fn index_of(name: &str) -> Option<usize> {
     NAMES.iter().position(|n| *n == name)
@@ -131,7 +139,7 @@ impl Traces {
         }
     }
 
-    /// Writes `time` and every channel as CSV.
+    /// Writes `time` and every channel as CSV, each column header with its unit.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
         let mut w = CsvWriter::new(out)?;
         let mut sample = [0.0; N_CHANNELS];
@@ -190,8 +198,8 @@ pub struct CsvWriter<W: std::io::Write> {
 impl<W: std::io::Write> CsvWriter<W> {
     pub fn new(out: W) -> csv::Result<Self> {
         let mut writer = csv::Writer::from_writer(out);
-        let mut header = vec!["time"];
-        header.extend(NAMES);
+        let mut header = vec![column_header("time", "s")];
+        header.extend(NAMES.iter().zip(UNITS).map(|(n, u)| column_header(n, u)));
         writer.write_record(&header)?;
         Ok(CsvWriter {
             writer,

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use twincar::road::erd::{self, Erd};
 use twincar::road::spec::{Measured, RoadSpec};
-use twincar::road::table::Table;
+use twincar::road::table::{Scales, Table};
 use twincar::road::{Profile, Road, Side};
 
 fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
@@ -17,7 +17,7 @@ fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
 fn csv_error(text: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let p = write(&dir, "bad.csv", text);
-    let err = Table::read_csv(&p).unwrap_err();
+    let err = Table::read_csv(&p, Scales::METRES).unwrap_err();
     assert_eq!(err.file, p);
     err.to_string()
 }
@@ -170,7 +170,7 @@ fn erd_bad_inputs() {
 fn whitespace_columns_read_the_544_m_profile() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/roads/sorel-544m/profile_1.txt");
-    let t = Table::read_columns(&path).unwrap();
+    let t = Table::read_columns(&path, Scales::METRES).unwrap();
     assert_eq!(t.len(), 2177);
     assert_eq!(t.distance[0], 478.0);
     assert_eq!(t.distance[2176], 1022.0);
@@ -195,7 +195,7 @@ fn whitespace_columns_bad_inputs() {
         ("\n# nothing\n", "no data rows"),
     ] {
         let p = write(&dir, "bad.txt", text);
-        let msg = Table::read_columns(&p).unwrap_err().to_string();
+        let msg = Table::read_columns(&p, Scales::METRES).unwrap_err().to_string();
         assert!(
             msg.contains("bad.txt") && msg.contains(expected),
             "expected `{expected}` in `{msg}`"
@@ -237,7 +237,7 @@ fn multi_laser_averaging() {
     let road = write(
         &dir,
         "bad.toml",
-        "[[layer]]\nkind = \"measured\"\nfile = \"lasers.csv\"\nleft = [3, 18]\nright = [11]\n",
+        "[[layer]]\nkind = \"measured\"\nfile = \"lasers.csv\"\nunits = \"mm\"\nleft = [3, 18]\nright = [11]\n",
     );
     let msg = RoadSpec::load(&road)
         .unwrap()
@@ -249,4 +249,84 @@ fn multi_laser_averaging() {
         msg.contains("bad.toml: layer 1, key `left`: no channel 18"),
         "{msg}"
     );
+}
+
+/// A UTF-8 byte-order mark (what Windows editors write) is skipped by every text reader alike:
+/// the ERD and column readers refused a file the CSV reader took.
+#[test]
+fn byte_order_mark_is_accepted_by_every_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let bom = "\u{feff}";
+    let erd = write(
+        &dir,
+        "bom.erd",
+        &format!("{bom}ERDFILEV2.00\n     1,     3,     -1,      1,      5,       0.5,     -1,\nUNITSNAMm\nXUNITS  m\nEND\n0\n1\n2\n"),
+    );
+    let csv = write(&dir, "bom.csv", &format!("{bom}distance,elevation\n0,0\n0.5,1\n1,2\n"));
+    let columns = write(&dir, "bom.txt", &format!("{bom}0 0\n0.5 1\n1 2\n"));
+    for path in [erd, csv, columns] {
+        let p = Measured::plain(&path).read(&path, 0).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(p.distance, [0.0, 0.5, 1.0], "{}", path.display());
+        assert_eq!(p.left, [0.0, 1.0, 2.0], "{}", path.display());
+    }
+}
+
+/// Samples that fall on a profile's knots take the right-hand slope there, as `Road::slope`
+/// promises: x0 + v·k·dt rounds a few ulps short of about a fifth of the knots, which took the
+/// left-hand slope (the state is unaffected; the tyre damping force, and so the tyre load, was).
+#[test]
+fn wheel_inputs_at_knots_take_the_right_hand_slope() {
+    use twincar::road::WheelInputs;
+    use twincar::vehicle::{Corner, Vehicle};
+    let car = Vehicle::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/vehicles/sedan.toml"))
+        .unwrap();
+    // Knots every 0.1 m, a different slope on every segment; at 20 m/s and 5 ms every sample is a
+    // knot, and the 2.7 m wheelbase is 27 knots, so the rear wheels are on knots too.
+    let dx = 0.1;
+    let n_knots = 400;
+    let z = |j: usize| 1e-3 * ((j * j) % 7) as f64;
+    let p = Profile {
+        distance: (0..n_knots).map(|j| j as f64 * dx).collect(),
+        left: (0..n_knots).map(z).collect(),
+        right: (0..n_knots).map(|j| -z(j)).collect(),
+    };
+    let (speed, dt) = (20.0, 0.005);
+    let inputs = WheelInputs::sample(&p, &car, speed, dt, 300);
+    let mut short = 0;
+    for corner in Corner::ALL {
+        let behind = if corner.is_front() { 0.0 } else { car.wheelbase() };
+        let sign = if corner.is_left() { 1.0 } else { -1.0 };
+        for k in 0..inputs.len() {
+            let x = speed * (k as f64 * dt) - behind;
+            let j = (x / dx).round();
+            if j < 0.0 {
+                continue;
+            }
+            let j = j as usize;
+            short += usize::from(x < p.distance[j]);
+            let right_hand = sign * (z(j + 1) - z(j)) / dx;
+            let rate = inputs.rate[corner.index()][k];
+            assert!(
+                (rate - speed * right_hand).abs() <= 1e-9 * speed,
+                "{corner:?} k = {k} at knot {j}: rate {rate} vs right-hand {}",
+                speed * right_hand
+            );
+            assert!((inputs.height[corner.index()][k] - sign * z(j)).abs() < 1e-15);
+        }
+    }
+    // The case arises: some instants do land short of their knot.
+    assert!(short > 50, "only {short} instants short of a knot");
+}
+
+/// The ERD reader holds heights to the same domain, in metres after `UNITSNAM`, naming the line.
+#[test]
+fn erd_heights_beyond_the_domain_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = "ERDFILEV2.00\n     1,     3,     -1,      1,      5,       0.25,     -1,\nUNITSNAMmm\nXUNITS  m\nEND\n";
+    let ok = write(&dir, "ok.erd", &format!("{head}0\n15000\n0\n"));
+    assert_eq!(Measured::plain(&ok).read(&ok, 0).unwrap().left[1], 15.0);
+    let bad = write(&dir, "bad.erd", &format!("{head}0\n1e308\n0\n"));
+    let e = Measured::plain(&bad).read(&bad, 0).unwrap_err();
+    assert_eq!(e.location, "line 7, channel 1", "{e}");
+    assert!(e.rule.contains("beyond ±10000 m"), "{e}");
 }

@@ -14,7 +14,9 @@
 //! not read.
 
 use super::profile::Profile;
-use super::table::{parse_cell, unit_scale, Table};
+use super::table::{
+    distance_in_domain, height_in_domain, parse_cell, unit_scale, without_bom, Table, MAX_HEIGHT,
+};
 use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
@@ -30,6 +32,8 @@ pub struct Erd {
     /// Sample interval in `x_units`.
     pub interval: f64,
     pub channels: Vec<Vec<f64>>,
+    /// The file line of each sample, for errors found once the units are known.
+    pub lines: Vec<usize>,
 }
 
 impl Erd {
@@ -39,7 +43,10 @@ impl Erd {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Erd, InputError> {
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+        let mut lines = without_bom(text)
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l));
         let err = |line: usize, rule: String| InputError::new(path, format!("line {line}"), rule);
         match lines.next() {
             Some((_, l)) if l.trim_end().starts_with("ERDFILEV2") => {}
@@ -115,6 +122,7 @@ impl Erd {
             x_units: None,
             interval,
             channels: vec![Vec::with_capacity(n_samples); n_channels],
+            lines: Vec::with_capacity(n_samples),
         };
         let per_channel =
             |line: usize, key: &str, value: &str| -> Result<Vec<String>, InputError> {
@@ -182,6 +190,7 @@ impl Erd {
                 })?;
                 erd.channels[j].push(v);
             }
+            erd.lines.push(line);
             rows += 1;
         }
         if rows != n_samples {
@@ -234,6 +243,25 @@ impl Erd {
         };
         let dx = self.interval * x_scale;
         let n = self.channels[0].len();
+        let last = (n - 1) as f64 * dx;
+        distance_in_domain(format!("{last}").as_bytes(), last).map_err(|rule| {
+            InputError::new(
+                path,
+                "line 2",
+                format!("{n} samples at the interval of field 6: the last sample's {rule}"),
+            )
+        })?;
+        for (j, (channel, scale)) in self.channels.iter().zip(&scales).enumerate() {
+            if let Some(k) = channel.iter().position(|v| (v * scale).abs() > MAX_HEIGHT) {
+                let text = format!("{:?}", channel[k]);
+                let rule = height_in_domain(text.as_bytes(), channel[k] * scale).unwrap_err();
+                return Err(InputError::new(
+                    path,
+                    format!("line {}, channel {}", self.lines[k], j + 1),
+                    rule,
+                ));
+            }
+        }
         Ok(Table {
             distance: (0..n).map(|k| k as f64 * dx).collect(),
             names: self.names.clone(),
