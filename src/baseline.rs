@@ -52,6 +52,8 @@ const ZETA_FLOOR: f64 = 1e-3;
 pub enum BaselineError {
     #[error(transparent)]
     Input(#[from] InputError),
+    #[error(transparent)]
+    Output(#[from] crate::io::OutputError),
     #[error("{scenario}: {source}")]
     Build {
         scenario: String,
@@ -66,11 +68,6 @@ pub enum BaselineError {
         file: PathBuf,
         dir: PathBuf,
         dir_hint: String,
-    },
-    #[error("{}: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
     },
 }
 
@@ -275,17 +272,14 @@ impl Baseline {
         out
     }
 
-    /// Writes `figures.toml` and `traces.csv` into `folder`, creating it.
+    /// Writes `figures.toml` and `traces.csv` into `folder`, creating it; both are put in place
+    /// together, or neither.
     pub fn save(&self, folder: &Path) -> Result<(), BaselineError> {
-        let write = |path: PathBuf, text: String| {
-            std::fs::write(&path, text).map_err(|source| BaselineError::Write { path, source })
-        };
-        std::fs::create_dir_all(folder).map_err(|source| BaselineError::Write {
-            path: folder.to_path_buf(),
-            source,
-        })?;
-        write(folder.join("figures.toml"), self.figures_toml())?;
-        write(folder.join("traces.csv"), self.traces_csv())
+        let (figures, traces) = (folder.join("figures.toml"), folder.join("traces.csv"));
+        let out = crate::io::Output::files(&[figures.clone(), traces.clone()])?;
+        out.write(&figures, |f| std::io::Write::write_all(f, self.figures_toml().as_bytes()))?;
+        out.write(&traces, |f| std::io::Write::write_all(f, self.traces_csv().as_bytes()))?;
+        Ok(out.commit()?)
     }
 
     /// Reads a baseline folder; every error names the file and where in it.

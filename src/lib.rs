@@ -10,6 +10,7 @@ pub mod engine;
 pub mod error;
 pub mod frf;
 pub mod harness;
+pub mod io;
 pub mod interval;
 pub mod iri;
 pub mod model;

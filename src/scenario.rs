@@ -178,11 +178,29 @@ impl Scenario {
                 }
             }
         }
+        let named = raw.name.is_some();
         let name = raw.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".into())
         });
+        // The name becomes the scenario's report folder: refused here, before any build runs.
+        crate::report::check_folder_name(&name).map_err(|rule| {
+            let location = if named {
+                "key `name`"
+            } else {
+                "file name (no key `name`)"
+            };
+            InputError::new(path, location, rule)
+        })?;
+        if raw.builds.len() > 2 {
+            for (i, a) in raw.builds.iter().enumerate() {
+                for b in &raw.builds[i + 1..] {
+                    crate::report::check_folder_name(&format!("{a}-vs-{b}"))
+                        .map_err(|rule| err("builds", rule))?;
+                }
+            }
+        }
         Ok(Scenario {
             file: path.to_path_buf(),
             name,

@@ -5,9 +5,10 @@ use std::fs;
 use std::path::Path;
 use twincar::compare::{compare_scenario, Build, ScenarioVerdict, Status, Tolerances, Trace};
 use twincar::report::plot::{line_chart, overlay_with_difference, Axes, PlotError, Series};
+use twincar::io::{write_folder, Output, MARKER};
 use twincar::report::{
-    folder_name, html, junit, write_atomically, write_report, write_traces_csv, ReportError,
-    ScenarioReport,
+    compact_rows, folder_name, html, junit, report_folder, write_report, write_traces_csv,
+    ReportError, ScenarioReport, TracesMode, COMPACT_ROWS,
 };
 
 const CHANNELS: [&str; 3] = ["heave", "roll", "tyre_fl"];
@@ -171,6 +172,7 @@ fn scenario_html_shows_every_channel_with_a_plot() {
         candidate: &c,
         settings: &settings,
         warnings: &warnings,
+        folder: "bump".into(),
     };
     let page = html::scenario_html(&report);
     assert!(page.contains("bump &amp; &lt;grind&gt;"));
@@ -345,25 +347,26 @@ fn traces_csv_has_both_builds_and_the_difference() {
         candidate: &c,
         settings: &settings,
         warnings: &[],
+        folder: "bump".into(),
     };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("traces.csv");
-    write_traces_csv(&path, &report).unwrap();
+    write_traces_csv(&path, &report, TracesMode::Full).unwrap();
     let mut reader = csv::Reader::from_path(&path).unwrap();
     let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(
         header,
         [
-            "time",
-            "heave_analytic",
-            "heave_multibody",
-            "heave_diff",
-            "roll_analytic",
-            "roll_multibody",
-            "roll_diff",
-            "tyre_fl_analytic",
-            "tyre_fl_multibody",
-            "tyre_fl_diff"
+            "time [s]",
+            "heave_analytic [m]",
+            "heave_multibody [m]",
+            "heave_diff [m]",
+            "roll_analytic [rad]",
+            "roll_multibody [rad]",
+            "roll_diff [rad]",
+            "tyre_fl_analytic [N]",
+            "tyre_fl_multibody [N]",
+            "tyre_fl_diff [N]"
         ]
     );
     let rows: Vec<Vec<f64>> = reader
@@ -405,13 +408,15 @@ fn report_folder_is_complete() {
         candidate: &c,
         settings: &settings,
         warnings: &[],
+        folder: report_folder("bump/10 mm", None),
     }];
     let parent = tempfile::tempdir().unwrap();
     let target = parent.path().join("report");
-    write_report(&target, &reports).unwrap();
+    let write = || write_report(Output::folder(&target).unwrap(), &reports, TracesMode::Full);
+    write().unwrap();
     assert_eq!(
         entries(&target),
-        ["bump_10_mm", "index.html", "junit.xml", "summary.json"]
+        [MARKER, "bump_10_mm", "index.html", "junit.xml", "summary.json"]
     );
     assert_eq!(
         entries(&target.join("bump_10_mm")),
@@ -426,7 +431,7 @@ fn report_folder_is_complete() {
     // Only the report itself is left beside it.
     assert_eq!(entries(parent.path()), ["report"]);
     // Writing again replaces it.
-    write_report(&target, &reports).unwrap();
+    write().unwrap();
     assert_eq!(entries(parent.path()), ["report"]);
 }
 
@@ -443,7 +448,7 @@ fn failed_write_leaves_nothing_behind() {
             message: "writer failed midway".into(),
         })
     };
-    assert!(write_atomically(&target, failing).is_err());
+    assert!(write_folder(&target, failing).is_err());
     assert!(
         entries(parent.path()).is_empty(),
         "{:?}",
@@ -451,14 +456,14 @@ fn failed_write_leaves_nothing_behind() {
     );
 
     // An existing report survives a failed rewrite untouched.
-    write_atomically(&target, |dir| {
+    write_folder(&target, |dir| -> Result<(), ReportError> {
         fs::write(dir.join("index.html"), "old").unwrap();
         Ok(())
     })
     .unwrap();
-    assert!(write_atomically(&target, failing).is_err());
+    assert!(write_folder(&target, failing).is_err());
     assert_eq!(entries(parent.path()), ["report"]);
-    assert_eq!(entries(&target), ["index.html"]);
+    assert_eq!(entries(&target), [MARKER, "index.html"]);
     assert_eq!(
         fs::read_to_string(target.join("index.html")).unwrap(),
         "old"
@@ -473,15 +478,122 @@ fn colliding_scenario_folders_are_refused() {
     let r = build("analytic", &f.t_ref, &f.reference);
     let (a, b) = (verdict(&r, &r, "a b"), verdict(&r, &r, "a_b"));
     let settings = serde_json::Value::Null;
-    let report = |v| ScenarioReport {
-        verdict: v,
-        reference: &r,
-        candidate: &r,
-        settings: &settings,
-        warnings: &[],
-    };
+    fn report<'a>(
+        v: &'a ScenarioVerdict,
+        r: &'a Build<'a>,
+        settings: &'a serde_json::Value,
+    ) -> ScenarioReport<'a> {
+        ScenarioReport {
+            verdict: v,
+            reference: r,
+            candidate: r,
+            settings,
+            warnings: &[],
+            folder: report_folder(&v.scenario, None),
+        }
+    }
     let parent = tempfile::tempdir().unwrap();
-    let e = write_report(&parent.path().join("out"), &[report(&a), report(&b)]).unwrap_err();
+    let out = Output::folder(&parent.path().join("out")).unwrap();
+    let e = write_report(out, &[report(&a, &r, &settings), report(&b, &r, &settings)], TracesMode::Full).unwrap_err();
     assert!(e.to_string().contains("a_b"), "{e}");
     assert!(entries(parent.path()).is_empty());
+}
+
+#[test]
+fn compact_traces_keep_every_columns_extremes_and_bound_the_rows() {
+    // 20 000 rows of a 7 Hz sine with one spike up and one down in different columns, placed
+    // between the evenly spaced rows: both survive, and the rows stay few.
+    let n = 20_000;
+    let sine: Vec<f64> = (0..n).map(|i| (i as f64 * 0.0137).sin()).collect();
+    let mut spiky = sine.clone();
+    spiky[12_345] = 9.0;
+    let mut dippy = sine.clone();
+    dippy[7_001] = -4.0;
+    let columns = [sine, spiky, dippy];
+    let rows = compact_rows(n, &columns);
+    assert!(rows.len() <= COMPACT_ROWS + 1 + 2 * columns.len(), "{}", rows.len());
+    assert!(rows.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!((rows[0], *rows.last().unwrap()), (0, n - 1));
+    for c in &columns {
+        let max = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = c.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(rows.iter().any(|&i| c[i] == max), "max {max} lost");
+        assert!(rows.iter().any(|&i| c[i] == min), "min {min} lost");
+    }
+}
+
+#[test]
+fn compact_traces_csv_keeps_the_extremes_of_the_full_one() {
+    let f = fixture();
+    let (r, c) = (
+        build("analytic", &f.t_ref, &f.reference),
+        build("multibody", &f.t_cand, &f.candidate),
+    );
+    let v = verdict(&r, &c, "bump");
+    let settings = serde_json::Value::Null;
+    let report = ScenarioReport {
+        verdict: &v,
+        reference: &r,
+        candidate: &c,
+        settings: &settings,
+        warnings: &[],
+        folder: "bump".into(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let read = |mode| -> Vec<Vec<f64>> {
+        let path = dir.path().join("traces.csv");
+        write_traces_csv(&path, &report, mode).unwrap();
+        let mut reader = csv::Reader::from_path(&path).unwrap();
+        reader
+            .records()
+            .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (full, compact) = (read(TracesMode::Full), read(TracesMode::Compact));
+    assert_eq!(full.len(), 1981);
+    assert!(compact.len() < full.len() / 3, "{} rows", compact.len());
+    for k in 0..full[0].len() {
+        let extremes = |rows: &[Vec<f64>]| {
+            rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                (lo.min(r[k]), hi.max(r[k]))
+            })
+        };
+        assert_eq!(extremes(&compact), extremes(&full), "column {k}");
+    }
+    // Every compact row is a row of the full table.
+    assert!(compact.iter().all(|row| full.contains(row)));
+}
+
+#[test]
+fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
+    assert_eq!(
+        report_folder("sedan three-builds", Some(("analytic", "multibody"))),
+        "sedan_three-builds/analytic-vs-multibody"
+    );
+    let f = fixture();
+    let (r, c) = (
+        build("analytic", &f.t_ref, &f.reference),
+        build("multibody", &f.t_cand, &f.candidate),
+    );
+    let v = verdict(&r, &c, "three [analytic vs multibody]");
+    let settings = serde_json::Value::Null;
+    let reports = [ScenarioReport {
+        verdict: &v,
+        reference: &r,
+        candidate: &c,
+        settings: &settings,
+        warnings: &[],
+        folder: report_folder("three", Some(("analytic", "multibody"))),
+    }];
+    let parent = tempfile::tempdir().unwrap();
+    let target = parent.path().join("report");
+    write_report(Output::folder(&target).unwrap(), &reports, TracesMode::Compact).unwrap();
+    assert_eq!(entries(&target.join("three")), ["analytic-vs-multibody"]);
+    let page = fs::read_to_string(target.join("three/analytic-vs-multibody/report.html")).unwrap();
+    assert!(page.contains("href=\"../../index.html\""));
+    let index = fs::read_to_string(target.join("index.html")).unwrap();
+    assert!(index.contains("href=\"three/analytic-vs-multibody/report.html\""));
+    assert!(!fs::read_dir(&target)
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().ends_with('_')));
 }

@@ -15,9 +15,14 @@ pub struct Args {
     /// Scenario files or folders to search for them.
     #[arg(default_value = "scenarios")]
     pub paths: Vec<PathBuf>,
-    /// Where the report folder goes.
-    #[arg(long, default_value = "reports")]
+    /// Where the report folder goes. It replaces a folder only if that is empty or an earlier
+    /// report (which holds the marker `.twincar-report`); any other folder is refused.
+    #[arg(long, default_value = "reports/check")]
     pub out: PathBuf,
+    /// What each scenario's traces.csv holds: `compact` (500 evenly spaced rows plus every
+    /// column's extremes) or `full` (every sample).
+    #[arg(long, value_enum, default_value_t = report::TracesMode::Compact)]
+    pub traces: report::TracesMode,
     /// Scenarios run at once (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -70,10 +75,14 @@ pub fn run_all(
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let scenarios = load_all(&args.paths)?;
+    // Refused before any build runs.
+    let out = (!args.no_report)
+        .then(|| crate::io::Output::folder(&args.out))
+        .transpose()?;
     let outcomes = run_all(&scenarios, &Overrides::default(), args.jobs, "check")?;
     print!("{}", verdict_table(&outcomes));
-    if !args.no_report {
-        write_reports(&args.out, &outcomes)?;
+    if let Some(out) = out {
+        write_reports(out, &outcomes, args.traces)?;
         println!("report: {}", args.out.join("index.html").display());
     }
     Ok(exit_outcome(&outcomes))
@@ -170,8 +179,12 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
     out
 }
 
-/// The report folder of these outcomes, written atomically.
-pub fn write_reports(out: &std::path::Path, outcomes: &[harness::Outcome]) -> anyhow::Result<()> {
+/// The report folder of these outcomes, written into `out` and put in place.
+pub fn write_reports(
+    out: crate::io::Output,
+    outcomes: &[harness::Outcome],
+    traces: report::TracesMode,
+) -> anyhow::Result<()> {
     let builds: Vec<Vec<crate::compare::Build>> = outcomes
         .iter()
         .map(|o| {
@@ -188,7 +201,9 @@ pub fn write_reports(out: &std::path::Path, outcomes: &[harness::Outcome]) -> an
     let mut reports = Vec::new();
     for (k, o) in outcomes.iter().enumerate() {
         for (v, (i, j)) in o.verdicts.iter().zip(harness::pairs(o.runs.len())) {
+            let pair = (o.runs.len() > 2).then(|| (o.runs[i].0.as_str(), o.runs[j].0.as_str()));
             reports.push(ScenarioReport {
+                folder: report::report_folder(&o.scenario.name, pair),
                 verdict: v,
                 reference: &builds[k][i],
                 candidate: &builds[k][j],
@@ -198,6 +213,6 @@ pub fn write_reports(out: &std::path::Path, outcomes: &[harness::Outcome]) -> an
             });
         }
     }
-    report::write_report(out, &reports)?;
+    report::write_report(out, &reports, traces)?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 use super::Outcome;
 use crate::compare::format_value;
-use crate::report::{self, plot, write_atomically, ReportError};
+use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Convergence, BODY_CHANNELS, FLOOR_MARGIN};
 use std::path::{Path, PathBuf};
@@ -26,10 +26,16 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let substeps = args
         .substeps
         .unwrap_or_else(|| study::default_substeps(&scenario));
+    // Refused before the study runs.
+    let staged = args
+        .out
+        .as_deref()
+        .map(crate::io::Output::folder)
+        .transpose()?;
     let result = study::converge(&scenario, &substeps)?;
     print!("{}", summary(&scenario, &result));
-    if let Some(out) = &args.out {
-        write(out, &scenario, &result)?;
+    if let (Some(out), Some(staged)) = (&args.out, staged) {
+        write(staged, out, &scenario, &result)?;
         println!("written: {}", out.display());
     }
     let Some(spec) = &scenario.convergence else {
@@ -199,7 +205,7 @@ pub(super) fn table(rows: &[Vec<String>]) -> String {
     out
 }
 
-fn write(out: &Path, scenario: &Scenario, c: &Convergence) -> Result<(), ReportError> {
+fn write(staged: crate::io::Output, out: &Path, scenario: &Scenario, c: &Convergence) -> Result<(), ReportError> {
     // Ascending h_sub for the plot.
     let h: Vec<f64> = c.levels.iter().rev().map(|l| l.h_sub).collect();
     let e: Vec<f64> = c
@@ -262,8 +268,7 @@ fn write(out: &Path, scenario: &Scenario, c: &Convergence) -> Result<(), ReportE
             record
         });
     let csv = report::csv_text(&out.join("convergence.csv"), &header, rows)?;
-    write_atomically(out, |dir| {
-        report::write_file(&dir.join("convergence.svg"), &svg)?;
-        report::write_file(&dir.join("convergence.csv"), &csv)
-    })
+    report::write_file(&staged.dir().join("convergence.svg"), &svg)?;
+    report::write_file(&staged.dir().join("convergence.csv"), &csv)?;
+    Ok(staged.commit()?)
 }

@@ -5,7 +5,7 @@
 use super::converge::table;
 use super::Outcome;
 use crate::compare::format_value;
-use crate::report::{self, plot, write_atomically, ReportError};
+use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Crossing, Envelope};
 use std::path::{Path, PathBuf};
@@ -32,10 +32,16 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let scenario = Scenario::load(&args.scenario)?;
+    // Refused before the study runs.
+    let staged = args
+        .out
+        .as_deref()
+        .map(crate::io::Output::folder)
+        .transpose()?;
     let result = study::envelope(&scenario, &args.amplitudes, args.tolerance, args.substeps)?;
     print!("{}", summary(&scenario, &result, args.tolerance));
-    if let Some(out) = &args.out {
-        write(out, &scenario, &result, args.tolerance)?;
+    if let (Some(out), Some(staged)) = (&args.out, staged) {
+        write(staged, out, &scenario, &result, args.tolerance)?;
         println!("written: {}", out.display());
     }
     Ok(Outcome::Success)
@@ -87,7 +93,7 @@ pub fn summary(scenario: &Scenario, e: &Envelope, tolerance: f64) -> String {
     out
 }
 
-fn write(out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Result<(), ReportError> {
+fn write(staged: crate::io::Output, out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Result<(), ReportError> {
     let a: Vec<f64> = e.points.iter().map(|p| p.amplitude).collect();
     let analytic: Vec<f64> = e.points.iter().map(|p| p.analytic.aggregate).collect();
     let nonlinear: Vec<f64> = e.points.iter().map(|p| p.nonlinear.aggregate).collect();
@@ -143,8 +149,7 @@ fn write(out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Resul
         record
     });
     let csv = report::csv_text(&out.join("envelope.csv"), &header, rows)?;
-    write_atomically(out, |dir| {
-        report::write_file(&dir.join("envelope.svg"), &svg)?;
-        report::write_file(&dir.join("envelope.csv"), &csv)
-    })
+    report::write_file(&staged.dir().join("envelope.svg"), &svg)?;
+    report::write_file(&staged.dir().join("envelope.csv"), &csv)?;
+    Ok(staged.commit()?)
 }

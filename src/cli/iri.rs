@@ -17,9 +17,10 @@ pub struct Args {
     /// Reporting interval, m.
     #[arg(long, default_value_t = 100.0)]
     interval: f64,
-    /// Output CSV: `start,end,iri` for one path, `start,end,iri_left,iri_right,iri_mean` for two.
+    /// Output CSV: `start,end,iri` for one path, `start,end,iri_left,iri_right,iri_mean` for two
+    /// [default: standard output].
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
 }
 
 /// The profile's rows one at a time, whichever reader they come from.
@@ -55,8 +56,9 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .map(|_| IriStream::new(first.distance, spacing, args.interval))
         .collect::<Result<_, _>>()
         .with_context(context)?;
-    super::simulate::write_atomically(&args.out, |file| {
-        let mut out = std::io::BufWriter::new(file);
+    // Staged before the profile is read through, so that a refused --out costs nothing.
+    let staged = args.out.as_deref().map(crate::io::Output::file).transpose()?;
+    let write = |out: &mut dyn Write| -> anyhow::Result<()> {
         if two_paths {
             writeln!(out, "start,end,iri_left,iri_right,iri_mean")?;
         } else {
@@ -101,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
                         .with_context(context)?;
                 }
             }
-            flush(&mut queues, &mut out)?;
+            flush(&mut queues, out)?;
             row = match pending.take() {
                 Some(p) => Some(p),
                 None => next()?,
@@ -112,9 +114,16 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
                 .finish(&mut |i| queues[side].push_back(i))
                 .with_context(context)?;
         }
-        flush(&mut queues, &mut out)?;
+        flush(&mut queues, out)?;
         out.flush()?;
         Ok(())
-    })?;
+    };
+    match (staged, &args.out) {
+        (Some(staged), Some(path)) => {
+            write(&mut staged.create(path)?)?;
+            staged.commit()?;
+        }
+        _ => write(&mut std::io::stdout().lock())?,
+    }
     Ok(Outcome::Success)
 }

@@ -74,6 +74,9 @@ pub enum Outcome {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = crate::io::clean_up_on_signals() {
+        eprintln!("warning: cannot watch for SIGINT/SIGTERM ({e}): an interrupted run may leave a .twincar-tmp-* folder, removed by the next run");
+    }
     let result: anyhow::Result<Outcome> = match cli.command {
         Command::Check(args) => check::run(args),
         Command::Road(args) => road::run(args),

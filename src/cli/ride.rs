@@ -173,15 +173,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         }
         _ => None,
     };
-    let created = !args.out.exists();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let result = write_outputs(&args, source, &pairs, &settings, checked);
-    if result.is_err() && created {
-        // Nothing of a failed run is left behind, not even the folder made for it.
-        let _ = std::fs::remove_dir(&args.out);
-    }
-    result
+    write_outputs(&args, source, &pairs, &settings, checked)
 }
 
 /// The profile as rows: a two-path or one-path CSV streamed from disk; anything else, or a
@@ -252,8 +244,15 @@ fn write_outputs(
     checked: Option<check::Stretch>,
 ) -> anyhow::Result<Outcome> {
     let target = args.out.join("ride.csv");
-    let temp = super::simulate::output_temp(&args.out, ".ride.csv.")?;
-    let mut writer = std::io::BufWriter::with_capacity(1 << 16, temp);
+    let (check_csv, svg_path) = (args.out.join("check.csv"), args.out.join("ride.svg"));
+    let mut targets = vec![target.clone(), svg_path.clone()];
+    if checked.is_some() {
+        targets.push(check_csv.clone());
+    }
+    // Every file is staged, and put in place together once all are complete; a failed run leaves
+    // nothing, not even the folder made for it.
+    let out = crate::io::Output::files(&targets)?;
+    let mut writer = out.create(&target)?;
     writeln!(writer, "{}", ride::csv_header(pairs).join(","))?;
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(source.total()),
@@ -281,7 +280,8 @@ fn write_outputs(
     )
     .with_context(|| args.profile.display().to_string())?;
     bar.finish_and_clear();
-    let temp = writer.into_inner().map_err(|e| e.into_error())?;
+    writer.flush()?;
+    drop(writer);
     // Everything that can fail runs before the first file is put in place.
     let svg = plot.chart(pairs)?;
     // The check informs; no tolerance decides it, since how far a linear model may be from the
@@ -292,15 +292,10 @@ fn write_outputs(
     };
     if let Some(report) = &report {
         print!("{}", report.table());
-        super::simulate::write_atomically(&args.out.join("check.csv"), |f| {
-            Ok(report.write_csv(f)?)
-        })?;
+        out.write(&check_csv, |f| Ok(report.write_csv(f)?))?;
     }
-    super::simulate::write_atomically(&args.out.join("ride.svg"), |f| {
-        Ok(f.write_all(svg.as_bytes())?)
-    })?;
-    temp.persist(&target)
-        .with_context(|| format!("cannot write {}", target.display()))?;
+    out.write(&svg_path, |f| f.write_all(svg.as_bytes()))?;
+    out.commit()?;
     eprintln!(
         "{}: {} intervals over {:.1} m to {}",
         args.profile.display(),

@@ -117,7 +117,8 @@ fn classify_command(
     }
     if let Some(out) = out {
         let svg = psd_chart(path, &fits)?;
-        std::fs::write(out, svg).with_context(|| format!("cannot write {}", out.display()))?;
+        crate::io::write_file(out, svg)?;
+        println!("{}: the PSD and its fit", out.display());
     }
     Ok(Outcome::Success)
 }
@@ -206,15 +207,18 @@ fn generate(road_file: &Path, out: &Path, spacing: f64) -> anyhow::Result<Outcom
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    let staged = crate::io::Output::file(out)?;
+    let path = staged.staged(out);
     match ext.as_deref() {
-        Some("csv") => profile.write_csv(out),
-        Some("erd") => erd::write(&profile, spacing, &spec.name, out),
+        Some("csv") => profile.write_csv(&path),
+        Some("erd") => erd::write(&profile, spacing, &spec.name, &path),
         _ => bail!(
             "--out {}: the extension must be .csv or .erd",
             out.display()
         ),
     }
     .with_context(|| format!("cannot write {}", out.display()))?;
+    staged.commit()?;
     println!(
         "{}: {} samples at {spacing} m from {a} m to {b} m",
         out.display(),
@@ -248,6 +252,13 @@ fn show(input: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Result<Outcom
             },
         ],
     )?;
-    std::fs::write(out, svg).with_context(|| format!("cannot write {}", out.display()))?;
+    crate::io::write_file(out, svg)?;
+    println!(
+        "{}: both wheel paths, {} samples from {} m to {} m",
+        out.display(),
+        profile.len(),
+        profile.extent().0,
+        profile.extent().1
+    );
     Ok(Outcome::Success)
 }

@@ -7,8 +7,8 @@ use crate::engine::Engine;
 use crate::road::{Profile, Road, WheelInputs};
 use crate::speed::parse_speed;
 use crate::vehicle::Vehicle;
-use anyhow::{bail, Context};
-use std::path::{Path, PathBuf};
+use anyhow::bail;
+use std::path::PathBuf;
 
 /// The builds `simulate` can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -57,6 +57,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let vehicle = Vehicle::load(&args.vehicle)?;
+    // Refused, or staged, before the build runs.
+    let out = crate::io::Output::file(&args.out)?;
     let (road, natural_dt): (Box<dyn Road>, Option<f64>) = match (&args.profile, &args.road) {
         (Some(path), _) => {
             let profile = Profile::read_csv(path)?;
@@ -96,40 +98,14 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     for w in &traces.warnings {
         eprintln!("warning: {}: {}", w.channel, w.message);
     }
-    write_atomically(&args.out, |file| Ok(traces.write_csv(file)?))?;
+    out.write(&args.out, |file| Ok(traces.write_csv(file)?))?;
+    out.commit()?;
+    println!(
+        "{}: {} samples of {} channels, t = 0 to {} s",
+        args.out.display(),
+        traces.len(),
+        crate::channels::N_CHANNELS,
+        crate::channels::format_number(traces.time.last().copied().unwrap_or(0.0))
+    );
     Ok(super::Outcome::Success)
-}
-
-/// A temporary file in `dir` for an output that is renamed into place when complete. tempfile
-/// makes its files private (0600); an output file is an ordinary one.
-pub(crate) fn output_temp(dir: &Path, prefix: &str) -> anyhow::Result<tempfile::NamedTempFile> {
-    #[cfg(unix)]
-    let permissions = {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::Permissions::from_mode(0o644)
-    };
-    #[cfg(not(unix))]
-    let permissions = std::fs::metadata(dir)?.permissions();
-    tempfile::Builder::new()
-        .permissions(permissions)
-        .prefix(prefix)
-        .tempfile_in(dir)
-        .with_context(|| format!("cannot create a file in {}", dir.display()))
-}
-
-/// Writes through a temporary file in the target's directory and renames it into place, so a
-/// failure leaves no half-written file (and an existing one untouched).
-pub(crate) fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&mut std::fs::File) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut temp = output_temp(dir, ".twincar-")?;
-    fill(temp.as_file_mut()).with_context(|| format!("cannot write {}", path.display()))?;
-    temp.persist(path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
 }

@@ -44,12 +44,22 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
             .map(|p| Table::read(&p).map(|t| (p, t)))
             .collect::<Result<Vec<_>, _>>()?;
         let merged = sweep::merge(&tables)?;
-        return write_table(&merged, &out, true);
+        return write_table(stage(&out, true)?, &merged, &out, true);
     }
     let file = args
         .file
         .expect("clap requires the file without a subcommand");
     let sweep = Sweep::load(&file)?;
+    let path = match args.shard {
+        Some(s) => args.out.join(format!(
+            "{}.shard-{}-of-{}.csv",
+            sweep.name, s.index, s.count
+        )),
+        None => args.out.join(format!("{}.csv", sweep.name)),
+    };
+    let with_plot = args.shard.is_none();
+    // Refused, or staged, before any point runs.
+    let out = stage(&path, with_plot)?;
     let count = args
         .shard
         .map_or(sweep.len(), |s| s.points(sweep.len()).len());
@@ -64,27 +74,34 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .build()?;
     let table = pool.install(|| sweep::table(&sweep, args.shard, || bar.inc(1)))?;
     bar.finish_and_clear();
-    let path = match args.shard {
-        Some(s) => args.out.join(format!(
-            "{}.shard-{}-of-{}.csv",
-            sweep.name, s.index, s.count
-        )),
-        None => args.out.join(format!("{}.csv", sweep.name)),
-    };
-    write_table(&table, &path, args.shard.is_none())
+    write_table(out, &table, &path, with_plot)
+}
+
+/// The table's file (and, with the plot, the plot's beside it) staged.
+fn stage(path: &Path, with_plot: bool) -> anyhow::Result<crate::io::Output> {
+    let mut targets = vec![path.to_path_buf()];
+    if with_plot {
+        targets.push(path.with_extension("svg"));
+    }
+    Ok(crate::io::Output::files(&targets)?)
 }
 
 /// Writes the table (and, for a whole sweep, its plot); exit 2 if any point's build failed.
-fn write_table(table: &Table, path: &Path, with_plot: bool) -> anyhow::Result<Outcome> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    }
-    crate::report::write_file(path, table.to_csv())?;
-    println!("table: {}", path.display());
+fn write_table(
+    out: crate::io::Output,
+    table: &Table,
+    path: &Path,
+    with_plot: bool,
+) -> anyhow::Result<Outcome> {
+    let svg_path = path.with_extension("svg");
+    out.write(path, |f| std::io::Write::write_all(f, table.to_csv().as_bytes()))?;
     if with_plot {
         let svg = sweep::plot(table, sweep::varied_columns(table))?;
-        let svg_path = path.with_extension("svg");
-        crate::report::write_file(&svg_path, svg)?;
+        out.write(&svg_path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;
+    }
+    out.commit()?;
+    println!("table: {}", path.display());
+    if with_plot {
         println!("plot: {}", svg_path.display());
     }
     let failed = table

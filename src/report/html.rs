@@ -213,10 +213,12 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
     let _ = writeln!(
         body,
         "<p>Reference build <b>{}</b>, candidate build <b>{}</b>, multibody substep h_sub = {} s. \
-         <a href=\"traces.csv\">traces.csv</a> · <a href=\"../index.html\">all scenarios</a></p>",
+         <a href=\"traces.csv\">traces.csv</a> · <a href=\"{}index.html\">all scenarios</a></p>",
         escape(&v.reference),
         escape(&v.candidate),
-        format_value(v.h_sub)
+        format_value(v.h_sub),
+        // One `../` per level of the report's folder below the index.
+        "../".repeat(report.folder.split('/').count())
     );
     let mut warnings: Vec<&str> = Vec::new();
     if let Status::Error(message) = &v.status {

@@ -4,18 +4,21 @@
 //! <target>/summary.json          every ScenarioVerdict
 //! <target>/junit.xml             one testsuite per scenario, one testcase per channel
 //! <target>/index.html            one row per scenario, linking to its report
+//! <target>/.twincar-report       the marker: twincar wrote this folder and may replace it
 //! <target>/<scenario>/report.html
 //! <target>/<scenario>/traces.csv
+//! <target>/<scenario>/<reference>-vs-<candidate>/…   instead, for scenarios of three or more builds
 //! ```
 //!
-//! The folder is written whole into a temporary directory beside the target and renamed into
-//! place at the end, so a run that fails midway leaves the previous report, or nothing, but never
-//! half of one.
+//! The folder is written whole by [`crate::io::Output`]: staged beside the target and swapped in
+//! at the end, so a run that fails midway leaves the previous report, or nothing, but never half
+//! of one, and never replaces a folder twincar did not write.
 
 pub mod html;
 pub mod junit;
 pub mod plot;
 
+use crate::channels::format_number;
 use crate::compare::{compared_range, resample, Build, ScenarioVerdict, Trace};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -35,8 +38,8 @@ pub enum ReportError {
     Serialise { what: &'static str, message: String },
     #[error("scenarios {0:?} and {1:?} would share the report folder {2:?}")]
     FolderCollision(String, String, String),
-    #[error("{0}: exists and is not a directory")]
-    NotADirectory(PathBuf),
+    #[error(transparent)]
+    Output(#[from] crate::io::OutputError),
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
@@ -81,57 +84,56 @@ pub struct ScenarioReport<'a> {
     pub settings: &'a serde_json::Value,
     /// Warnings of the runner, shown with those of the comparison.
     pub warnings: &'a [String],
+    /// Its folder inside the report, from [`report_folder`].
+    pub folder: String,
 }
 
-/// Runs `fill` on a fresh temporary directory beside `target`, then puts that directory in
-/// `target`'s place. If `fill` fails, or the swap does, the temporary directory is removed and
-/// an existing `target` is left as it was.
-pub fn write_atomically<F>(target: &Path, fill: F) -> Result<(), ReportError>
-where
-    F: FnOnce(&Path) -> Result<(), ReportError>,
-{
-    let parent = match target.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if target.exists() && !target.is_dir() {
-        return Err(ReportError::NotADirectory(target.to_path_buf()));
+/// What traces.csv of each scenario holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TracesMode {
+    /// At most [`COMPACT_ROWS`] evenly spaced rows plus every row where a column reaches its
+    /// largest or smallest value, so that no peak is lost: what a CI keeps.
+    #[default]
+    Compact,
+    /// Every sample of the compared span.
+    Full,
+}
+
+/// Evenly spaced rows a compact traces.csv keeps (besides each column's extremes): at 55 columns
+/// about 0.5 MB a scenario, against up to 55 MB in full.
+pub const COMPACT_ROWS: usize = 500;
+
+/// Names a report keeps for its own files, which no scenario's folder may take.
+pub const RESERVED_NAMES: [&str; 4] = ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
+
+/// The longest file name most file systems take, in bytes.
+pub const NAME_MAX: usize = 255;
+
+/// The folder of one compared pair inside the report: `<scenario>/`, or with three builds or more
+/// `<scenario>/<reference>-vs-<candidate>/`.
+pub fn report_folder(scenario: &str, pair: Option<(&str, &str)>) -> String {
+    match pair {
+        None => folder_name(scenario),
+        Some((r, c)) => format!("{}/{}", folder_name(scenario), folder_name(&format!("{r}-vs-{c}"))),
     }
-    fs::create_dir_all(&parent).map_err(io_error(&parent))?;
-    let temp = |prefix: &str| {
-        tempfile::Builder::new()
-            .prefix(prefix)
-            .tempdir_in(&parent)
-            .map_err(io_error(&parent))
-    };
-    let staged = temp(".twincar-report-")?;
-    fill(staged.path())?;
-    if !target.exists() {
-        fs::rename(staged.path(), target).map_err(io_error(target))?;
-        // The directory now lives at `target`; only forget the temporary handle.
-        let _ = staged.keep();
-        return Ok(());
+}
+
+/// Whether `name` (a scenario's, or a pair's `<reference>-vs-<candidate>`) can be a folder of the
+/// report: not one of the report's own files, and short enough for a file name.
+pub fn check_folder_name(name: &str) -> Result<(), String> {
+    let folder = folder_name(name);
+    if RESERVED_NAMES.contains(&folder.as_str()) {
+        return Err(format!(
+            "`{name}` would be the folder `{folder}` of the report, a name the report keeps for its \
+             own file; choose another name"
+        ));
     }
-    // A directory cannot be renamed over a non-empty one: move the old report into an empty
-    // temporary slot (rename onto an empty directory is allowed), the new one into place, and let
-    // the slot's drop delete the old report.
-    let old = temp(".twincar-old-")?;
-    fs::rename(target, old.path()).map_err(io_error(target))?;
-    if let Err(e) = fs::rename(staged.path(), target) {
-        // Put the old report back; if even that fails the old report is in `old`, which is kept
-        // and named in the error.
-        return match fs::rename(old.path(), target) {
-            Ok(()) => {
-                let _ = old.keep();
-                Err(io_error(target)(e))
-            }
-            Err(_) => {
-                let kept = old.keep();
-                Err(io_error(&kept)(e))
-            }
-        };
+    if folder.len() > NAME_MAX {
+        return Err(format!(
+            "`{name}` is {} bytes as a folder name; file names are limited to {NAME_MAX}",
+            folder.len()
+        ));
     }
-    let _ = staged.keep();
     Ok(())
 }
 
@@ -168,64 +170,67 @@ fn serialise_error(what: &'static str) -> impl FnOnce(String) -> ReportError {
     move |message| ReportError::Serialise { what, message }
 }
 
-/// The whole report folder for `scenarios`, written atomically to `target`.
-pub fn write_report(target: &Path, scenarios: &[ScenarioReport]) -> Result<(), ReportError> {
-    let mut folders: BTreeMap<String, &str> = BTreeMap::new();
+/// The whole report folder for `scenarios`, written into `out` and put in place.
+pub fn write_report(
+    out: crate::io::Output,
+    scenarios: &[ScenarioReport],
+    traces: TracesMode,
+) -> Result<(), ReportError> {
+    let mut folders: BTreeMap<&str, &str> = BTreeMap::new();
     for s in scenarios {
-        let folder = folder_name(&s.verdict.scenario);
-        if let Some(other) = folders.insert(folder.clone(), &s.verdict.scenario) {
+        if let Some(other) = folders.insert(&s.folder, &s.verdict.scenario) {
             return Err(ReportError::FolderCollision(
                 other.to_string(),
                 s.verdict.scenario.clone(),
-                folder,
+                s.folder.clone(),
             ));
         }
     }
-    write_atomically(target, |dir| {
-        let verdicts: Vec<&ScenarioVerdict> = scenarios.iter().map(|s| s.verdict).collect();
-        let count = |label: &str| {
-            verdicts
-                .iter()
-                .filter(|v| v.status.label() == label)
-                .count()
-        };
-        let summary = Summary {
-            passed: count("pass"),
-            failed: count("fail"),
-            errors: count("error"),
-            scenarios: verdicts.clone(),
-        };
-        let json = serde_json::to_string_pretty(&summary)
-            .map_err(|e| serialise_error("summary.json")(e.to_string()))?;
-        write_file(&dir.join("summary.json"), json)?;
-        let owned: Vec<ScenarioVerdict> = verdicts.iter().map(|v| (*v).clone()).collect();
-        let xml =
-            junit::junit_xml(&owned).map_err(|e| serialise_error("junit.xml")(e.to_string()))?;
-        write_file(&dir.join("junit.xml"), xml)?;
-        let rows: Vec<(&ScenarioVerdict, String)> = scenarios
+    let dir = out.dir();
+    let verdicts: Vec<&ScenarioVerdict> = scenarios.iter().map(|s| s.verdict).collect();
+    let count = |label: &str| {
+        verdicts
             .iter()
-            .map(|s| {
-                let folder = folder_name(&s.verdict.scenario);
-                (s.verdict, format!("{folder}/report.html"))
-            })
-            .collect();
-        write_file(&dir.join("index.html"), html::index_html(&rows))?;
-        for s in scenarios {
-            let sub = dir.join(folder_name(&s.verdict.scenario));
-            fs::create_dir(&sub).map_err(io_error(&sub))?;
-            write_file(&sub.join("report.html"), html::scenario_html(s))?;
-            write_traces_csv(&sub.join("traces.csv"), s)?;
-        }
-        Ok(())
-    })
+            .filter(|v| v.status.label() == label)
+            .count()
+    };
+    let summary = Summary {
+        passed: count("pass"),
+        failed: count("fail"),
+        errors: count("error"),
+        scenarios: verdicts.clone(),
+    };
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| serialise_error("summary.json")(e.to_string()))?;
+    write_file(&dir.join("summary.json"), json)?;
+    let owned: Vec<ScenarioVerdict> = verdicts.iter().map(|v| (*v).clone()).collect();
+    let xml = junit::junit_xml(&owned).map_err(|e| serialise_error("junit.xml")(e.to_string()))?;
+    write_file(&dir.join("junit.xml"), xml)?;
+    let rows: Vec<(&ScenarioVerdict, String)> = scenarios
+        .iter()
+        .map(|s| (s.verdict, format!("{}/report.html", s.folder)))
+        .collect();
+    write_file(&dir.join("index.html"), html::index_html(&rows))?;
+    for s in scenarios {
+        let sub = dir.join(&s.folder);
+        fs::create_dir_all(&sub).map_err(io_error(&sub))?;
+        write_file(&sub.join("report.html"), html::scenario_html(s))?;
+        write_traces_csv(&sub.join("traces.csv"), s, traces)?;
+    }
+    Ok(out.commit()?)
 }
 
 /// Writes traces.csv: `time`, then for every channel `<channel>_<reference>`,
 /// `<channel>_<candidate>` and `<channel>_diff` (candidate − reference). The time is the
 /// reference grid over the span both builds cover, the candidate linearly interpolated onto it.
 /// When only one build has a trace, its own grid and columns are written; when neither has one,
-/// no file is written. A channel missing from a build gets empty cells.
-pub fn write_traces_csv(path: &Path, scenario: &ScenarioReport) -> Result<(), ReportError> {
+/// no file is written. A channel missing from a build gets empty cells. Headers carry units
+/// (`roll_acc_analytic [rad/s^2]`); `traces` picks every row or the compact selection.
+pub fn write_traces_csv(
+    path: &Path,
+    scenario: &ScenarioReport,
+    traces: TracesMode,
+) -> Result<(), ReportError> {
     let channels: Vec<&str> = scenario
         .verdict
         .channels
@@ -250,12 +255,13 @@ pub fn write_traces_csv(path: &Path, scenario: &ScenarioReport) -> Result<(), Re
         }
         Some(resample(s, &grid))
     };
-    let mut header = vec!["time".to_string()];
+    let mut header = vec![crate::channels::column_header("time", "s")];
     let mut columns: Vec<Option<Vec<f64>>> = Vec::new();
     for channel in &channels {
+        let unit = crate::channels::unit_of(channel).unwrap_or("");
         let mut per_build = Vec::new();
         for (name, trace) in &builds {
-            header.push(format!("{channel}_{name}"));
+            header.push(crate::channels::column_header(&format!("{channel}_{name}"), unit));
             per_build.push(on_grid(trace, channel));
         }
         let diff = match per_build.as_slice() {
@@ -264,22 +270,27 @@ pub fn write_traces_csv(path: &Path, scenario: &ScenarioReport) -> Result<(), Re
         };
         columns.extend(per_build);
         if builds.len() == 2 {
-            header.push(format!("{channel}_diff"));
+            header.push(crate::channels::column_header(&format!("{channel}_diff"), unit));
             columns.push(diff);
         }
     }
+    let rows = match traces {
+        TracesMode::Full => (0..grid.len()).collect(),
+        TracesMode::Compact => compact_rows(grid.len(), columns.iter().flatten()),
+    };
     let csv_error = |source| ReportError::Csv {
         path: path.to_path_buf(),
         source,
     };
-    let mut writer = csv::Writer::from_path(path).map_err(csv_error)?;
+    let file = fs::File::create(path).map_err(io_error(path))?;
+    let mut writer = csv::Writer::from_writer(std::io::BufWriter::with_capacity(1 << 16, file));
     writer.write_record(&header).map_err(csv_error)?;
     let mut record = Vec::with_capacity(header.len());
-    for (i, t) in grid.iter().enumerate() {
+    for i in rows {
         record.clear();
-        record.push(t.to_string());
+        record.push(format_number(grid[i]));
         for column in &columns {
-            record.push(column.as_ref().map_or(String::new(), |c| c[i].to_string()));
+            record.push(column.as_ref().map_or(String::new(), |c| format_number(c[i])));
         }
         writer.write_record(&record).map_err(csv_error)?;
     }
@@ -287,4 +298,23 @@ pub fn write_traces_csv(path: &Path, scenario: &ScenarioReport) -> Result<(), Re
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The rows of a compact table of `len` rows: [`COMPACT_ROWS`] evenly spaced ones, the first and
+/// last, and for every column the rows of its largest and smallest value, in order.
+pub fn compact_rows<'a>(len: usize, columns: impl IntoIterator<Item = &'a Vec<f64>>) -> Vec<usize> {
+    if len == 0 {
+        return Vec::new();
+    }
+    let stride = len.div_ceil(COMPACT_ROWS).max(1);
+    let mut rows: Vec<usize> = (0..len).step_by(stride).chain([len - 1]).collect();
+    for column in columns {
+        let by_value = |a: &(usize, &f64), b: &(usize, &f64)| a.1.total_cmp(b.1);
+        let finite = || column.iter().enumerate().filter(|(_, v)| v.is_finite());
+        rows.extend(finite().max_by(by_value).map(|(i, _)| i));
+        rows.extend(finite().min_by(by_value).map(|(i, _)| i));
+    }
+    rows.sort_unstable();
+    rows.dedup();
+    rows
 }
