@@ -80,10 +80,10 @@ fn agreeing_builds_exit_0_with_a_full_report() {
     let csv = std::fs::read_to_string(out.join("bump/traces.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [
-        "time",
-        "roll_acc_analytic",
-        "roll_acc_multibody",
-        "roll_acc_diff",
+        "time [s]",
+        "roll_acc_analytic [rad/s^2]",
+        "roll_acc_multibody [rad/s^2]",
+        "roll_acc_diff [rad/s^2]",
     ] {
         assert!(
             header.split(',').any(|c| c == col),

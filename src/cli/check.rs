@@ -19,7 +19,7 @@ pub struct Args {
     /// report (which holds the marker `.twincar-report`); any other folder is refused.
     #[arg(long, default_value = "reports/check")]
     pub out: PathBuf,
-    /// What each scenario's traces.csv holds: `compact` (500 evenly spaced rows plus every
+    /// What each scenario's traces.csv holds: `compact` (250 evenly spaced rows plus every
     /// column's extremes) or `full` (every sample).
     #[arg(long, value_enum, default_value_t = report::TracesMode::Compact)]
     pub traces: report::TracesMode,

@@ -100,8 +100,8 @@ pub enum TracesMode {
 }
 
 /// Evenly spaced rows a compact traces.csv keeps (besides each column's extremes): at 55 columns
-/// about 0.5 MB a scenario, against up to 55 MB in full.
-pub const COMPACT_ROWS: usize = 500;
+/// about 0.3 MB a scenario, against up to 57 MB in full.
+pub const COMPACT_ROWS: usize = 250;
 
 /// Names a report keeps for its own files, which no scenario's folder may take.
 pub const RESERVED_NAMES: [&str; 4] = ["index.html", "summary.json", "junit.xml", crate::io::MARKER];

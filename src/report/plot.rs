@@ -59,9 +59,11 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(255, 127, 14),
     RGBColor(140, 86, 75),
 ];
-/// More points than this per series are reduced to a per-column min/max envelope: a browser
-/// draws no finer, and a 20 s trace at 10 kHz would otherwise put 200 000 points in every path.
-const ENVELOPE_COLUMNS: usize = 1000;
+/// Series of more than two points per column are reduced to a per-column min/max envelope, one
+/// column per pixel of the plotting area (the chart's width less the y label area and margins):
+/// a browser draws no finer, and a 44 s trace at 1 kHz put 2 600 points in every path (report.html
+/// of the swept sine 1.8 MB; 0.8 MB with the envelope at pixel width).
+const ENVELOPE_COLUMNS: usize = (WIDTH - 78 - 2 * 12) as usize;
 
 fn drawing_error<E: std::error::Error>(e: E) -> PlotError {
     PlotError::Drawing(e.to_string())
@@ -107,10 +109,10 @@ fn runs(series: &Series, log_x: bool, log_y: bool) -> Result<Runs, PlotError> {
     })
 }
 
-/// Keeps, per x column, the first, lowest, highest and last point in their order, so that the
-/// drawn envelope and every peak survive.
+/// Keeps, per x column, the lowest and highest point in their order, so that the drawn envelope
+/// and every peak survive.
 fn envelope(points: Vec<(f64, f64)>, x_range: (f64, f64), log_x: bool) -> Vec<(f64, f64)> {
-    if points.len() <= 4 * ENVELOPE_COLUMNS {
+    if points.len() <= 2 * ENVELOPE_COLUMNS {
         return points;
     }
     let to_axis = |x: f64| if log_x { x.ln() } else { x };
@@ -119,7 +121,7 @@ fn envelope(points: Vec<(f64, f64)>, x_range: (f64, f64), log_x: bool) -> Vec<(f
         let c = ((to_axis(x) - lo) / (hi - lo) * ENVELOPE_COLUMNS as f64) as usize;
         c.min(ENVELOPE_COLUMNS - 1)
     };
-    let mut out = Vec::with_capacity(4 * ENVELOPE_COLUMNS);
+    let mut out = Vec::with_capacity(2 * ENVELOPE_COLUMNS);
     let mut start = 0;
     while start < points.len() {
         let col = column(points[start].0);
@@ -131,7 +133,7 @@ fn envelope(points: Vec<(f64, f64)>, x_range: (f64, f64), log_x: bool) -> Vec<(f
         let by_y = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
         let low = bucket.iter().min_by(by_y).expect("bucket is not empty");
         let high = bucket.iter().max_by(by_y).expect("bucket is not empty");
-        let mut keep = vec![bucket[0], *low, *high, bucket[bucket.len() - 1]];
+        let mut keep = vec![*low, *high];
         keep.sort_by(|a, b| a.0.total_cmp(&b.0));
         keep.dedup();
         out.extend(keep);
@@ -230,7 +232,9 @@ where
         .y_desc(axes.y_label)
         .x_label_formatter(&tick_format(bounds[0], axes.log_x))
         .y_label_formatter(&tick_format(bounds[1], axes.log_y))
-        .light_line_style(RGBColor(235, 235, 235))
+        // Grid lines at the ticks only, none between them: the grid still reads, and a report of
+        // 18 channels carries about a thousand fewer <line> elements (70 kB).
+        .max_light_lines(0)
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(drawing_error)?;
@@ -423,8 +427,8 @@ mod tests {
 
     #[test]
     fn envelope_keeps_every_extreme_and_bounds_the_point_count() {
-        // 200 000 samples of a 50 Hz sine with one spike: the envelope keeps at most four points
-        // per column, and per column the lowest and highest, so the spike and the ±1 peaks stay.
+        // 200 000 samples of a 50 Hz sine with one spike: the envelope keeps at most two points
+        // per column, the lowest and highest, so the spike and the ±1 peaks stay.
         let n = 200_000;
         let mut points: Vec<(f64, f64)> = (0..n)
             .map(|i| {
@@ -435,7 +439,7 @@ mod tests {
         points[123_457].1 = 7.5;
         let x_range = (0.0, points[n - 1].0);
         let kept = envelope(points, x_range, false);
-        assert!(kept.len() <= 4 * ENVELOPE_COLUMNS);
+        assert!(kept.len() <= 2 * ENVELOPE_COLUMNS);
         assert!(kept.iter().any(|p| p.1 == 7.5));
         let low = kept.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
         assert!(low < -0.9999);
