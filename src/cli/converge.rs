@@ -32,7 +32,11 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .as_deref()
         .map(crate::io::Output::folder)
         .transpose()?;
-    let result = study::converge(&scenario, &substeps)?;
+    let bar = super::progress::bar(substeps.len() as u64 + 1, super::progress::RUNS);
+    bar.set_prefix(format!("converge {}", scenario.name));
+    let result = study::converge(&scenario, &substeps, || bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
     print!("{}", summary(&scenario, &result));
     if let (Some(out), Some(staged)) = (&args.out, staged) {
         write(staged, out, &scenario, &result)?;

@@ -38,7 +38,17 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .as_deref()
         .map(crate::io::Output::folder)
         .transpose()?;
-    let result = study::envelope(&scenario, &args.amplitudes, args.tolerance, args.substeps)?;
+    let bar = super::progress::bar(args.amplitudes.len() as u64, super::progress::RUNS);
+    bar.set_prefix(format!("envelope {}", scenario.name));
+    let result = study::envelope(
+        &scenario,
+        &args.amplitudes,
+        args.tolerance,
+        args.substeps,
+        || bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let result = result?;
     print!("{}", summary(&scenario, &result, args.tolerance));
     if let (Some(out), Some(staged)) = (&args.out, staged) {
         write(staged, out, &scenario, &result, args.tolerance)?;

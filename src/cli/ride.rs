@@ -254,15 +254,9 @@ fn write_outputs(
     let out = crate::io::Output::files(&targets)?;
     let mut writer = out.create(&target)?;
     writeln!(writer, "{}", ride::csv_header(pairs).join(","))?;
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(source.total()),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
-        )
-        .expect("the template is valid"),
+    let bar = super::progress::bar(
+        source.total(),
+        "{bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
     );
     let mut plot = PlotData::new(pairs.len());
     let spacing = args.spacing;
