@@ -23,25 +23,13 @@ pub struct Args {
     #[arg(long, default_value_t = 100.0)]
     interval: f64,
     /// Output CSV: `start,end,iri` for one path, `start,end,iri_left,iri_right,iri_mean` for two
-    /// (m, m, m/km).
+    /// (m, m, m/km) [default: standard output].
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
 }
 
 /// The profile's rows one at a time, whichever reader they come from.
 type Rows = Box<dyn FnMut() -> anyhow::Result<Option<Row>>>;
-
-/// Why rating stopped: the profile (reported as it is) or the output file.
-enum Stop {
-    Input(anyhow::Error),
-    Write(std::io::Error),
-}
-
-impl From<std::io::Error> for Stop {
-    fn from(e: std::io::Error) -> Stop {
-        Stop::Write(e)
-    }
-}
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let columns = args.columns.columns(&args.profile)?;
@@ -74,25 +62,21 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .map(|_| IriStream::new(first.distance, spacing, args.interval))
         .collect::<Result<_, _>>()
         .with_context(context)?;
-    // The profile is read while the output is written: its errors are reported as errors of the
-    // profile, not of the output file.
-    let mut refused = None;
-    let written = super::simulate::write_atomically(&args.out, |file| {
-        let mut out = std::io::BufWriter::new(file);
-        let mut rate = || -> Result<(), Stop> {
-            let m = |name: &str| column_header(name, "m");
-            let iri = |name: &str| column_header(name, "m/km");
-            let header = if two_paths {
-                vec![m("start"), m("end"), iri("iri_left"), iri("iri_right"), iri("iri_mean")]
-            } else {
-                vec![m("start"), m("end"), iri("iri")]
-            };
-            writeln!(out, "{}", header.join(","))?;
-            // Each path's intervals, held until the other path has the same one.
-            let mut queues: [VecDeque<IriInterval>; 2] = Default::default();
-            let flush = |queues: &mut [VecDeque<IriInterval>; 2],
-                         out: &mut dyn Write|
-             -> std::io::Result<()> {
+    // Staged before the profile is read through, so that a refused --out costs nothing.
+    let staged = args.out.as_deref().map(crate::io::Output::file).transpose()?;
+    let write = |out: &mut dyn Write| -> anyhow::Result<()> {
+        let m = |name: &str| column_header(name, "m");
+        let iri = |name: &str| column_header(name, "m/km");
+        let header = if two_paths {
+            vec![m("start"), m("end"), iri("iri_left"), iri("iri_right"), iri("iri_mean")]
+        } else {
+            vec![m("start"), m("end"), iri("iri")]
+        };
+        writeln!(out, "{}", header.join(","))?;
+        // Each path's intervals, held until the other path has the same one.
+        let mut queues: [VecDeque<IriInterval>; 2] = Default::default();
+        let flush =
+            |queues: &mut [VecDeque<IriInterval>; 2], out: &mut dyn Write| -> std::io::Result<()> {
                 use crate::channels::format_number as f;
                 while queues[..paths].iter().all(|q| !q.is_empty()) {
                     let l = queues[0].pop_front().expect("not empty");
@@ -114,50 +98,41 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
                 }
                 Ok(())
             };
-            let input = |e: anyhow::Error| Stop::Input(e);
-            let mut uniform = Uniform::new(spacing);
-            let mut grid = Vec::new();
-            let mut row = Some(first);
-            let mut pending = Some(second);
-            while let Some(r) = row {
-                uniform.push(r, &mut grid);
-                for g in grid.drain(..) {
-                    for (side, stream) in streams.iter_mut().enumerate() {
-                        let z = if side == 0 { g.left } else { g.right };
-                        stream
-                            .push(z, &mut |i| queues[side].push_back(i))
-                            .with_context(context)
-                            .map_err(input)?;
-                    }
+        let mut uniform = Uniform::new(spacing);
+        let mut grid = Vec::new();
+        let mut row = Some(first);
+        let mut pending = Some(second);
+        while let Some(r) = row {
+            uniform.push(r, &mut grid);
+            for g in grid.drain(..) {
+                for (side, stream) in streams.iter_mut().enumerate() {
+                    let z = if side == 0 { g.left } else { g.right };
+                    stream
+                        .push(z, &mut |i| queues[side].push_back(i))
+                        .with_context(context)?;
                 }
-                flush(&mut queues, &mut out)?;
-                row = match pending.take() {
-                    Some(p) => Some(p),
-                    None => next().map_err(input)?,
-                };
             }
-            for (side, stream) in std::mem::take(&mut streams).into_iter().enumerate() {
-                stream
-                    .finish(&mut |i| queues[side].push_back(i))
-                    .with_context(context)
-                    .map_err(input)?;
-            }
-            flush(&mut queues, &mut out)?;
-            out.flush()?;
-            Ok(())
-        };
-        match rate() {
-            Ok(()) => Ok(()),
-            Err(Stop::Write(e)) => Err(e.into()),
-            Err(Stop::Input(e)) => {
-                refused = Some(e);
-                Err(anyhow::anyhow!("the profile was refused"))
-            }
+            flush(&mut queues, out)?;
+            row = match pending.take() {
+                Some(p) => Some(p),
+                None => next()?,
+            };
         }
-    });
-    if let Some(e) = refused {
-        return Err(e);
+        for (side, stream) in streams.into_iter().enumerate() {
+            stream
+                .finish(&mut |i| queues[side].push_back(i))
+                .with_context(context)?;
+        }
+        flush(&mut queues, out)?;
+        out.flush()?;
+        Ok(())
+    };
+    match (staged, &args.out) {
+        (Some(staged), Some(path)) => {
+            write(&mut staged.create(path)?)?;
+            staged.commit()?;
+        }
+        _ => write(&mut std::io::stdout().lock())?,
     }
-    written?;
     Ok(Outcome::Success)
 }

@@ -9,8 +9,8 @@ use crate::limits;
 use crate::road::{Profile, Road, RoadUnderWheels, WheelInputs};
 use crate::speed::parse_speed;
 use crate::vehicle::Vehicle;
-use anyhow::{bail, Context};
-use std::path::{Path, PathBuf};
+use anyhow::bail;
+use std::path::PathBuf;
 
 /// The builds `simulate` can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -61,6 +61,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let vehicle = Vehicle::load(&args.vehicle)?;
+    // Refused, or staged, before the build runs.
+    let out = crate::io::Output::file(&args.out)?;
     let road_name = args
         .profile
         .as_ref()
@@ -111,22 +113,23 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
         road_name.display()
     );
     let build_error = |e: BuildError| e.within(&context);
+    // What the file holds, for the line that says what was written.
+    let (mut rows, mut last_time) = (0usize, 0.0);
     let warnings = if args.engine == EngineChoice::Analytic {
         let under = RoadUnderWheels::new(road.as_ref(), &vehicle, args.speed, dt);
         let build = Analytic::new(args.integrator);
-        let mut warnings = Vec::new();
-        write_atomically(&args.out, |file| {
-            let mut w = CsvWriter::new(std::io::BufWriter::with_capacity(1 << 16, file))?;
-            let mut written = Ok(());
-            warnings = build
-                .stream(&vehicle, &under, n, |t, sample| {
-                    written = w.row(t, sample);
-                    written.is_ok()
-                })
-                .map_err(build_error)?;
-            written?;
-            Ok(w.finish()?)
-        })?;
+        let mut w = CsvWriter::new(out.create(&args.out)?)?;
+        let mut written = Ok(());
+        let warnings = build
+            .stream(&vehicle, &under, n, |t, sample| {
+                written = w.row(t, sample);
+                last_time = t;
+                rows += 1;
+                written.is_ok()
+            })
+            .map_err(build_error)?;
+        written?;
+        w.finish()?;
         warnings
     } else {
         let inputs = WheelInputs::sample(road.as_ref(), &vehicle, args.speed, dt, n);
@@ -139,45 +142,20 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
             _ => Box::new(Nonlinear::matching_multibody()),
         };
         let traces = build.run(&vehicle, &inputs).map_err(build_error)?;
-        write_atomically(&args.out, |file| Ok(traces.write_csv(file)?))?;
+        out.write(&args.out, |file| Ok(traces.write_csv(file)?))?;
+        rows = traces.len();
+        last_time = traces.time.last().copied().unwrap_or(0.0);
         traces.warnings
     };
+    out.commit()?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
+    println!(
+        "{}: {rows} samples of {} channels, t = 0 to {} s",
+        args.out.display(),
+        crate::channels::N_CHANNELS,
+        crate::channels::format_number(last_time)
+    );
     Ok(super::Outcome::Success)
-}
-
-/// A temporary file in `dir` for an output that is renamed into place when complete. tempfile
-/// makes its files private (0600); an output file is an ordinary one.
-pub(crate) fn output_temp(dir: &Path, prefix: &str) -> anyhow::Result<tempfile::NamedTempFile> {
-    #[cfg(unix)]
-    let permissions = {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::Permissions::from_mode(0o644)
-    };
-    #[cfg(not(unix))]
-    let permissions = std::fs::metadata(dir)?.permissions();
-    tempfile::Builder::new()
-        .permissions(permissions)
-        .prefix(prefix)
-        .tempfile_in(dir)
-        .with_context(|| format!("cannot create a file in {}", dir.display()))
-}
-
-/// Writes through a temporary file in the target's directory and renames it into place, so a
-/// failure leaves no half-written file (and an existing one untouched).
-pub(crate) fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&mut std::fs::File) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut temp = output_temp(dir, ".twincar-")?;
-    fill(temp.as_file_mut()).with_context(|| format!("cannot write {}", path.display()))?;
-    temp.persist(path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
 }
