@@ -2,7 +2,7 @@
 //! and plots.
 
 use crate::vehicle::Corner;
-use crate::warning::{Warning, WarningKind};
+use crate::warning::{Scanner, Warning, WarningKind};
 
 /// Number of channels besides `time`.
 pub const N_CHANNELS: usize = 18;
@@ -134,25 +134,88 @@ impl Traces {
                 NAMES[channel],
                 &self.time,
                 &self.columns[channel],
-                |load| load < 0.0,
+                lifts_off,
             ));
         }
     }
 
     /// Writes `time` and every channel as CSV, each column header with its unit.
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> csv::Result<()> {
-        let mut w = csv::Writer::from_writer(out);
+        let mut w = CsvWriter::new(out)?;
+        let mut sample = [0.0; N_CHANNELS];
+        for k in 0..self.len() {
+            for (v, col) in sample.iter_mut().zip(&self.columns) {
+                *v = col[k];
+            }
+            w.row(self.time[k], &sample)?;
+        }
+        w.finish()
+    }
+}
+
+/// Whether a total tyre load means the wheel has left the road.
+fn lifts_off(load: f64) -> bool {
+    load < 0.0
+}
+
+/// [`Traces::warn_on_lift_off`] gathered sample by sample, so that a streamed run warns as a
+/// stored one does.
+pub struct LiftOff {
+    corners: [Scanner; 4],
+}
+
+impl Default for LiftOff {
+    fn default() -> Self {
+        LiftOff {
+            corners: Corner::ALL.map(|c| Scanner::new(WarningKind::LiftOff, NAMES[tyre(c)])),
+        }
+    }
+}
+
+impl LiftOff {
+    pub fn push(&mut self, time: f64, sample: &Sample) {
+        for corner in Corner::ALL {
+            let load = sample[tyre(corner)];
+            self.corners[corner.index()].push(time, load, lifts_off(load));
+        }
+    }
+
+    pub fn warnings(self) -> Vec<Warning> {
+        self.corners
+            .into_iter()
+            .filter_map(Scanner::finish)
+            .collect()
+    }
+}
+
+/// Channel CSV written row by row: `time`, then every channel, a stored run's and a streamed
+/// run's files alike.
+pub struct CsvWriter<W: std::io::Write> {
+    writer: csv::Writer<W>,
+    row: Vec<String>,
+}
+
+impl<W: std::io::Write> CsvWriter<W> {
+    pub fn new(out: W) -> csv::Result<Self> {
+        let mut writer = csv::Writer::from_writer(out);
         let mut header = vec![column_header("time", "s")];
         header.extend(NAMES.iter().zip(UNITS).map(|(n, u)| column_header(n, u)));
-        w.write_record(&header)?;
-        let mut row: Vec<String> = Vec::with_capacity(N_CHANNELS + 1);
-        for k in 0..self.len() {
-            row.clear();
-            row.push(format_number(self.time[k]));
-            row.extend(self.columns.iter().map(|c| format_number(c[k])));
-            w.write_record(&row)?;
-        }
-        w.flush()?;
+        writer.write_record(&header)?;
+        Ok(CsvWriter {
+            writer,
+            row: Vec::with_capacity(N_CHANNELS + 1),
+        })
+    }
+
+    pub fn row(&mut self, time: f64, sample: &Sample) -> csv::Result<()> {
+        self.row.clear();
+        self.row.push(format_number(time));
+        self.row.extend(sample.iter().map(|&v| format_number(v)));
+        self.writer.write_record(&self.row)
+    }
+
+    pub fn finish(mut self) -> csv::Result<()> {
+        self.writer.flush()?;
         Ok(())
     }
 }

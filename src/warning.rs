@@ -69,21 +69,51 @@ impl Warning {
         values: &[f64],
         outside: impl Fn(f64) -> bool,
     ) -> Option<Warning> {
-        let mut found: Option<Warning> = None;
-        for (&t, &v) in time.iter().zip(values).filter(|(_, &v)| outside(v)) {
-            let w = found.get_or_insert(Warning {
-                kind,
-                channel: channel.to_string(),
-                time: t,
-                extreme: v,
-                samples: 0,
-            });
-            w.samples += 1;
-            if v.abs() > w.extreme.abs() {
-                w.extreme = v;
-            }
+        let mut scanner = Scanner::new(kind, channel);
+        for (&t, &v) in time.iter().zip(values) {
+            scanner.push(t, v, outside(v));
         }
-        found
+        scanner.finish()
+    }
+}
+
+/// [`Warning::scan`] one sample at a time, for a run streamed rather than held.
+#[derive(Debug, Clone)]
+pub struct Scanner {
+    kind: WarningKind,
+    channel: String,
+    found: Option<Warning>,
+}
+
+impl Scanner {
+    pub fn new(kind: WarningKind, channel: &str) -> Scanner {
+        Scanner {
+            kind,
+            channel: channel.to_string(),
+            found: None,
+        }
+    }
+
+    /// The sample `v` at `t`, and whether it is outside.
+    pub fn push(&mut self, t: f64, v: f64, outside: bool) {
+        if !outside {
+            return;
+        }
+        let w = self.found.get_or_insert_with(|| Warning {
+            kind: self.kind,
+            channel: self.channel.clone(),
+            time: t,
+            extreme: v,
+            samples: 0,
+        });
+        w.samples += 1;
+        if v.abs() > w.extreme.abs() {
+            w.extreme = v;
+        }
+    }
+
+    pub fn finish(self) -> Option<Warning> {
+        self.found
     }
 }
 

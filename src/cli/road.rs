@@ -206,7 +206,12 @@ fn generate(road_file: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Resul
     let spacing = spec.sampling_spacing(spacing);
     let road = spec.build()?;
     let (a, b) = road.extent();
-    let profile = Profile::sample(&road, a, b, spacing);
+    let profile = Profile::sample(&road, a, b, spacing).map_err(|rule| {
+        anyhow::anyhow!(
+            "{}: sampled at --spacing, the road's {rule}",
+            road_file.display()
+        )
+    })?;
     let ext = out
         .extension()
         .and_then(|e| e.to_str())
