@@ -13,7 +13,7 @@ use twincar::error::InputError;
 use twincar::model::Model;
 use twincar::road::crg::CrgSurface;
 use twincar::road::erd::{self, Erd};
-use twincar::road::table::Table;
+use twincar::road::table::{Scales, Table};
 use twincar::road::{Profile, Road, RoadSpec, Side};
 use twincar::scenario::Scenario;
 use twincar::sweep::Sweep;
@@ -273,7 +273,7 @@ fn csv_profiles_and_tables() {
     fuzz(500, &small_csv(), |bytes| {
         let file = temp_file(dir.path(), "profile.csv", bytes);
         check_profile(Profile::read_csv(&file), &file)?;
-        match Table::read_csv(&file) {
+        match Table::read_csv(&file, Scales::METRES) {
             Ok(t) => prop_assert!(t.len() >= 2),
             Err(e) => names_a_file(&e, &[&file])?,
         }
@@ -288,7 +288,7 @@ fn whitespace_column_files() {
     let dir = tempfile::tempdir().unwrap();
     fuzz(500, small.as_bytes(), |bytes| {
         let file = temp_file(dir.path(), "profile.txt", bytes);
-        match Table::read_columns(&file) {
+        match Table::read_columns(&file, Scales::METRES) {
             Ok(t) => prop_assert!(t.len() >= 2),
             Err(e) => names_a_file(&e, &[&file])?,
         }

@@ -351,7 +351,7 @@ fn iri_and_frf_print_to_stdout_without_out() {
     let (code, stdout, stderr) = twincar(&["iri", &p], dir.path());
     assert_eq!(code, 0, "{stderr}");
     let lines: Vec<&str> = stdout.lines().collect();
-    assert_eq!(lines[0], "start,end,iri");
+    assert_eq!(lines[0], "start [m],end [m],iri [m/km]");
     assert_eq!(lines.len(), 3, "{stdout}");
     let (code, _, stderr) = twincar(&["iri", &p, "--out", "iri.csv"], dir.path());
     assert_eq!(code, 0, "{stderr}");
