@@ -77,15 +77,22 @@ fn main() {
     let ride_out = out.path().join("ride");
     let report_s = report.to_string_lossy().into_owned();
     let ride_s = ride_out.to_string_lossy().into_owned();
+    let sweep_s = out.path().join("sweeps").to_string_lossy().into_owned();
     let commands: Vec<(&str, Vec<&str>, usize)> = vec![
         (
             "check (the main job, report written)",
-            vec!["check", "scenarios", "--out", &report_s],
+            vec!["check", "--allow-external", "--out", &report_s],
             3,
         ),
         (
             "check --no-report",
-            vec!["check", "scenarios", "--no-report"],
+            vec!["check", "--allow-external", "--no-report"],
+            3,
+        ),
+        ("selftest", vec!["selftest"], 1),
+        (
+            "sweep, 9 points",
+            vec!["sweep", "scenarios/sweeps/sedan-damping.toml", "--out", &sweep_s],
             3,
         ),
         (
@@ -120,7 +127,8 @@ fn main() {
             "| `twincar {}` ({label}) | {t:.2} | {:.2} | {} |",
             args.join(" ")
                 .replace(&report_s, "DIR")
-                .replace(&ride_s, "DIR"),
+                .replace(&ride_s, "DIR")
+                .replace(&sweep_s, "DIR"),
             t / unit,
             load()
         );
