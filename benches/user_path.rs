@@ -69,6 +69,23 @@ fn time_command(args: &[&str], runs: usize) -> f64 {
     best
 }
 
+/// `twincar simulate` of the sedan over the left bump at 36 km/h (5.05 s of road) by `engine`.
+fn simulate<'a>(engine: &'a str, out: &'a str) -> Vec<&'a str> {
+    vec![
+        "simulate",
+        "--vehicle",
+        "scenarios/vehicles/sedan.toml",
+        "--road",
+        "scenarios/roads/bump-left.toml",
+        "--speed",
+        "36 km/h",
+        "--engine",
+        engine,
+        "--out",
+        out,
+    ]
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument selects commands by substring.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
@@ -78,6 +95,7 @@ fn main() {
     let report_s = report.to_string_lossy().into_owned();
     let ride_s = ride_out.to_string_lossy().into_owned();
     let sweep_s = out.path().join("sweeps").to_string_lossy().into_owned();
+    let trace_s = out.path().join("traces.csv").to_string_lossy().into_owned();
     let commands: Vec<(&str, Vec<&str>, usize)> = vec![
         (
             "check (the main job, report written)",
@@ -112,6 +130,16 @@ fn main() {
             5,
         ),
         ("modes", vec!["modes", "scenarios/vehicles/sedan.toml"], 5),
+        (
+            "simulate multibody, 5.05 s of road",
+            simulate("multibody", &trace_s),
+            3,
+        ),
+        (
+            "simulate nonlinear, 5.05 s of road",
+            simulate("nonlinear", &trace_s),
+            3,
+        ),
     ];
     println!("machine: {}; load average before: {}", machine(), load());
     let unit = reference();
@@ -128,7 +156,8 @@ fn main() {
             args.join(" ")
                 .replace(&report_s, "DIR")
                 .replace(&ride_s, "DIR")
-                .replace(&sweep_s, "DIR"),
+                .replace(&sweep_s, "DIR")
+                .replace(&trace_s, "FILE"),
             t / unit,
             load()
         );
