@@ -27,7 +27,7 @@
 //! magnitude slopes: in the band the weightings fall at most as 1/f, so the
 //! magnitude error is at most δ(f), which is 0.2 % at fs/25, 0.8 % at fs/20
 //! and 3.4 % at fs/10. At 1 kHz Wk is off by −0.13 % at 25 Hz, −0.5 % at 50 Hz,
-//! −1.4 % at 80 Hz and −3.3 % at 100 Hz (`tests/comfort.rs`,
+//! −1.4 % at 80 Hz and −3.3 % at 100 Hz (`tests/it/comfort.rs`,
 //! `docs/indices.md`); sample at 2 kHz or more where content above 50 Hz
 //! matters.
 

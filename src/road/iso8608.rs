@@ -292,7 +292,10 @@ fn bessel_k(nu: f64, x: f64) -> f64 {
     loop {
         let term = (-x * t.cosh() + nu * t).exp() * 0.5 * (1.0 + (-2.0 * nu * t).exp());
         sum += term;
-        if term < 1e-17 * sum {
+        // A non-finite term (x ≤ 0 or an overflow) would never fall below the bound: stop there
+        // rather than spin; at t = 60, cosh t = 5.7e25 makes the term negligible for any x the
+        // road limits allow.
+        if term < 1e-17 * sum || !term.is_finite() || t > 60.0 {
             break;
         }
         t += h;

@@ -6,7 +6,7 @@
 //! file runs in well under a minute in release on two cores; CI runs it with the other tests.
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngSeed, TestRunner};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use twincar::error::InputError;
@@ -134,11 +134,18 @@ fn names_a_file(err: &InputError, files: &[&Path]) -> Result<(), TestCaseError> 
     Ok(())
 }
 
-/// Runs `check` on `cases` mutations of `original`.
+/// Runs `check` on `cases` mutations of `original`. The mutations come from a fixed seed, so that
+/// CI runs the same bounded set every time (a random seed once drew a 5 M-sample isotropic road
+/// that took minutes to generate); `PROPTEST_RNG_SEED=N` explores another set.
 fn fuzz(cases: u32, original: &[u8], check: impl Fn(&[u8]) -> Result<(), TestCaseError>) {
+    let rng_seed = std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .map_or(RngSeed::Fixed(0), RngSeed::Fixed);
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        rng_seed,
         ..Config::default()
     });
     runner

@@ -19,7 +19,7 @@ use twincar::model::{Model, StaticState, VecQ, NQ, NX};
 use twincar::road::WheelInputs;
 use twincar::vehicle::{Corner, Vehicle};
 
-mod common;
+use crate::common;
 use common::arb_vehicle;
 
 fn vehicle(name: &str) -> Vehicle {

@@ -2,7 +2,7 @@
 
 use twincar::vehicle::{Corner, Vehicle};
 
-const SEDAN: &str = include_str!("../scenarios/vehicles/sedan.toml");
+const SEDAN: &str = include_str!("../../scenarios/vehicles/sedan.toml");
 
 fn parse(text: &str) -> Result<Vehicle, String> {
     Vehicle::from_toml(text, "cars/test.toml").map_err(|e| e.to_string())

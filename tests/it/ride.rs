@@ -15,7 +15,7 @@ use twincar::ride::{self, Pair, RideRow, Settings, Source, STATISTICS};
 use twincar::road::{Profile, WheelInputs};
 use twincar::vehicle::Vehicle;
 
-const SEDAN: &str = include_str!("../scenarios/vehicles/sedan.toml");
+const SEDAN: &str = include_str!("../../scenarios/vehicles/sedan.toml");
 
 fn sedan() -> Vehicle {
     Vehicle::from_toml(SEDAN, "sedan.toml").unwrap()

@@ -7,7 +7,7 @@ use twincar::model::{MatQ, Model, StaticState};
 use twincar::modes::modes;
 use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 
-mod common;
+use crate::common;
 use common::arb_vehicle;
 
 fn vehicle(name: &str) -> Vehicle {
