@@ -105,7 +105,9 @@ fn main() {
             )
             .unwrap();
             ride::run(
-                Source::Csv(CsvRows::open(&path, &twincar::ride::stream::Columns::default()).unwrap()),
+                Source::Csv(
+                    CsvRows::open(&path, &twincar::ride::stream::Columns::default()).unwrap(),
+                ),
                 None,
                 std::slice::from_ref(&pair),
                 &settings,

@@ -110,7 +110,12 @@ fn main() {
         ("selftest", vec!["selftest"], 1),
         (
             "sweep, 9 points",
-            vec!["sweep", "scenarios/sweeps/sedan-damping.toml", "--out", &sweep_s],
+            vec![
+                "sweep",
+                "scenarios/sweeps/sedan-damping.toml",
+                "--out",
+                &sweep_s,
+            ],
             3,
         ),
         (

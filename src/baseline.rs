@@ -283,8 +283,12 @@ impl Baseline {
     pub fn save(&self, folder: &Path) -> Result<(), BaselineError> {
         let (figures, traces) = (folder.join("figures.toml"), folder.join("traces.csv"));
         let out = crate::io::Output::files(&[figures.clone(), traces.clone()])?;
-        out.write(&figures, |f| std::io::Write::write_all(f, self.figures_toml().as_bytes()))?;
-        out.write(&traces, |f| std::io::Write::write_all(f, self.traces_csv().as_bytes()))?;
+        out.write(&figures, |f| {
+            std::io::Write::write_all(f, self.figures_toml().as_bytes())
+        })?;
+        out.write(&traces, |f| {
+            std::io::Write::write_all(f, self.traces_csv().as_bytes())
+        })?;
         Ok(out.commit()?)
     }
 

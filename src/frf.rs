@@ -180,7 +180,10 @@ impl Frf {
         for (i, input) in INPUTS.iter().enumerate() {
             for (o, (output, unit)) in OUTPUTS.iter().enumerate() {
                 header.push(column_header(&format!("{output}/{}_mag", input.name), unit));
-                header.push(column_header(&format!("{output}/{}_phase", input.name), "deg"));
+                header.push(column_header(
+                    &format!("{output}/{}_phase", input.name),
+                    "deg",
+                ));
                 columns.push(self.magnitude(i, o));
                 columns.push(self.phase_deg(i, o));
             }

@@ -649,9 +649,10 @@ impl Table {
             ));
         }
         let shard = match &side.shard {
-            Some(s) => Some(s.parse().map_err(|rule| {
-                InputError::new(&side_path, "key `shard`", rule)
-            })?),
+            Some(s) => Some(
+                s.parse()
+                    .map_err(|rule| InputError::new(&side_path, "key `shard`", rule))?,
+            ),
             None => None,
         };
         let meta = Meta {

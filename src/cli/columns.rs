@@ -35,7 +35,9 @@ impl ColumnArgs {
     pub fn columns(&self, profile: &Path) -> anyhow::Result<Columns> {
         let scale = |option: &str, unit: &str| match metres_per(unit) {
             Some(s) => Ok(s),
-            None => bail!("{option}: unknown length unit `{unit}` (known: m, mm, cm, km, in, ft, mi)"),
+            None => {
+                bail!("{option}: unknown length unit `{unit}` (known: m, mm, cm, km, in, ft, mi)")
+            }
         };
         let columns = Columns {
             distance: self.distance.clone(),

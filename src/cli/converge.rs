@@ -209,7 +209,12 @@ pub(super) fn table(rows: &[Vec<String>]) -> String {
     out
 }
 
-fn write(staged: crate::io::Output, out: &Path, scenario: &Scenario, c: &Convergence) -> Result<(), ReportError> {
+fn write(
+    staged: crate::io::Output,
+    out: &Path,
+    scenario: &Scenario,
+    c: &Convergence,
+) -> Result<(), ReportError> {
     // Ascending h_sub for the plot.
     let h: Vec<f64> = c.levels.iter().rev().map(|l| l.h_sub).collect();
     let e: Vec<f64> = c

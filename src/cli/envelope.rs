@@ -103,7 +103,13 @@ pub fn summary(scenario: &Scenario, e: &Envelope, tolerance: f64) -> String {
     out
 }
 
-fn write(staged: crate::io::Output, out: &Path, scenario: &Scenario, e: &Envelope, tolerance: f64) -> Result<(), ReportError> {
+fn write(
+    staged: crate::io::Output,
+    out: &Path,
+    scenario: &Scenario,
+    e: &Envelope,
+    tolerance: f64,
+) -> Result<(), ReportError> {
     let a: Vec<f64> = e.points.iter().map(|p| p.amplitude).collect();
     let analytic: Vec<f64> = e.points.iter().map(|p| p.analytic.aggregate).collect();
     let nonlinear: Vec<f64> = e.points.iter().map(|p| p.nonlinear.aggregate).collect();

@@ -63,12 +63,22 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .collect::<Result<_, _>>()
         .with_context(context)?;
     // Staged before the profile is read through, so that a refused --out costs nothing.
-    let staged = args.out.as_deref().map(crate::io::Output::file).transpose()?;
+    let staged = args
+        .out
+        .as_deref()
+        .map(crate::io::Output::file)
+        .transpose()?;
     let write = |out: &mut dyn Write| -> anyhow::Result<()> {
         let m = |name: &str| column_header(name, "m");
         let iri = |name: &str| column_header(name, "m/km");
         let header = if two_paths {
-            vec![m("start"), m("end"), iri("iri_left"), iri("iri_right"), iri("iri_mean")]
+            vec![
+                m("start"),
+                m("end"),
+                iri("iri_left"),
+                iri("iri_right"),
+                iri("iri_mean"),
+            ]
         } else {
             vec![m("start"), m("end"), iri("iri")]
         };

@@ -101,7 +101,9 @@ fn write_table(
     let csv = table.to_csv();
     out.write(path, |f| std::io::Write::write_all(f, csv.as_bytes()))?;
     let sidecar = Table::sidecar_path(path);
-    out.write(&sidecar, |f| std::io::Write::write_all(f, table.sidecar(&csv).as_bytes()))?;
+    out.write(&sidecar, |f| {
+        std::io::Write::write_all(f, table.sidecar(&csv).as_bytes())
+    })?;
     if with_plot {
         let svg = sweep::plot(table, sweep::varied_columns(table))?;
         out.write(&svg_path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;

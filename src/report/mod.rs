@@ -104,7 +104,8 @@ pub enum TracesMode {
 pub const COMPACT_ROWS: usize = 250;
 
 /// Names a report keeps for its own files, which no scenario's folder may take.
-pub const RESERVED_NAMES: [&str; 4] = ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
+pub const RESERVED_NAMES: [&str; 4] =
+    ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
 
 /// The longest file name most file systems take, in bytes.
 pub const NAME_MAX: usize = 255;
@@ -114,7 +115,11 @@ pub const NAME_MAX: usize = 255;
 pub fn report_folder(scenario: &str, pair: Option<(&str, &str)>) -> String {
     match pair {
         None => folder_name(scenario),
-        Some((r, c)) => format!("{}/{}", folder_name(scenario), folder_name(&format!("{r}-vs-{c}"))),
+        Some((r, c)) => format!(
+            "{}/{}",
+            folder_name(scenario),
+            folder_name(&format!("{r}-vs-{c}"))
+        ),
     }
 }
 
@@ -252,7 +257,10 @@ pub fn write_traces_csv(
         let unit = crate::channels::unit_of(channel).unwrap_or("");
         let mut per_build = Vec::new();
         for (name, trace) in &builds {
-            header.push(crate::channels::column_header(&format!("{channel}_{name}"), unit));
+            header.push(crate::channels::column_header(
+                &format!("{channel}_{name}"),
+                unit,
+            ));
             per_build.push(on_grid(trace, channel));
         }
         let diff = match per_build.as_slice() {
@@ -261,7 +269,10 @@ pub fn write_traces_csv(
         };
         columns.extend(per_build);
         if builds.len() == 2 {
-            header.push(crate::channels::column_header(&format!("{channel}_diff"), unit));
+            header.push(crate::channels::column_header(
+                &format!("{channel}_diff"),
+                unit,
+            ));
             columns.push(diff);
         }
     }
@@ -281,7 +292,11 @@ pub fn write_traces_csv(
         record.clear();
         record.push(format_number(grid[i]));
         for column in &columns {
-            record.push(column.as_ref().map_or(String::new(), |c| format_number(c[i])));
+            record.push(
+                column
+                    .as_ref()
+                    .map_or(String::new(), |c| format_number(c[i])),
+            );
         }
         writer.write_record(&record).map_err(csv_error)?;
     }

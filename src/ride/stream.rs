@@ -155,7 +155,11 @@ impl CsvRows {
         }
         self.previous = Some(distance);
         let left = self.number(1)?;
-        let right = if self.two_paths { self.number(2)? } else { left };
+        let right = if self.two_paths {
+            self.number(2)?
+        } else {
+            left
+        };
         Ok(Some(Row {
             distance,
             left,

@@ -432,7 +432,13 @@ fn simulate_writes_every_channel_on_the_profile_grid() {
     assert_eq!(columns.len(), 1 + channels::N_CHANNELS);
     assert_eq!(
         columns[..5],
-        ["time [s]", "heave [m]", "roll [rad]", "pitch [rad]", "heave_acc [m/s^2]"]
+        [
+            "time [s]",
+            "heave [m]",
+            "roll [rad]",
+            "pitch [rad]",
+            "heave_acc [m/s^2]"
+        ]
     );
     assert_eq!(columns[6], "pitch_acc [rad/s^2]");
     assert_eq!(columns[18], "tyre_rr [N]");

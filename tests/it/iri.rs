@@ -370,7 +370,11 @@ fn iri_command_reads_the_tp46_file_as_shipped() {
             .arg(&out)
             .output()
             .unwrap();
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         let text = std::fs::read_to_string(&out).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some("start [m],end [m],iri [m/km]"));
@@ -381,7 +385,11 @@ fn iri_command_reads_the_tp46_file_as_shipped() {
         // The first interval's IRI is the table's cumulative value at 10 m.
         assert_eq!(rows[0][..2], [0.0, 10.0]);
         let expected = t.cumulative[40].unwrap();
-        assert!((rows[0][2] - expected).abs() <= 1e-4, "{} vs {expected}", rows[0][2]);
+        assert!(
+            (rows[0][2] - expected).abs() <= 1e-4,
+            "{} vs {expected}",
+            rows[0][2]
+        );
     }
     // Without the options, the header is refused with the way to pick columns.
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_twincar"))
@@ -391,5 +399,8 @@ fn iri_command_reads_the_tp46_file_as_shipped() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2));
-    assert!(stderr.contains("line 1") && stderr.contains("--distance"), "{stderr}");
+    assert!(
+        stderr.contains("line 1") && stderr.contains("--distance"),
+        "{stderr}"
+    );
 }

@@ -23,7 +23,11 @@ fn twincar(args: &[&str], cwd: &Path) -> (i32, String, String) {
 }
 
 fn shipped(path: &str) -> String {
-    root().join("scenarios").join(path).to_string_lossy().into_owned()
+    root()
+        .join("scenarios")
+        .join(path)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// A scenario over the shipped sedan and left bump, `duration` s, with `builds`; `extra` is
@@ -102,7 +106,12 @@ fn folder_commands(dir: &Path) -> Vec<Vec<String>> {
     let s = telltale(dir);
     vec![
         vec!["check".into(), s.clone()],
-        vec!["converge".into(), s.clone(), "--substeps".into(), "1,2,4".into()],
+        vec![
+            "converge".into(),
+            s.clone(),
+            "--substeps".into(),
+            "1,2,4".into(),
+        ],
         vec!["envelope".into(), s, "--amplitudes".into(), "0.01".into()],
     ]
 }
@@ -123,7 +132,10 @@ fn a_foreign_folder_is_refused_before_any_build_and_left_untouched() {
                 && stderr.contains("give --out a new or empty folder"),
             "{args:?}: {stderr}"
         );
-        assert!(!dir.path().join("ran").exists(), "{args:?} ran a build first");
+        assert!(
+            !dir.path().join("ran").exists(),
+            "{args:?} ran a build first"
+        );
         user_folder_intact(&target);
         assert!(litter(dir.path()).is_empty(), "{:?}", litter(dir.path()));
     }
@@ -151,7 +163,10 @@ fn dot_dotdot_a_file_a_path_under_a_file_and_an_unwritable_parent_are_refused_cl
             assert!(!stdout.contains("PASS"), "{args:?} ran: {stdout}");
             assert!(!dir.path().join("ran").exists(), "{args:?} ran a build");
             assert_eq!(entries(dir.path()), ["file.txt", "telltale.toml"]);
-            assert_eq!(fs::read_to_string(dir.path().join("file.txt")).unwrap(), "mine");
+            assert_eq!(
+                fs::read_to_string(dir.path().join("file.txt")).unwrap(),
+                "mine"
+            );
         }
     }
 }
@@ -175,7 +190,10 @@ fn its_own_folder_is_replaced_whole_and_an_empty_one_is_used() {
         let (code, stdout, stderr) = twincar(&args, dir.path());
         assert!(code == 0 || code == 1, "{args:?}: {stdout}{stderr}");
         let first = entries(&target);
-        assert!(first.contains(&twincar::io::MARKER.to_string()), "{first:?}");
+        assert!(
+            first.contains(&twincar::io::MARKER.to_string()),
+            "{first:?}"
+        );
         // A file put into a report is part of the report: the next run replaces it all.
         fs::write(target.join("stray.txt"), "left in a report").unwrap();
         let (code, stdout, stderr) = twincar(&args, dir.path());
@@ -216,7 +234,10 @@ fn stale_temporaries_of_dead_runs_go_and_look_alikes_stay() {
     let s = scenario(dir.path(), "bump", 0.5, "[\"analytic\", \"nonlinear\"]", "");
     let (code, stdout, stderr) = twincar(&["check", &s, "--out", "report"], dir.path());
     assert_eq!(code, 0, "{stdout}{stderr}");
-    assert!(!stale.exists(), "the dead run's staging folder is still there");
+    assert!(
+        !stale.exists(),
+        "the dead run's staging folder is still there"
+    );
     user_folder_intact(&unmarked);
     assert_eq!(
         fs::read_to_string(other.join(twincar::io::MARKER)).unwrap(),
@@ -252,13 +273,25 @@ fn staged_with(dir: &Path, file: &str) -> bool {
 #[test]
 fn sigterm_during_the_builds_or_the_write_leaves_the_old_report_and_no_litter() {
     let dir = tempfile::tempdir().unwrap();
-    let quick = scenario(dir.path(), "quick", 0.5, "[\"analytic\", \"nonlinear\"]", "");
+    let quick = scenario(
+        dir.path(),
+        "quick",
+        0.5,
+        "[\"analytic\", \"nonlinear\"]",
+        "",
+    );
     let (code, stdout, stderr) = twincar(&["check", &quick, "--out", "report"], dir.path());
     assert_eq!(code, 0, "{stdout}{stderr}");
     let old = fs::read_to_string(dir.path().join("report/summary.json")).unwrap();
     // One minute of a car at 1 kHz, every sample kept: seconds of building, then a write of
     // ~70 MB of traces and 18 plots of 60 000 points.
-    let long = scenario(dir.path(), "long", 60.0, "[\"analytic\", \"nonlinear\"]", "");
+    let long = scenario(
+        dir.path(),
+        "long",
+        60.0,
+        "[\"analytic\", \"nonlinear\"]",
+        "",
+    );
     let spawn = || {
         Command::new(env!("CARGO_BIN_EXE_twincar"))
             .args(["check", &long, "--out", "report", "--traces", "full"])
@@ -331,7 +364,10 @@ fn simulate_refuses_a_folder_replaces_its_file_and_says_what_it_wrote() {
     args.extend(["traces.csv", "--dt", "-1"]);
     let (code, ..) = twincar(&args, dir.path());
     assert_eq!(code, 2);
-    assert_eq!(fs::read_to_string(dir.path().join("traces.csv")).unwrap(), csv);
+    assert_eq!(
+        fs::read_to_string(dir.path().join("traces.csv")).unwrap(),
+        csv
+    );
     assert!(litter(dir.path()).is_empty(), "{:?}", litter(dir.path()));
     // Missing parent folders are made.
     let (code, _, stderr) = run("new/deeper/traces.csv");
@@ -355,7 +391,10 @@ fn iri_and_frf_print_to_stdout_without_out() {
     assert_eq!(lines.len(), 3, "{stdout}");
     let (code, _, stderr) = twincar(&["iri", &p, "--out", "iri.csv"], dir.path());
     assert_eq!(code, 0, "{stderr}");
-    assert_eq!(fs::read_to_string(dir.path().join("iri.csv")).unwrap(), stdout);
+    assert_eq!(
+        fs::read_to_string(dir.path().join("iri.csv")).unwrap(),
+        stdout
+    );
 
     let vehicle = shipped("vehicles/sedan.toml");
     let (code, stdout, stderr) = twincar(&["frf", &vehicle], dir.path());
@@ -397,7 +436,15 @@ fn road_show_says_what_it_wrote() {
     let dir = tempfile::tempdir().unwrap();
     let road = shipped("roads/bump-left.toml");
     let (code, stdout, stderr) = twincar(
-        &["road", "show", &road, "--out", "paths.svg", "--spacing", "0.1"],
+        &[
+            "road",
+            "show",
+            &road,
+            "--out",
+            "paths.svg",
+            "--spacing",
+            "0.1",
+        ],
         dir.path(),
     );
     assert_eq!(code, 0, "{stderr}");
@@ -447,7 +494,10 @@ fn check_in_a_fresh_clone_writes_reports_check_and_keeps_the_readme() {
     for _ in 0..2 {
         let (code, stdout, stderr) = twincar(&["check", &s], dir.path());
         assert_eq!(code, 0, "{stdout}{stderr}");
-        assert!(stdout.ends_with("report: reports/check/index.html\n"), "{stdout}");
+        assert!(
+            stdout.ends_with("report: reports/check/index.html\n"),
+            "{stdout}"
+        );
     }
     assert_eq!(entries(&dir.path().join("reports")), ["README.md", "check"]);
     assert_eq!(

@@ -4,8 +4,8 @@ use std::f64::consts::PI;
 use std::fs;
 use std::path::Path;
 use twincar::compare::{compare_scenario, Build, ScenarioVerdict, Status, Tolerances, Trace};
-use twincar::report::plot::{line_chart, overlay_with_difference, Axes, PlotError, Series};
 use twincar::io::{write_folder, Output, MARKER};
+use twincar::report::plot::{line_chart, overlay_with_difference, Axes, PlotError, Series};
 use twincar::report::{
     compact_rows, folder_name, html, junit, report_folder, write_report, write_traces_csv,
     ReportError, ScenarioReport, TracesMode, COMPACT_ROWS,
@@ -416,7 +416,13 @@ fn report_folder_is_complete() {
     write().unwrap();
     assert_eq!(
         entries(&target),
-        [MARKER, "bump_10_mm", "index.html", "junit.xml", "summary.json"]
+        [
+            MARKER,
+            "bump_10_mm",
+            "index.html",
+            "junit.xml",
+            "summary.json"
+        ]
     );
     assert_eq!(
         entries(&target.join("bump_10_mm")),
@@ -494,7 +500,12 @@ fn colliding_scenario_folders_are_refused() {
     }
     let parent = tempfile::tempdir().unwrap();
     let out = Output::folder(&parent.path().join("out")).unwrap();
-    let e = write_report(out, &[report(&a, &r, &settings), report(&b, &r, &settings)], TracesMode::Full).unwrap_err();
+    let e = write_report(
+        out,
+        &[report(&a, &r, &settings), report(&b, &r, &settings)],
+        TracesMode::Full,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("a_b"), "{e}");
     assert!(entries(parent.path()).is_empty());
 }
@@ -511,7 +522,11 @@ fn compact_traces_keep_every_columns_extremes_and_bound_the_rows() {
     dippy[7_001] = -4.0;
     let columns = [sine, spiky, dippy];
     let rows = compact_rows(n, &columns);
-    assert!(rows.len() <= COMPACT_ROWS + 1 + 2 * columns.len(), "{}", rows.len());
+    assert!(
+        rows.len() <= COMPACT_ROWS + 1 + 2 * columns.len(),
+        "{}",
+        rows.len()
+    );
     assert!(rows.windows(2).all(|w| w[0] < w[1]));
     assert_eq!((rows[0], *rows.last().unwrap()), (0, n - 1));
     for c in &columns {
@@ -554,9 +569,10 @@ fn compact_traces_csv_keeps_the_extremes_of_the_full_one() {
     assert!(compact.len() < full.len() / 3, "{} rows", compact.len());
     for k in 0..full[0].len() {
         let extremes = |rows: &[Vec<f64>]| {
-            rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
-                (lo.min(r[k]), hi.max(r[k]))
-            })
+            rows.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r[k]), hi.max(r[k]))
+                })
         };
         assert_eq!(extremes(&compact), extremes(&full), "column {k}");
     }
@@ -587,13 +603,20 @@ fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
     }];
     let parent = tempfile::tempdir().unwrap();
     let target = parent.path().join("report");
-    write_report(Output::folder(&target).unwrap(), &reports, TracesMode::Compact).unwrap();
+    write_report(
+        Output::folder(&target).unwrap(),
+        &reports,
+        TracesMode::Compact,
+    )
+    .unwrap();
     assert_eq!(entries(&target.join("three")), ["analytic-vs-multibody"]);
     let page = fs::read_to_string(target.join("three/analytic-vs-multibody/report.html")).unwrap();
     assert!(page.contains("href=\"../../index.html\""));
     let index = fs::read_to_string(target.join("index.html")).unwrap();
     assert!(index.contains("href=\"three/analytic-vs-multibody/report.html\""));
-    assert!(!fs::read_dir(&target)
+    assert!(!fs::read_dir(&target).unwrap().any(|e| e
         .unwrap()
-        .any(|e| e.unwrap().file_name().to_string_lossy().ends_with('_')));
+        .file_name()
+        .to_string_lossy()
+        .ends_with('_')));
 }

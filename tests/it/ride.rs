@@ -497,7 +497,10 @@ fn several_pairs_get_one_column_group_each_and_a_stretch_is_checked_against_mult
     assert_eq!(header.len(), 3 + 2 * ride::N_INDICES + 3);
     assert_eq!(header[..3], ["start [m]", "end [m]", "complete"]);
     assert_eq!(header[3], "heave_acc_rms@sedan_80kmh [m/s^2]");
-    assert_eq!(header[3 + ride::N_INDICES], "heave_acc_rms@truck_60kmh [m/s^2]");
+    assert_eq!(
+        header[3 + ride::N_INDICES],
+        "heave_acc_rms@truck_60kmh [m/s^2]"
+    );
     assert!(header.contains(&"roll_acc_vdv@truck_60kmh [rad/s^1.75]"));
     assert!(header.contains(&"combined_acc_wrms@sedan_80kmh [m/s^2]"));
     assert_eq!(header[header.len() - 1], "iri_mean [m/km]");
@@ -524,7 +527,11 @@ fn profile_with(dir: &Path, name: &str, n: usize, k: usize, row: &str) -> std::p
         if i == k {
             text.push_str(row);
         } else {
-            text.push_str(&format!("{},{}", i as f64 * 0.25, 1e-3 * (i as f64 * 0.3).sin()));
+            text.push_str(&format!(
+                "{},{}",
+                i as f64 * 0.25,
+                1e-3 * (i as f64 * 0.3).sin()
+            ));
         }
         text.push('\n');
     }
@@ -538,7 +545,12 @@ fn both_refuse(profile: &Path, expected: &[&str]) -> Vec<String> {
     let dir = profile.parent().unwrap();
     let (iri_out, ride_out) = (dir.join("iri-out.csv"), dir.join("ride-out"));
     let runs = [
-        twincar(&["iri", profile.to_str().unwrap(), "--out", iri_out.to_str().unwrap()]),
+        twincar(&[
+            "iri",
+            profile.to_str().unwrap(),
+            "--out",
+            iri_out.to_str().unwrap(),
+        ]),
         twincar(&[
             "ride",
             profile.to_str().unwrap(),
@@ -578,7 +590,10 @@ fn a_refused_profile_is_named_once_and_not_as_the_output() {
     // `iri` said `cannot write <--out>: <profile>: …` and `ride` named the profile twice.
     let dir = tempfile::tempdir().unwrap();
     let p = profile_with(dir.path(), "word.csv", 600, 500, "125,abc");
-    for message in both_refuse(&p, &["line 502, column `elevation`", "`abc` is not a number"]) {
+    for message in both_refuse(
+        &p,
+        &["line 502, column `elevation`", "`abc` is not a number"],
+    ) {
         assert!(!message.contains("cannot write"), "{message}");
         assert_eq!(message.matches("word.csv").count(), 1, "{message}");
     }
@@ -590,7 +605,14 @@ fn heights_and_distances_beyond_the_profile_domain_are_refused_where_they_are() 
     // try to fill 1e308 m.
     let dir = tempfile::tempdir().unwrap();
     let high = profile_with(dir.path(), "high.csv", 600, 500, "125,1e308");
-    both_refuse(&high, &["line 502, column `elevation`", "height `1e308`", "beyond ±10000 m"]);
+    both_refuse(
+        &high,
+        &[
+            "line 502, column `elevation`",
+            "height `1e308`",
+            "beyond ±10000 m",
+        ],
+    );
     let far = profile_with(dir.path(), "far.csv", 600, 599, "1e308,0");
     for message in both_refuse(&far, &["line 601, column `distance`", "beyond ±1e7 m"]) {
         // No 309-digit number anywhere in the message.
@@ -600,13 +622,19 @@ fn heights_and_distances_beyond_the_profile_domain_are_refused_where_they_are() 
     let mm = dir.path().join("mm.csv");
     std::fs::write(&mm, "distance,elevation\n0,0\n0.25,15000\n0.5,0\n").unwrap();
     let road = dir.path().join("mm.toml");
-    std::fs::write(&road, "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"mm\"\n")
-        .unwrap();
+    std::fs::write(
+        &road,
+        "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"mm\"\n",
+    )
+    .unwrap();
     let p = twincar::road::spec::profile_of(&road, None).unwrap();
     assert_eq!(p.left.iter().copied().fold(0.0, f64::max), 15.0);
     std::fs::write(&mm, "distance,elevation\n0,0\n0.25,15000\n0.5,0\n").unwrap();
-    std::fs::write(&road, "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"km\"\n")
-        .unwrap();
+    std::fs::write(
+        &road,
+        "[[layer]]\nkind = \"measured\"\nfile = \"mm.csv\"\nunits = \"km\"\n",
+    )
+    .unwrap();
     let e = twincar::road::spec::profile_of(&road, None).unwrap_err();
     assert_eq!(e.location, "line 3, column `elevation`", "{e}");
     assert!(e.rule.contains("1.5e7 m"), "{e}");
@@ -623,7 +651,14 @@ fn a_gap_of_more_than_a_hundred_first_steps_is_refused() {
     text.push_str("999000,0\n999000.25,0\n");
     let p = dir.path().join("gap.csv");
     std::fs::write(&p, &text).unwrap();
-    both_refuse(&p, &["line 12, column `distance`", "a gap of", "split the file at the gap"]);
+    both_refuse(
+        &p,
+        &[
+            "line 12, column `distance`",
+            "a gap of",
+            "split the file at the gap",
+        ],
+    );
     // The in-memory reader (a road file's measured layer) refuses it by the same rule.
     let e = twincar::road::table::Table::read_csv(&p, twincar::road::table::Scales::METRES)
         .unwrap_err();
@@ -632,7 +667,9 @@ fn a_gap_of_more_than_a_hundred_first_steps_is_refused() {
     let mut text = String::from("distance,elevation\n0,0\n0.25,0\n0.5,0\n");
     text.push_str(&format!("{},0\n", 0.5 + 100.0 * 0.25));
     std::fs::write(&p, &text).unwrap();
-    assert!(twincar::road::table::Table::read_csv(&p, twincar::road::table::Scales::METRES).is_ok());
+    assert!(
+        twincar::road::table::Table::read_csv(&p, twincar::road::table::Scales::METRES).is_ok()
+    );
 }
 
 #[test]
@@ -664,7 +701,12 @@ fn check_with_reports_indices_zero_to_rounding_as_such() {
         out.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&result.stdout);
-    assert_eq!(result.status.code(), Some(0), "{}", String::from_utf8_lossy(&result.stderr));
+    assert_eq!(
+        result.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
     let line = |name: &str| {
         stdout
             .lines()
@@ -672,12 +714,22 @@ fn check_with_reports_indices_zero_to_rounding_as_such() {
             .unwrap_or_else(|| panic!("no {name} in {stdout}"))
             .to_string()
     };
-    for index in ["roll_acc_rms", "roll_acc_max", "roll_acc_wrms", "roll_acc_vdv"] {
+    for index in [
+        "roll_acc_rms",
+        "roll_acc_max",
+        "roll_acc_wrms",
+        "roll_acc_vdv",
+    ] {
         assert!(line(index).contains("zero to rounding"), "{stdout}");
     }
     // Heave and pitch are real responses and keep their figure (about 1 % on this road).
     for index in ["heave_acc_rms", "pitch_acc_wrms"] {
-        let w: f64 = line(index).split_whitespace().nth(1).unwrap().parse().unwrap();
+        let w: f64 = line(index)
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
         assert!(w > 0.0 && w < 0.1, "{index}: {w}");
     }
     let check = std::fs::read_to_string(out.join("check.csv")).unwrap();

@@ -146,7 +146,11 @@ fn generate_honours_a_layers_own_spacing() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let written = Profile::read_csv(&out).unwrap();
     let spec = twincar::road::spec::RoadSpec::load(&road).unwrap();
     let twincar::road::spec::LayerSpec::Iso8608 { road: iso, .. } = &spec.layers[0] else {

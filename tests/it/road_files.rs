@@ -222,7 +222,8 @@ fn iso_band_above_nyquist_is_refused() {
 /// which buffers the table, and the line of the table's header (4) was given for a key on line 11.
 #[test]
 fn an_unknown_key_in_a_layer_is_reported_at_its_line() {
-    let text = "name = \"x\"\nlead_in = 5.0\n\n[[layer]]\nkind = \"bump\"\nshape = \"half-cosine\"\n\
+    let text =
+        "name = \"x\"\nlead_in = 5.0\n\n[[layer]]\nkind = \"bump\"\nshape = \"half-cosine\"\n\
                 height = 0.05\nlength = 0.5\npath = \"left\"\nstart = 1.0\nheigth = 3\n";
     let e = RoadSpec::from_toml(text, "road.toml").unwrap_err();
     assert_eq!(e.location, "line 11", "{e}");
@@ -236,7 +237,9 @@ fn an_unknown_key_in_a_layer_is_reported_at_its_line() {
     assert_eq!(e.location, "line 14", "{e}");
     assert!(e.rule.contains("unknown field `heigth`"), "{e}");
     // And a rule of a layer's value in an inline road names the table.
-    let bad = scenario.replace("\"heigth\" = 3\n", "").replace("length = 0.5", "length = -0.5");
+    let bad = scenario
+        .replace("\"heigth\" = 3\n", "")
+        .replace("length = 0.5", "length = -0.5");
     let e = twincar::scenario::Scenario::from_toml(&bad, Path::new("s.toml")).unwrap_err();
     assert_eq!(e.location, "table `road`, layer 1, key `length`", "{e}");
 }

@@ -195,7 +195,9 @@ fn whitespace_columns_bad_inputs() {
         ("\n# nothing\n", "no data rows"),
     ] {
         let p = write(&dir, "bad.txt", text);
-        let msg = Table::read_columns(&p, Scales::METRES).unwrap_err().to_string();
+        let msg = Table::read_columns(&p, Scales::METRES)
+            .unwrap_err()
+            .to_string();
         assert!(
             msg.contains("bad.txt") && msg.contains(expected),
             "expected `{expected}` in `{msg}`"
@@ -262,10 +264,16 @@ fn byte_order_mark_is_accepted_by_every_reader() {
         "bom.erd",
         &format!("{bom}ERDFILEV2.00\n     1,     3,     -1,      1,      5,       0.5,     -1,\nUNITSNAMm\nXUNITS  m\nEND\n0\n1\n2\n"),
     );
-    let csv = write(&dir, "bom.csv", &format!("{bom}distance,elevation\n0,0\n0.5,1\n1,2\n"));
+    let csv = write(
+        &dir,
+        "bom.csv",
+        &format!("{bom}distance,elevation\n0,0\n0.5,1\n1,2\n"),
+    );
     let columns = write(&dir, "bom.txt", &format!("{bom}0 0\n0.5 1\n1 2\n"));
     for path in [erd, csv, columns] {
-        let p = Measured::plain(&path).read(&path, 0).unwrap_or_else(|e| panic!("{e}"));
+        let p = Measured::plain(&path)
+            .read(&path, 0)
+            .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(p.distance, [0.0, 0.5, 1.0], "{}", path.display());
         assert_eq!(p.left, [0.0, 1.0, 2.0], "{}", path.display());
     }
@@ -278,8 +286,11 @@ fn byte_order_mark_is_accepted_by_every_reader() {
 fn wheel_inputs_at_knots_take_the_right_hand_slope() {
     use twincar::road::WheelInputs;
     use twincar::vehicle::{Corner, Vehicle};
-    let car = Vehicle::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/vehicles/sedan.toml"))
-        .unwrap();
+    let car = Vehicle::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/vehicles/sedan.toml"
+    ))
+    .unwrap();
     // Knots every 0.1 m, a different slope on every segment; at 20 m/s and 5 ms every sample is a
     // knot, and the 2.7 m wheelbase is 27 knots, so the rear wheels are on knots too.
     let dx = 0.1;
@@ -294,7 +305,11 @@ fn wheel_inputs_at_knots_take_the_right_hand_slope() {
     let inputs = WheelInputs::sample(&p, &car, speed, dt, 300);
     let mut short = 0;
     for corner in Corner::ALL {
-        let behind = if corner.is_front() { 0.0 } else { car.wheelbase() };
+        let behind = if corner.is_front() {
+            0.0
+        } else {
+            car.wheelbase()
+        };
         let sign = if corner.is_left() { 1.0 } else { -1.0 };
         for k in 0..inputs.len() {
             let x = speed * (k as f64 * dt) - behind;

@@ -215,14 +215,26 @@ fn tables_are_plain_csv_and_an_edited_shard_is_refused() {
     // The csv crate with default settings, as any reader would: every row as wide as the header.
     let mut reader = csv::Reader::from_path(&path).unwrap();
     let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    assert_eq!(header[..3], ["point", "front.spring_stiffness/base", "body.mass [kg]"]);
-    for h in ["rms_heave_acc [m/s^2]", "min_tyre_load [N]", "hz_bounce [Hz]", "zeta_bounce"] {
+    assert_eq!(
+        header[..3],
+        ["point", "front.spring_stiffness/base", "body.mass [kg]"]
+    );
+    for h in [
+        "rms_heave_acc [m/s^2]",
+        "min_tyre_load [N]",
+        "hz_bounce [Hz]",
+        "zeta_bounce",
+    ] {
         assert!(header.iter().any(|c| c == h), "no `{h}` in {header:?}");
     }
-    assert_eq!(reader.records().map(|r| r.unwrap().len()).sum::<usize>(), 3 * header.len());
-    let sidecar: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("plain.shard-0-of-2.json")).unwrap())
-            .unwrap();
+    assert_eq!(
+        reader.records().map(|r| r.unwrap().len()).sum::<usize>(),
+        3 * header.len()
+    );
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("plain.shard-0-of-2.json")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(sidecar["shard"], "0/2");
     assert_eq!(sidecar["points"], 6);
     assert_eq!(Table::read(&path).unwrap(), t);
@@ -232,12 +244,18 @@ fn tables_are_plain_csv_and_an_edited_shard_is_refused() {
     assert_ne!(row, edited_row);
     std::fs::write(&path, text.replacen(row, &edited_row, 1)).unwrap();
     let err = Table::read(&path).unwrap_err().to_string();
-    assert!(err.contains("plain.shard-0-of-2.csv") && err.contains("edited"), "{err}");
+    assert!(
+        err.contains("plain.shard-0-of-2.csv") && err.contains("edited"),
+        "{err}"
+    );
     assert!(err.contains("plain.shard-0-of-2.json"), "{err}");
     // A table without its sidecar is refused too.
     std::fs::write(&path, &text).unwrap();
     std::fs::remove_file(dir.path().join("plain.shard-0-of-2.json")).unwrap();
-    assert!(Table::read(&path).unwrap_err().to_string().contains("sidecar"));
+    assert!(Table::read(&path)
+        .unwrap_err()
+        .to_string()
+        .contains("sidecar"));
 }
 
 #[test]
