@@ -298,55 +298,48 @@ fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
     assert!(err.to_string().contains("at least"), "{err}");
 }
 
-#[test]
-fn simulate_refuses_a_run_beyond_the_streamed_limit_without_writing() {
+/// `twincar simulate` of `vehicle` over the shipped left bump at 10 m/s with `extra` arguments,
+/// into a file of a fresh folder: the exit code, stderr, and whether the file exists afterwards.
+fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
-    let (code, err) = twincar(&[
+    let road = shipped("roads/bump-left.toml");
+    let mut args = vec![
         "simulate",
         "--vehicle",
-        shipped("vehicles/sedan.toml").to_str().unwrap(),
+        vehicle.to_str().unwrap(),
         "--road",
-        shipped("roads/bump-left.toml").to_str().unwrap(),
+        road.to_str().unwrap(),
         "--speed",
         "10 m/s",
-        "--duration",
-        "1e7",
-        "--dt",
-        "1e-3",
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend(extra);
+    let (code, err) = twincar(&args);
+    (code, err, out.exists())
+}
+
+#[test]
+fn simulate_refuses_a_run_beyond_the_streamed_limit_without_writing() {
+    let sedan = shipped("vehicles/sedan.toml");
+    let (code, err, written) = simulate_bump(&sedan, &["--duration", "1e7", "--dt", "1e-3"]);
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("--duration") && err.contains("1000000000"),
         "{err}"
     );
-    assert!(!out.exists());
+    assert!(!written);
 }
 
 #[test]
 fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run.csv");
-    let (code, err) = twincar(&[
-        "simulate",
-        "--engine",
-        "multibody",
-        "--vehicle",
-        shipped("vehicles/sedan.toml").to_str().unwrap(),
-        "--road",
-        shipped("roads/bump-left.toml").to_str().unwrap(),
-        "--speed",
-        "10 m/s",
-        "--duration",
-        "1e5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let sedan = shipped("vehicles/sedan.toml");
+    let (code, err, written) =
+        simulate_bump(&sedan, &["--engine", "multibody", "--duration", "1e5"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("limit of 5000000"), "{err}");
-    assert!(!out.exists());
+    assert!(!written);
 }
 
 // ---- OpenCRG --------------------------------------------------------------------------------
@@ -562,26 +555,13 @@ fn simulate_multibody_refuses_a_car_too_stiff_for_its_step() {
         sedan_with("unsprung_mass", "0.1").replace("200000.0", "1e9"),
     )
     .unwrap();
-    let out = dir.path().join("run.csv");
-    let (code, err) = twincar(&[
-        "simulate",
-        "--engine",
-        "multibody",
-        "--vehicle",
-        car.to_str().unwrap(),
-        "--road",
-        shipped("roads/bump-left.toml").to_str().unwrap(),
-        "--speed",
-        "10 m/s",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err, written) = simulate_bump(&car, &["--engine", "multibody"]);
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("stiff.toml") && err.contains("Nyquist"),
         "{err}"
     );
-    assert!(!out.exists());
+    assert!(!written);
 }
 
 /// `converge` runs the multibody build at each listed substep count: 4e9 of them would never end.
