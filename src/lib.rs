@@ -16,6 +16,7 @@ pub mod iri;
 pub mod limits;
 pub mod model;
 pub mod modes;
+pub mod parts;
 pub mod report;
 pub mod ride;
 pub mod road;

@@ -1,0 +1,204 @@
+//! The suspension parts of a real car and their force laws, the one home of each law: damper
+//! force–velocity curves, bump and rebound stops, anti-roll bars and tyres that can lose contact.
+//! Pure functions of the travel and its rate, built from plain values (the vehicle file's reader
+//! turns keys into these), and read by every build that carries the parts.
+
+pub mod anti_roll;
+pub mod damper;
+pub mod stop;
+pub mod table;
+pub mod tyre;
+
+pub use anti_roll::AntiRoll;
+pub use damper::Damper;
+pub use stop::{Stop, StopLaw};
+pub use tyre::Tyre;
+
+use crate::vehicle::{Corner, Vehicle};
+
+/// A part's table or value breaks a rule; each variant names the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PartsError {
+    #[error("the {part} table needs at least two points, got {got}")]
+    TooFewPoints { part: &'static str, got: usize },
+    #[error("the {part} table has {x} {axis} values but {f} forces")]
+    LengthMismatch {
+        part: &'static str,
+        axis: &'static str,
+        x: usize,
+        f: usize,
+    },
+    #[error("the {part} table's point {index} is not finite")]
+    NotFinite { part: &'static str, index: usize },
+    #[error("the {part} {axis} values must be strictly increasing, point {index} is not")]
+    NotIncreasing {
+        part: &'static str,
+        axis: &'static str,
+        index: usize,
+    },
+    #[error("the {part} force must be non-decreasing, point {index} falls")]
+    Decreasing { part: &'static str, index: usize },
+    #[error("the {part} curve must pass through (0, 0); it gives {force} N at rest")]
+    NotThroughOrigin { part: &'static str, force: f64 },
+    #[error("a stop's clearance must be finite and at least 0 m, got {0}")]
+    NegativeClearance(f64),
+    #[error("a stop's stiffness must be finite and positive, got {0} N/m")]
+    BadStiffness(f64),
+    #[error("a stop's table must start at (0, 0), got ({deflection} m, {force} N)")]
+    StopTableStart { deflection: f64, force: f64 },
+    #[error("an anti-roll stiffness must be finite and at least 0 N m/rad, got {0}")]
+    BadAntiRoll(f64),
+}
+
+/// The table rules a damper and a stop share: two points or more, equal lengths, finite,
+/// x strictly increasing, force non-decreasing.
+fn check_points(
+    part: &'static str,
+    axis: &'static str,
+    x: &[f64],
+    f: &[f64],
+) -> Result<(), PartsError> {
+    if x.len() != f.len() {
+        return Err(PartsError::LengthMismatch {
+            part,
+            axis,
+            x: x.len(),
+            f: f.len(),
+        });
+    }
+    if x.len() < 2 {
+        return Err(PartsError::TooFewPoints { part, got: x.len() });
+    }
+    if let Some(index) = (0..x.len()).find(|&i| !(x[i].is_finite() && f[i].is_finite())) {
+        return Err(PartsError::NotFinite { part, index });
+    }
+    if let Some(index) = (1..x.len()).find(|&i| x[i] <= x[i - 1]) {
+        return Err(PartsError::NotIncreasing { part, axis, index });
+    }
+    if let Some(index) = (1..x.len()).find(|&i| f[i] < f[i - 1]) {
+        return Err(PartsError::Decreasing { part, index });
+    }
+    Ok(())
+}
+
+/// What sits at one corner besides the linear spring.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CornerParts {
+    pub damper: Damper,
+    /// Acts on the compression.
+    pub bump_stop: Option<Stop>,
+    /// Acts on the extension.
+    pub rebound_stop: Option<Stop>,
+}
+
+impl CornerParts {
+    /// The force resisting compression from the damper and the stops at compression s and its
+    /// rate, N (the spring and the bar are added by the caller).
+    pub fn force(&self, s: f64, rate: f64) -> f64 {
+        let mut f = self.damper.force(rate);
+        if let Some(stop) = &self.bump_stop {
+            f += stop.force(s);
+        }
+        if let Some(stop) = &self.rebound_stop {
+            f -= stop.force(-s);
+        }
+        f
+    }
+}
+
+/// The parts of one car.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parts {
+    /// Indexed by [`Corner::index`].
+    pub corners: [CornerParts; 4],
+    /// Front and rear.
+    pub anti_roll: [AntiRoll; 2],
+    /// Tyres that push and never pull (in the builds that can represent lift-off).
+    pub unilateral_tyres: bool,
+}
+
+impl Parts {
+    /// The textbook car of the vehicle file: each corner's viscous damper, no stop, no bar,
+    /// bilateral tyres. Every build reproduces its linear results bit for bit with these.
+    pub fn linear(vehicle: &Vehicle) -> Parts {
+        Parts {
+            corners: Corner::ALL.map(|c| CornerParts {
+                damper: Damper::linear(vehicle.corner(c).damping),
+                bump_stop: None,
+                rebound_stop: None,
+            }),
+            anti_roll: [AntiRoll::default(); 2],
+            unilateral_tyres: false,
+        }
+    }
+
+    /// An axle's bar, validated.
+    pub fn with_anti_roll(mut self, front: f64, rear: f64) -> Result<Parts, PartsError> {
+        for k in [front, rear] {
+            if !(k.is_finite() && k >= 0.0) {
+                return Err(PartsError::BadAntiRoll(k));
+            }
+        }
+        self.anti_roll = [AntiRoll { stiffness: front }, AntiRoll { stiffness: rear }];
+        Ok(self)
+    }
+
+    /// The bar of the corner's axle.
+    pub fn anti_roll_at(&self, corner: Corner) -> &AntiRoll {
+        &self.anti_roll[usize::from(!corner.is_front())]
+    }
+
+    /// Whether every part is linear (no knot, no stop, bilateral tyres): the builds then run the
+    /// textbook car's code path, with no event to locate.
+    pub fn is_smooth(&self) -> bool {
+        !self.unilateral_tyres
+            && self.corners.iter().all(|c| {
+                c.damper.curve().knots().is_empty()
+                    && c.bump_stop.is_none()
+                    && c.rebound_stop.is_none()
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sedan() -> Vehicle {
+        Vehicle::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/vehicles/sedan.toml"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn the_linear_parts_are_the_vehicle_files_dampers_and_nothing_else() {
+        let v = sedan();
+        let p = Parts::linear(&v);
+        assert!(p.is_smooth());
+        for c in Corner::ALL {
+            let cp = &p.corners[c.index()];
+            assert_eq!(cp.force(0.01, 0.2), v.corner(c).damping * 0.2);
+        }
+        assert!(p.anti_roll.iter().all(AntiRoll::is_none));
+        assert!(matches!(
+            p.with_anti_roll(-1.0, 0.0),
+            Err(PartsError::BadAntiRoll(_))
+        ));
+    }
+
+    #[test]
+    fn stops_push_the_travel_back_on_their_own_side() {
+        let mut p = Parts::linear(&sedan()).corners[0].clone();
+        p.damper = Damper::linear(0.0);
+        p.bump_stop = Some(Stop::new(0.05, &StopLaw::Stiffness(1e5)).unwrap());
+        p.rebound_stop = Some(Stop::new(0.08, &StopLaw::Stiffness(2e5)).unwrap());
+        assert_eq!(p.force(0.0, 0.0), 0.0);
+        // 1 cm past the bump stop resists compression; 1 cm past the rebound stop resists
+        // extension (a force towards compression: negative in the compression sense).
+        assert!((p.force(0.06, 0.0) - 1e3).abs() < 1e-9);
+        assert!((p.force(-0.09, 0.0) + 2e3).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,154 @@
+//! Bump and rebound stops: no force until the travel passes the clearance, then pushing back.
+
+use super::table::{Piece, Table};
+use super::PartsError;
+
+/// How a stop's force grows with its deflection past the clearance.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopLaw {
+    /// Linear, N/m.
+    Stiffness(f64),
+    /// Force–deflection points (m, N), from (0, 0), deflection strictly increasing, force
+    /// non-decreasing; continued past the last point with the last slope.
+    Table {
+        deflection: Vec<f64>,
+        force: Vec<f64>,
+    },
+}
+
+/// A stop acting along the suspension travel. `travel` is measured from static equilibrium
+/// towards the stop: the compression for a bump stop, the extension for a rebound stop. The force
+/// it returns is positive and pushes the travel back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stop {
+    clearance: f64,
+    table: Table,
+}
+
+impl Stop {
+    /// Rules: the clearance is finite and ≥ 0 (a stop already engaged at static equilibrium would
+    /// carry static load the static solution knows nothing of); the stiffness finite and > 0; a
+    /// table as [`StopLaw::Table`] says.
+    pub fn new(clearance: f64, law: &StopLaw) -> Result<Stop, PartsError> {
+        if !(clearance.is_finite() && clearance >= 0.0) {
+            return Err(PartsError::NegativeClearance(clearance));
+        }
+        let free = (
+            f64::NEG_INFINITY,
+            Piece {
+                x0: clearance,
+                f0: 0.0,
+                slope: 0.0,
+            },
+        );
+        let table = match law {
+            StopLaw::Stiffness(k) => {
+                if !(k.is_finite() && *k > 0.0) {
+                    return Err(PartsError::BadStiffness(*k));
+                }
+                let engaged = Piece {
+                    x0: clearance,
+                    f0: 0.0,
+                    slope: *k,
+                };
+                Table::from_pieces([free, (clearance, engaged)])
+            }
+            StopLaw::Table { deflection, force } => {
+                super::check_points("stop", "deflection", deflection, force)?;
+                if deflection[0] != 0.0 || force[0] != 0.0 {
+                    return Err(PartsError::StopTableStart {
+                        deflection: deflection[0],
+                        force: force[0],
+                    });
+                }
+                let shifted: Vec<f64> = deflection.iter().map(|d| clearance + d).collect();
+                let curve = Table::through(&shifted, force);
+                let engaged = (0..=curve.knots().len()).map(|j| {
+                    let start = curve.bounds(j).0.unwrap_or(clearance);
+                    (start, *curve.piece(j))
+                });
+                Table::from_pieces(std::iter::once(free).chain(engaged))
+            }
+        };
+        Ok(Stop { clearance, table })
+    }
+
+    pub fn clearance(&self) -> f64 {
+        self.clearance
+    }
+
+    /// Force pushing the travel back, N: zero up to the clearance.
+    pub fn force(&self, travel: f64) -> f64 {
+        self.table.value(travel)
+    }
+
+    /// The law over the travel, the clearance its first knot.
+    pub fn curve(&self) -> &Table {
+        &self.table
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stiff_stop_is_free_to_its_clearance_then_linear() {
+        let s = Stop::new(0.03, &StopLaw::Stiffness(1e5)).unwrap();
+        assert_eq!(s.force(-0.1), 0.0);
+        assert_eq!(s.force(0.03), 0.0);
+        assert!((s.force(0.04) - 1e3).abs() < 1e-9);
+        assert_eq!(s.curve().knots(), &[0.03]);
+    }
+
+    #[test]
+    fn a_table_stop_is_shifted_by_its_clearance_and_continued_with_its_last_slope() {
+        let law = StopLaw::Table {
+            deflection: vec![0.0, 0.01, 0.02],
+            force: vec![0.0, 500.0, 2000.0],
+        };
+        let s = Stop::new(0.02, &law).unwrap();
+        assert_eq!(s.force(0.019), 0.0);
+        assert!((s.force(0.025) - 250.0).abs() < 1e-9);
+        assert!((s.force(0.035) - 1250.0).abs() < 1e-9);
+        assert!((s.force(0.05) - (2000.0 + 1.5e5 * 0.01)).abs() < 1e-9);
+        assert_eq!(s.curve().knots(), &[0.02, 0.03]);
+        // A zero clearance engages at static equilibrium with no force there.
+        assert_eq!(Stop::new(0.0, &law).unwrap().force(0.0), 0.0);
+    }
+
+    #[test]
+    fn each_rule_is_named() {
+        assert!(matches!(
+            Stop::new(-0.01, &StopLaw::Stiffness(1e5)),
+            Err(PartsError::NegativeClearance(_))
+        ));
+        assert!(matches!(
+            Stop::new(0.01, &StopLaw::Stiffness(0.0)),
+            Err(PartsError::BadStiffness(_))
+        ));
+        let table = |d: Vec<f64>, f: Vec<f64>| {
+            Stop::new(
+                0.01,
+                &StopLaw::Table {
+                    deflection: d,
+                    force: f,
+                },
+            )
+            .unwrap_err()
+        };
+        assert!(matches!(
+            table(vec![0.005, 0.01], vec![0.0, 100.0]),
+            PartsError::StopTableStart { .. }
+        ));
+        assert!(matches!(
+            table(vec![0.0, 0.01, 0.02], vec![0.0, 100.0, 50.0]),
+            PartsError::Decreasing { index: 2, .. }
+        ));
+        let text = table(vec![0.0, 0.02, 0.01], vec![0.0, 1.0, 2.0]).to_string();
+        assert!(
+            text.contains("stop deflection") && text.contains("strictly increasing"),
+            "{text}"
+        );
+    }
+}
