@@ -15,6 +15,7 @@ use crate::channels::{self, Sample, Traces};
 use crate::engine::analytic::LinearSystem;
 use crate::engine::{BuildError, Engine};
 use crate::model::StaticState;
+use crate::parts::{AntiRoll, CornerParts, Parts, Pieces, Tyre};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -87,14 +88,27 @@ struct CornerData {
     y: f64,
     unsprung_mass: f64,
     spring_stiffness: f64,
-    damping: f64,
-    tyre_stiffness: f64,
-    tyre_damping: f64,
-    /// Static spring force along the body axis, N.
+    /// Static suspension force along the body axis (spring and bar together), N.
     spring_preload: f64,
-    /// Static vertical tyre load, N.
-    tyre_preload: f64,
+    /// The damper and the stops.
+    parts: CornerParts,
+    /// The tyre at its static vertical load.
+    tyre: Tyre,
+    /// The axle's bar, its track, and the corner across the axle.
+    bar: AntiRoll,
+    track: f64,
+    across: usize,
 }
+
+/// What holds at a corner over an integration step: the pieces of its laws and whether its tyre
+/// pushes. The right-hand side is smooth while it holds; where it changes is an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct CornerMode {
+    pieces: Pieces,
+    pushing: bool,
+}
+
+type Mode = [CornerMode; 4];
 
 /// The mechanical model: one rigid body, four sliding point-mass wheels, vertical tyres.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +118,8 @@ pub struct Car {
     inertia: Vector3<f64>,
     gravity: f64,
     corners: [CornerData; 4],
+    /// No knot, no stop, bilateral tyres: one mode for ever, no event to look for.
+    smooth: bool,
 }
 
 /// The body's orientation and angular motion, computed once per state and shared by the corners.
@@ -166,21 +182,46 @@ impl Car {
     /// loads of `preload` (the linear model's static state). Level, every lever arm is the linear
     /// model's and every force is vertical, so those loads balance gravity exactly here.
     /// `wheel_inertia` (kg m², isotropic) turns with the body, as the multibody build's wheels do.
+    /// The textbook car's parts ([`Parts::linear`]).
     pub fn new(vehicle: &Vehicle, preload: &StaticState, wheel_inertia: f64) -> Car {
+        Car::with_parts(vehicle, preload, wheel_inertia, &Parts::linear(vehicle))
+    }
+
+    /// [`Car::new`] with the suspension parts given. The stops and the damper carry no static
+    /// load (the stops' clearances are ≥ 0, the damper is at rest), nor does the bar: it is
+    /// unloaded in the pose the car starts in, so `preload`'s spring loads are the suspension's
+    /// whole static force, whichever static solution (with the bar in its stiffness or not)
+    /// supplied them.
+    pub fn with_parts(
+        vehicle: &Vehicle,
+        preload: &StaticState,
+        wheel_inertia: f64,
+        parts: &Parts,
+    ) -> Car {
         let b = &vehicle.body;
         let corners = Corner::ALL.map(|corner| {
             let p = vehicle.corner(corner);
             let s = &preload.corners[corner.index()];
+            let across = Corner::ALL
+                .iter()
+                .position(|&c| c.is_front() == corner.is_front() && c != corner)
+                .expect("every corner has one across its axle");
             CornerData {
                 x: vehicle.corner_x(corner),
                 y: vehicle.corner_y(corner),
                 unsprung_mass: p.unsprung_mass,
                 spring_stiffness: p.spring_stiffness,
-                damping: p.damping,
-                tyre_stiffness: p.tyre_stiffness,
-                tyre_damping: p.tyre_damping,
                 spring_preload: s.spring_load,
-                tyre_preload: s.tyre_load,
+                parts: parts.corners[corner.index()].clone(),
+                tyre: Tyre {
+                    stiffness: p.tyre_stiffness,
+                    damping: p.tyre_damping,
+                    static_load: s.tyre_load,
+                    unilateral: parts.unilateral_tyres,
+                },
+                bar: *parts.anti_roll_at(corner),
+                track: 2.0 * vehicle.corner_y(corner).abs(),
+                across,
             }
         });
         Car {
@@ -189,6 +230,7 @@ impl Car {
                 + Vector3::repeat(4.0 * wheel_inertia),
             gravity: vehicle.gravity,
             corners,
+            smooth: parts.is_smooth(),
         }
     }
 
@@ -225,18 +267,92 @@ impl Car {
         }
     }
 
-    fn tyre_force(&self, wheel: &WheelMotion, corner: Corner, road: &RoadPoint) -> f64 {
-        let c = &self.corners[corner.index()];
+    /// The tyre's deflection from static and its rate.
+    fn tyre_deflection(wheel: &WheelMotion, corner: Corner, road: &RoadPoint) -> (f64, f64) {
         let i = corner.index();
-        c.tyre_preload
-            + c.tyre_stiffness * (road.height[i] - wheel.height)
-            + c.tyre_damping * (road.rate[i] - wheel.height_rate)
+        (
+            road.height[i] - wheel.height,
+            road.rate[i] - wheel.height_rate,
+        )
     }
 
-    fn spring_force(&self, s: &State, corner: Corner) -> f64 {
+    fn tyre_force(
+        &self,
+        pushing: bool,
+        wheel: &WheelMotion,
+        corner: Corner,
+        road: &RoadPoint,
+    ) -> f64 {
+        let (d, rate) = Car::tyre_deflection(wheel, corner, road);
+        self.corners[corner.index()].tyre.load_in(pushing, d, rate)
+    }
+
+    /// The suspension force resisting compression along the body axis: spring, damper, stops and
+    /// bar, with the pieces of `mode`.
+    fn spring_force(&self, mode: &Mode, s: &State, corner: Corner) -> f64 {
         let c = &self.corners[corner.index()];
         let dof = wheel_dof(corner);
-        c.spring_preload + c.spring_stiffness * s.q[dof] + c.damping * s.v[dof]
+        let (u, rate) = (s.q[dof], s.v[dof]);
+        let parts = c.parts.force_in(&mode[corner.index()].pieces, u, rate);
+        let mut f = c.spring_preload + c.spring_stiffness * u + parts;
+        if !c.bar.is_none() {
+            f += self.bar_force(s, corner);
+        }
+        f
+    }
+
+    /// The bar's force resisting compression at a corner.
+    fn bar_force(&self, s: &State, corner: Corner) -> f64 {
+        let c = &self.corners[corner.index()];
+        let (own, across) = (
+            s.q[wheel_dof(corner)],
+            s.q[wheel_dof(Corner::ALL[c.across])],
+        );
+        if corner.is_left() {
+            c.bar.forces(c.track, own, across)[0]
+        } else {
+            c.bar.forces(c.track, across, own)[1]
+        }
+    }
+
+    /// The mode that holds at a state: each law's piece and each tyre's pushing state there.
+    fn mode(&self, s: &State, road: &RoadPoint) -> Mode {
+        let body = (!self.smooth).then(|| BodyMotion::new(s));
+        Corner::ALL.map(|corner| {
+            let c = &self.corners[corner.index()];
+            let dof = wheel_dof(corner);
+            let pushing = match &body {
+                None => true,
+                Some(body) => {
+                    let w = self.wheel_motion(body, s, corner);
+                    let (d, rate) = Car::tyre_deflection(&w, corner, road);
+                    c.tyre.pushes(d, rate)
+                }
+            };
+            CornerMode {
+                pieces: c.parts.pieces_at(s.q[dof], s.v[dof]),
+                pushing,
+            }
+        })
+    }
+
+    /// The event function of a mode: positive while it holds at the state, negative once any
+    /// corner's law has left its piece or any tyre has started or stopped pushing (the least of
+    /// the corners' [`CornerParts::switch`] and [`Tyre::switch`], each in its own unit).
+    fn switch(&self, mode: &Mode, s: &State, road: &RoadPoint) -> f64 {
+        let body = BodyMotion::new(s);
+        Corner::ALL.iter().fold(f64::INFINITY, |g, &corner| {
+            let c = &self.corners[corner.index()];
+            let dof = wheel_dof(corner);
+            let m = &mode[corner.index()];
+            let mut g = g.min(c.parts.switch(&m.pieces, s.q[dof], s.v[dof]));
+            if c.tyre.unilateral {
+                let w = self.wheel_motion(&body, s, corner);
+                let (d, rate) = Car::tyre_deflection(&w, corner, road);
+                g = g.min(c.tyre.switch(m.pushing, d, rate));
+            }
+            g
+        })
     }
 
     /// World position of a wheel centre from the CG's static position, m.
@@ -257,6 +373,11 @@ impl Car {
     /// suspension forces, which act on their own coordinates. `None` where M is singular (the Euler
     /// angles at ±90° pitch).
     pub fn acceleration(&self, s: &State, road: &RoadPoint) -> Option<VecN> {
+        self.acceleration_in(&self.mode(s, road), s, road)
+    }
+
+    /// [`Self::acceleration`] with every law held on the pieces of `mode`.
+    fn acceleration_in(&self, mode: &Mode, s: &State, road: &RoadPoint) -> Option<VecN> {
         let body = BodyMotion::new(s);
         let mut mass = MatN::zeros();
         let mut force = VecN::zeros();
@@ -282,17 +403,18 @@ impl Car {
             let bias = body.alpha_bias.cross(&w.arm)
                 + body.omega.cross(&body.omega.cross(&w.arm))
                 + 2.0 * body.omega.cross(&slide);
-            let external =
-                body.up * (self.tyre_force(&w, corner, road) - c.unsprung_mass * self.gravity);
+            let tyre = self.tyre_force(mode[corner.index()].pushing, &w, corner, road);
+            let external = body.up * (tyre - c.unsprung_mass * self.gravity);
             mass += w.jacobian.transpose() * w.jacobian * c.unsprung_mass;
             force += w.jacobian.transpose() * (external - bias * c.unsprung_mass);
-            force[dof] -= self.spring_force(s, corner);
+            force[dof] -= self.spring_force(mode, s, corner);
         }
         mass.cholesky().map(|m| m.solve(&force))
     }
 
-    /// Kinetic plus potential energy (gravity, springs, tyres) with the road at `road_height`
-    /// (from its t = 0 heights), J. Constant when nothing damps and the road stands still.
+    /// Kinetic plus potential energy (gravity, springs, stops, bars, tyres) with the road at
+    /// `road_height` (from its t = 0 heights), J. Constant when nothing damps and the road stands
+    /// still.
     pub fn energy(&self, s: &State, road_height: [f64; 4]) -> f64 {
         let body = BodyMotion::new(s);
         let cg_velocity = Vector3::new(s.v[X], s.v[Y], s.v[Z]);
@@ -302,12 +424,32 @@ impl Car {
         for corner in Corner::ALL {
             let c = &self.corners[corner.index()];
             let w = self.wheel_motion(&body, s, corner);
-            let spring = c.spring_preload + c.spring_stiffness * s.q[wheel_dof(corner)];
-            let tyre = c.tyre_preload + c.tyre_stiffness * (road_height[corner.index()] - w.height);
+            let u = s.q[wheel_dof(corner)];
+            let spring = c.spring_preload + c.spring_stiffness * u;
+            let tyre = c
+                .tyre
+                .linear_load(road_height[corner.index()] - w.height, 0.0);
+            // A lifted tyre stores nothing.
+            let tyre_energy = if c.tyre.unilateral && tyre < 0.0 {
+                0.0
+            } else {
+                tyre * tyre / (2.0 * c.tyre.stiffness)
+            };
             energy += 0.5 * c.unsprung_mass * w.velocity.norm_squared()
                 + c.unsprung_mass * self.gravity * w.height
                 + spring * spring / (2.0 * c.spring_stiffness)
-                + tyre * tyre / (2.0 * c.tyre_stiffness);
+                + tyre_energy;
+            if let Some(stop) = &c.parts.bump_stop {
+                energy += stop.energy(u);
+            }
+            if let Some(stop) = &c.parts.rebound_stop {
+                energy += stop.energy(-u);
+            }
+            if corner.is_left() {
+                energy += c
+                    .bar
+                    .energy(c.track, u, s.q[wheel_dof(Corner::ALL[c.across])]);
+            }
         }
         energy
     }
@@ -315,6 +457,7 @@ impl Car {
     /// Every output channel for a state, its acceleration and the road it stands on.
     pub fn sample(&self, s: &State, acceleration: &VecN, road: &RoadPoint) -> Sample {
         let body = BodyMotion::new(s);
+        let mode = self.mode(s, road);
         let mut out = [0.0; channels::N_CHANNELS];
         out[channels::HEAVE] = s.q[Z];
         out[channels::ROLL] = s.q[ROLL];
@@ -326,7 +469,8 @@ impl Car {
             let w = self.wheel_motion(&body, s, corner);
             out[channels::wheel(corner)] = w.height;
             out[channels::susp(corner)] = s.q[wheel_dof(corner)];
-            out[channels::tyre(corner)] = self.tyre_force(&w, corner, road);
+            out[channels::tyre(corner)] =
+                self.tyre_force(mode[corner.index()].pushing, &w, corner, road);
         }
         out
     }
@@ -336,13 +480,13 @@ impl Car {
     fn fastest_rate(&self) -> f64 {
         self.corners
             .iter()
-            .map(|c| ((c.spring_stiffness + c.tyre_stiffness) / c.unsprung_mass).sqrt())
+            .map(|c| ((c.spring_stiffness + c.tyre.stiffness) / c.unsprung_mass).sqrt())
             .fold(0.0, f64::max)
     }
 }
 
 /// The nonlinear build with its integration tolerances.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Nonlinear {
     /// Relative tolerance of the Dormand–Prince 5(4) error estimate.
     pub rtol: f64,
@@ -352,6 +496,8 @@ pub struct Nonlinear {
     /// Rotational inertia of each wheel (isotropic, kg m²). The wheels cannot turn relative to the
     /// body, so it adds to the body's inertia. 0 matches the linear model's point-mass wheels.
     pub wheel_inertia: f64,
+    /// The suspension parts; `None` is the vehicle file's textbook car ([`Parts::linear`]).
+    pub parts: Option<Parts>,
 }
 
 impl Nonlinear {
@@ -365,6 +511,14 @@ impl Nonlinear {
             ..Nonlinear::default()
         }
     }
+
+    /// The same build carrying `parts`.
+    pub fn with_parts(self, parts: Parts) -> Nonlinear {
+        Nonlinear {
+            parts: Some(parts),
+            ..self
+        }
+    }
 }
 
 impl Default for Nonlinear {
@@ -373,6 +527,7 @@ impl Default for Nonlinear {
             rtol: 1e-10,
             atol: 1e-12,
             wheel_inertia: 0.0,
+            parts: None,
         }
     }
 }
@@ -500,7 +655,20 @@ impl Nonlinear {
         car: &Car,
         inputs: &WheelInputs,
         start: State,
+        observe: impl FnMut(usize, &State, &RoadPoint) -> Result<(), BuildError>,
+    ) -> Result<(), BuildError> {
+        self.simulate_events(car, inputs, start, observe, |_, _| {})
+    }
+
+    /// [`Self::simulate`], telling `event` the time of every located event (a stop's contact or
+    /// release, a damper knee, a tyre's lift-off or touch-down) and the state there.
+    pub fn simulate_events(
+        &self,
+        car: &Car,
+        inputs: &WheelInputs,
+        start: State,
         mut observe: impl FnMut(usize, &State, &RoadPoint) -> Result<(), BuildError>,
+        mut event: impl FnMut(f64, &State),
     ) -> Result<(), BuildError> {
         self.check_settings(inputs)?;
         let n = inputs.len();
@@ -526,23 +694,36 @@ impl Nonlinear {
         observe(0, &start, &road(0))?;
         let mut y = start.pack();
         let mut h = dt;
+        let mut mode = car.mode(&start, &road(0));
         for k in 0..n - 1 {
             let (w0, rate) = (height(k), slope(k));
             let road_at = |tau: f64| RoadPoint {
                 height: [0, 1, 2, 3].map(|i| w0[i] + rate[i] * tau),
                 rate,
             };
-            let derivative = |tau: f64, y: &Phase| -> Option<Phase> {
+            let derivative = |tau: f64, y: &Phase, mode: &Mode| -> Option<Phase> {
                 let s = State::unpack(y);
-                let a = car.acceleration(&s, &road_at(tau))?;
+                let a = car.acceleration_in(mode, &s, &road_at(tau))?;
                 let mut d = Phase::zeros();
                 d.fixed_rows_mut::<NDOF>(0).copy_from(&s.v);
                 d.fixed_rows_mut::<NDOF>(NDOF).copy_from(&a);
                 Some(d)
             };
             let t0 = inputs.time(k);
-            dormand_prince(derivative, &mut y, dt, &mut h, &tolerance)
-                .map_err(|f| f.into_error(t0))?;
+            let switch = |tau: f64, y: &Phase, mode: &Mode| {
+                car.switch(mode, &State::unpack(y), &road_at(tau))
+            };
+            let settle = |tau: f64, y: &Phase| car.mode(&State::unpack(y), &road_at(tau));
+            let mut located = |tau: f64, y: &Phase| event(t0 + tau, &State::unpack(y));
+            let events = (!car.smooth).then_some(Events {
+                switch: &switch,
+                settle: &settle,
+                located: &mut located,
+            });
+            dormand_prince(
+                derivative, events, &mut mode, &mut y, dt, &mut h, &tolerance,
+            )
+            .map_err(|f| f.into_error(t0))?;
             if let Some(i) = y.iter().position(|v| !v.is_finite()) {
                 let (body, name) = describe(i % NDOF);
                 let what = if i < NDOF { "" } else { " rate" };
@@ -577,7 +758,11 @@ impl Engine for Nonlinear {
         self.check_settings(inputs)?;
         // The analytic build's static state, so that both builds carry the same preloads.
         let preload = LinearSystem::new(vehicle, None).static_state(inputs.heights_at(0));
-        let car = Car::new(vehicle, &preload, self.wheel_inertia);
+        let parts = match &self.parts {
+            Some(parts) => parts.clone(),
+            None => Parts::linear(vehicle),
+        };
+        let car = Car::with_parts(vehicle, &preload, self.wheel_inertia, &parts);
         let mut traces = Traces::with_capacity(inputs.len());
         self.simulate(&car, inputs, State::rest(), |k, s, road| {
             let a = car
@@ -604,9 +789,15 @@ const MAX_STEPS_PER_INTERVAL: usize = 100_000;
 /// Advances `y` by `length` with Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, Solving ODEs I,
 /// II.5) and local extrapolation, its step adapted to the mixed error test
 /// ‖err/(atol + rtol·|y|)‖_rms ≤ 1. `h` carries the step size from one interval to the next.
-/// `f(τ, y)` is the derivative at time τ into the interval, `None` where it does not exist.
+/// `f(τ, y, mode)` is the derivative at time τ into the interval with `mode` held, `None` where it
+/// does not exist. With `events`, a step that ends where the mode's event function is negative is
+/// cut back to the first zero of that function along the step's dense output, located by
+/// bisection to [`EVENT_RESOLUTION`]; the mode switches there and the integration goes on from
+/// that point, so no step straddles a change of law.
 fn dormand_prince(
-    f: impl Fn(f64, &Phase) -> Option<Phase>,
+    f: impl Fn(f64, &Phase, &Mode) -> Option<Phase>,
+    mut events: Option<Events>,
+    mode: &mut Mode,
     y: &mut Phase,
     length: f64,
     h: &mut f64,
@@ -656,7 +847,14 @@ fn dormand_prince(
         out
     };
     let mut t = 0.0;
-    let mut k1 = f(0.0, y).ok_or(StepFailure::Singular(0.0))?;
+    // The road's rate changes at the interval's start, and with tyre damping so can a tyre's
+    // pushing state: the mode is settled afresh where it no longer holds.
+    if let Some(ev) = &events {
+        if (ev.switch)(0.0, y, mode) < 0.0 {
+            *mode = (ev.settle)(0.0, y);
+        }
+    }
+    let mut k1 = f(0.0, y, mode).ok_or(StepFailure::Singular(0.0))?;
     for _ in 0..MAX_STEPS_PER_INTERVAL {
         let remaining = length - t;
         // A step that reaches the interval's end (to within rounding) lands on it exactly.
@@ -664,15 +862,16 @@ fn dormand_prince(
         let step = if last { remaining } else { *h };
         // A stage whose state the equations cannot take (overflowed, or past the Euler
         // singularity) fails the step like a large error does: the step shrinks.
-        let attempt = || -> Option<(Phase, Phase, f64)> {
-            let stage = |c: f64, k: &[Phase], a: &[f64]| f(t + c * step, &combine(y, step, k, a));
+        let attempt = || -> Option<(Phase, [Phase; 7], f64)> {
+            let stage =
+                |c: f64, k: &[Phase], a: &[f64]| f(t + c * step, &combine(y, step, k, a), mode);
             let k2 = stage(C[0], &[k1], &A2)?;
             let k3 = stage(C[1], &[k1, k2], &A3)?;
             let k4 = stage(C[2], &[k1, k2, k3], &A4)?;
             let k5 = stage(C[3], &[k1, k2, k3, k4], &A5)?;
             let k6 = stage(C[4], &[k1, k2, k3, k4, k5], &A6)?;
             let next = combine(y, step, &[k1, k2, k3, k4, k5, k6], &B);
-            let k7 = f(if last { length } else { t + step }, &next)?;
+            let k7 = f(if last { length } else { t + step }, &next, mode)?;
             let err = combine(&Phase::zeros(), step, &[k1, k2, k3, k4, k5, k6, k7], &E);
             let mut sum = 0.0;
             for i in 0..2 * NDOF {
@@ -680,7 +879,8 @@ fn dormand_prince(
                 let scale = atol + tol.rtol * y[i].abs().max(next[i].abs());
                 sum += (err[i] / scale).powi(2);
             }
-            Some((next, k7, (sum / (2 * NDOF) as f64).sqrt()))
+            let stages = [k1, k2, k3, k4, k5, k6, k7];
+            Some((next, stages, (sum / (2 * NDOF) as f64).sqrt()))
         };
         let (accepted, norm) = match attempt() {
             Some((next, k7, norm)) if norm <= 1.0 => (Some((next, k7)), norm),
@@ -693,9 +893,24 @@ fn dormand_prince(
         } else {
             0.2
         };
-        if let Some((next, k7)) = accepted {
+        if let Some((next, stages)) = accepted {
+            if let Some(ev) = &mut events {
+                let end = if last { length } else { t + step };
+                if (ev.switch)(end, &next, mode) < 0.0 {
+                    let dense = Dense::new(y, &next, &stages, step);
+                    let theta = locate(|th| (ev.switch)(t + th * step, &dense.at(th), mode), step);
+                    t += theta * step;
+                    *y = dense.at(theta);
+                    *mode = (ev.settle)(t, y);
+                    (ev.located)(t, y);
+                    k1 = f(t, y, mode).ok_or(StepFailure::Singular(t))?;
+                    // The step size that was accepted stays the proposal.
+                    *h = step * factor;
+                    continue;
+                }
+            }
             *y = next;
-            k1 = k7;
+            k1 = stages[6];
             // A step cut short to land on the interval's end says nothing about the step size.
             if !last || step >= *h {
                 *h = step * factor;
@@ -712,4 +927,79 @@ fn dormand_prince(
         }
     }
     Err(StepFailure::TooManySteps(t))
+}
+
+/// How the integrator finds and crosses the events of a car with piecewise laws.
+struct Events<'a> {
+    /// The mode's event function at (τ, y): positive while the mode holds.
+    switch: &'a dyn Fn(f64, &Phase, &Mode) -> f64,
+    /// The mode that holds at (τ, y).
+    settle: &'a dyn Fn(f64, &Phase) -> Mode,
+    /// Told every event located, with its time into the interval and the state there.
+    located: &'a mut dyn FnMut(f64, &Phase),
+}
+
+/// Events are located to this width in time, s: far below any physical time scale of a car
+/// (the wheel hop's period is 0.08 s) and a thousand times the rounding of t ≈ 10 s.
+const EVENT_RESOLUTION: f64 = 1e-12;
+
+/// The fraction θ ∈ (0, 1] of a step of length `step` at which `g(θ)` first goes negative, given
+/// g(0) ≥ 0 > g(1): bisection until the bracket is [`EVENT_RESOLUTION`] wide, returning its upper
+/// end, where the new mode already holds.
+fn locate(g: impl Fn(f64) -> f64, step: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while (hi - lo) * step > EVENT_RESOLUTION {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) < 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// The continuous extension of a Dormand–Prince step (Hairer, Nørsett & Wanner I, II.6, the
+/// dense output of DOPRI5): fourth order, from the step's own stages, so locating an event costs
+/// no evaluation of the right-hand side.
+struct Dense {
+    y0: Phase,
+    diff: Phase,
+    b: Phase,
+    c: Phase,
+    d: Phase,
+}
+
+impl Dense {
+    fn new(y0: &Phase, y1: &Phase, k: &[Phase; 7], h: f64) -> Dense {
+        const D: [f64; 7] = [
+            -12715105075.0 / 11282082432.0,
+            0.0,
+            87487479700.0 / 32700410799.0,
+            -10690763975.0 / 1880347072.0,
+            701980252875.0 / 199316789632.0,
+            -1453857185.0 / 822651844.0,
+            69997945.0 / 29380423.0,
+        ];
+        let diff = y1 - y0;
+        let b = k[0] * h - diff;
+        let c = diff - k[6] * h - b;
+        let mut d = Phase::zeros();
+        for (kj, dj) in k.iter().zip(D) {
+            d += *kj * (h * dj);
+        }
+        Dense {
+            y0: *y0,
+            diff,
+            b,
+            c,
+            d,
+        }
+    }
+
+    /// The state at the fraction θ of the step.
+    fn at(&self, theta: f64) -> Phase {
+        let rest = 1.0 - theta;
+        self.y0 + (self.diff + (self.b + (self.c + self.d * rest) * theta) * rest) * theta
+    }
 }

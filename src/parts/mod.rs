@@ -92,18 +92,65 @@ pub struct CornerParts {
     pub rebound_stop: Option<Stop>,
 }
 
+/// Which piece of each of a corner's piecewise laws holds: fixed over an integration step, so
+/// that the force is an affine function of the travel and its rate within the step and the knots
+/// are events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Pieces {
+    pub damper: usize,
+    pub bump: usize,
+    pub rebound: usize,
+}
+
 impl CornerParts {
     /// The force resisting compression from the damper and the stops at compression s and its
     /// rate, N (the spring and the bar are added by the caller).
     pub fn force(&self, s: f64, rate: f64) -> f64 {
-        let mut f = self.damper.force(rate);
+        self.force_in(&self.pieces_at(s, rate), s, rate)
+    }
+
+    /// The pieces that hold at compression s and its rate.
+    pub fn pieces_at(&self, s: f64, rate: f64) -> Pieces {
+        Pieces {
+            damper: self.damper.curve().piece_at(rate),
+            bump: self.bump_stop.as_ref().map_or(0, |t| t.curve().piece_at(s)),
+            rebound: self
+                .rebound_stop
+                .as_ref()
+                .map_or(0, |t| t.curve().piece_at(-s)),
+        }
+    }
+
+    /// [`Self::force`] with the pieces given: each law continued along its piece.
+    pub fn force_in(&self, pieces: &Pieces, s: f64, rate: f64) -> f64 {
+        let mut f = self.damper.curve().piece(pieces.damper).value(rate);
         if let Some(stop) = &self.bump_stop {
-            f += stop.force(s);
+            f += stop.curve().piece(pieces.bump).value(s);
         }
         if let Some(stop) = &self.rebound_stop {
-            f -= stop.force(-s);
+            f -= stop.curve().piece(pieces.rebound).value(-s);
         }
         f
+    }
+
+    /// The event function of the pieces: the least distance from a variable to the knots that
+    /// bound its piece (m/s for the damper, m for the stops), positive while every variable stays
+    /// inside its piece, negative once one has left. +∞ when no law has a knot.
+    pub fn switch(&self, pieces: &Pieces, s: f64, rate: f64) -> f64 {
+        let inside = |table: &table::Table, j: usize, x: f64| {
+            let (below, above) = table.bounds(j);
+            below
+                .map_or(f64::INFINITY, |k| x - k)
+                .min(above.map_or(f64::INFINITY, |k| k - x))
+        };
+        let mut g = inside(self.damper.curve(), pieces.damper, rate);
+        if let Some(stop) = &self.bump_stop {
+            g = g.min(inside(stop.curve(), pieces.bump, s));
+        }
+        if let Some(stop) = &self.rebound_stop {
+            g = g.min(inside(stop.curve(), pieces.rebound, -s));
+        }
+        g
     }
 }
 
@@ -200,5 +247,28 @@ mod tests {
         // extension (a force towards compression: negative in the compression sense).
         assert!((p.force(0.06, 0.0) - 1e3).abs() < 1e-9);
         assert!((p.force(-0.09, 0.0) + 2e3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_switch_is_positive_inside_the_pieces_and_negative_past_a_knot() {
+        let mut p = Parts::linear(&sedan()).corners[0].clone();
+        p.damper = Damper::table(&[-1.0, 0.0, 1.0], &[-3000.0, 0.0, 1000.0]).unwrap();
+        p.bump_stop = Some(Stop::new(0.05, &StopLaw::Stiffness(1e5)).unwrap());
+        let held = p.pieces_at(0.01, 0.2);
+        assert_eq!(
+            held,
+            Pieces {
+                damper: 1,
+                bump: 0,
+                rebound: 0
+            }
+        );
+        // 0.04 m from the stop, 0.2 m/s from the damper's knee: the nearer, in its own unit.
+        assert!((p.switch(&held, 0.01, 0.2) - 0.04).abs() < 1e-15);
+        assert!(p.switch(&held, 0.01, -0.1) < 0.0);
+        assert!(p.switch(&held, 0.06, 0.2) < 0.0);
+        // Held past the knee, the law is continued along its piece.
+        assert_eq!(p.force_in(&held, 0.0, -0.1), -100.0);
+        assert_eq!(p.force(0.0, -0.1), -300.0);
     }
 }

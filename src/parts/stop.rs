@@ -82,6 +82,20 @@ impl Stop {
         self.table.value(travel)
     }
 
+    /// The work done compressing the stop to `travel`, J: the integral of its force from the
+    /// clearance (exact, piece by piece).
+    pub fn energy(&self, travel: f64) -> f64 {
+        let t = &self.table;
+        (1..=t.piece_at(travel))
+            .map(|j| {
+                let (from, to) = t.bounds(j);
+                let (a, b) = (from.unwrap_or(travel), to.map_or(travel, |k| k.min(travel)));
+                let p = t.piece(j);
+                0.5 * (b - a) * (p.value(a) + p.value(b))
+            })
+            .sum()
+    }
+
     /// The law over the travel, the clearance its first knot.
     pub fn curve(&self) -> &Table {
         &self.table
@@ -113,6 +127,9 @@ mod tests {
         assert!((s.force(0.035) - 1250.0).abs() < 1e-9);
         assert!((s.force(0.05) - (2000.0 + 1.5e5 * 0.01)).abs() < 1e-9);
         assert_eq!(s.curve().knots(), &[0.02, 0.03]);
+        // ½·0.01·500 over the first centimetre, then the trapezoid 0.005·(500 + 1250)/2.
+        assert!((s.energy(0.035) - (2.5 + 4.375)).abs() < 1e-12);
+        assert_eq!(s.energy(0.01), 0.0);
         // A zero clearance engages at static equilibrium with no force there.
         assert_eq!(Stop::new(0.0, &law).unwrap().force(0.0), 0.0);
     }

@@ -19,6 +19,7 @@ mod model;
 mod multibody;
 mod nonlinear;
 mod output;
+mod parts;
 mod report;
 mod ride;
 mod road_cli;

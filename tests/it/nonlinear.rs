@@ -264,7 +264,7 @@ fn energy_is_conserved_without_damping_or_input() {
         (worst, roll)
     };
     let default = Nonlinear::default();
-    let (worst, roll) = drift(default);
+    let (worst, roll) = drift(default.clone());
     assert!(roll > 0.1, "roll reached only {roll} rad");
     // A hundred times the relative tolerance over some five thousand steps.
     assert!(
