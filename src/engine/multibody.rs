@@ -11,6 +11,7 @@ use crate::channels::{self, Sample, Traces, N_CHANNELS};
 use crate::engine::{BuildError, Engine};
 use crate::limits;
 use crate::model::{wheel_dof, Model, StaticState, VecQ};
+use crate::parts::{Parts, Pieces, Tyre};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use rapier3d_f64::glamx::EulerRot;
@@ -152,12 +153,25 @@ pub mod bounds {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultibodyEngine {
     settings: MultibodySettings,
+    /// `None`: the vehicle file's textbook car ([`Parts::linear`]).
+    parts: Option<Parts>,
 }
 
 impl MultibodyEngine {
     pub fn new(settings: MultibodySettings) -> Result<Self, BuildError> {
         settings.validate()?;
-        Ok(MultibodyEngine { settings })
+        Ok(MultibodyEngine {
+            settings,
+            parts: None,
+        })
+    }
+
+    /// The same build carrying `parts`.
+    pub fn with_parts(self, parts: Parts) -> MultibodyEngine {
+        MultibodyEngine {
+            parts: Some(parts),
+            ..self
+        }
     }
 
     pub fn settings(&self) -> &MultibodySettings {
@@ -195,11 +209,43 @@ pub struct Assembly {
     statics: StaticState,
     vehicle: Vehicle,
     joints: JointFlavour,
+    parts: Parts,
+    /// The motors that carry the piecewise laws, `None` for a smooth car (its motors never change).
+    laws: Option<Laws>,
+}
+
+/// A suspension joint of either flavour, to rewrite its motor.
+#[derive(Clone, Copy)]
+enum SuspensionJoint {
+    Impulse(ImpulseJointHandle),
+    Multibody(MultibodyJointHandle),
+}
+
+/// The motors of a car with piecewise laws and what each one carries now. Within a piece every
+/// law is affine in the travel and its rate, so one motor carries it exactly, implicitly, like
+/// the linear car's springs: stiffness and damping are the piece's slopes, the target its
+/// offset. Between steps the pieces are chosen afresh from the state.
+struct Laws {
+    suspension: [SuspensionJoint; 4],
+    tyres: [ImpulseJointHandle; 4],
+    held: [(Pieces, bool); 4],
 }
 
 impl Assembly {
     /// Builds the car in static equilibrium on a road with heights `road0` under the wheels.
     pub fn new(vehicle: &Vehicle, settings: &MultibodySettings, road0: [f64; 4]) -> Assembly {
+        Assembly::with_parts(vehicle, settings, road0, &Parts::linear(vehicle))
+    }
+
+    /// [`Assembly::new`] carrying `parts`. The bars are joints between the two wheels of an axle
+    /// (see [`anti_roll_joint`]); the damper curves, stops and unilateral tyres are the
+    /// suspension and tyre motors, set to the pieces that hold before every step.
+    pub fn with_parts(
+        vehicle: &Vehicle,
+        settings: &MultibodySettings,
+        road0: [f64; 4],
+        parts: &Parts,
+    ) -> Assembly {
         let model = Model::new(vehicle);
         let statics = StaticState::solve(vehicle, &model, road0);
         let mut world = PhysicsWorld::new();
@@ -224,6 +270,8 @@ impl Assembly {
             Corner::ALL.map(|c| Vector::new(vehicle.corner_x(c), vehicle.corner_y(c), 0.0));
         let mut wheels = [chassis; 4];
         let mut roads = [chassis; 4];
+        let mut suspension_joints = Vec::with_capacity(4);
+        let mut tyre_joints = Vec::with_capacity(4);
         for corner in Corner::ALL {
             let i = corner.index();
             let p = vehicle.corner(corner);
@@ -257,19 +305,19 @@ impl Assembly {
                     p.damping,
                 )
                 .motor_model(MotorModel::ForceBased);
-            match settings.joints {
-                JointFlavour::Impulse => {
+            suspension_joints.push(match settings.joints {
+                JointFlavour::Impulse => SuspensionJoint::Impulse(
                     world
                         .impulse_joints
-                        .insert(chassis, wheel, suspension, true);
-                }
-                JointFlavour::Multibody => {
+                        .insert(chassis, wheel, suspension, true),
+                ),
+                JointFlavour::Multibody => SuspensionJoint::Multibody(
                     world
                         .multibody_joints
                         .insert(chassis, wheel, suspension, true)
-                        .expect("a chassis with four wheel links is a tree");
-                }
-            }
+                        .expect("a chassis with four wheel links is a tree"),
+                ),
+            });
             // Locks nothing: the loop chassis→wheel→road→(ground) is closed in z only. Locking
             // x/y here over-constrains it against the prismatic joint.
             let tyre = GenericJointBuilder::new(JointAxesMask::empty())
@@ -282,11 +330,28 @@ impl Assembly {
                     p.tyre_damping,
                 )
                 .motor_model(JointAxis::LinZ, MotorModel::ForceBased);
-            world.impulse_joints.insert(road, wheel, tyre, true);
+            tyre_joints.push(world.impulse_joints.insert(road, wheel, tyre, true));
             wheels[i] = wheel;
             roads[i] = road;
         }
-        Assembly {
+        for (axle, [left, right]) in [[0, 1], [2, 3]].into_iter().enumerate() {
+            let bar = parts.anti_roll[axle];
+            if !bar.is_none() {
+                let track = 2.0 * vehicle.corner_y(Corner::ALL[left]);
+                world.impulse_joints.insert(
+                    wheels[left],
+                    wheels[right],
+                    anti_roll_joint(bar.wheel_rate(track)),
+                    true,
+                );
+            }
+        }
+        let laws = (!parts.is_smooth()).then(|| Laws {
+            suspension: [0, 1, 2, 3].map(|i| suspension_joints[i]),
+            tyres: [0, 1, 2, 3].map(|i| tyre_joints[i]),
+            held: [(Pieces::default(), true); 4],
+        });
+        let mut assembly = Assembly {
             world,
             chassis,
             wheels,
@@ -296,6 +361,100 @@ impl Assembly {
             statics,
             vehicle: vehicle.clone(),
             joints: settings.joints,
+            parts: parts.clone(),
+            laws,
+        };
+        assembly.hold_laws(true);
+        assembly
+    }
+
+    /// The tyre of a corner at its static load, with the parts' contact rule.
+    fn tyre(&self, corner: Corner) -> Tyre {
+        let p = self.vehicle.corner(corner);
+        Tyre {
+            stiffness: p.tyre_stiffness,
+            damping: p.tyre_damping,
+            static_load: self.statics.corners[corner.index()].tyre_load,
+            unilateral: self.parts.unilateral_tyres,
+        }
+    }
+
+    /// Each suspension's compression rate, m/s: the wheel's velocity relative to its corner of
+    /// the chassis, along the chassis z axis.
+    fn suspension_rates(&self) -> [f64; 4] {
+        let c = &self.world.bodies[self.chassis];
+        let axis = c.rotation() * Vector::Z;
+        [0, 1, 2, 3].map(|i| {
+            let w = &self.world.bodies[self.wheels[i]];
+            let corner = c.position().transform_point(self.anchors[i]);
+            let anchor_velocity = c.linvel() + c.angvel().cross(corner - c.translation());
+            (w.linvel() - anchor_velocity).dot(axis)
+        })
+    }
+
+    /// Sets every motor whose piece (or tyre state) has changed to the piece that holds now:
+    /// suspension stiffness ks plus the stops' slopes, damping the damper's slope, and the target
+    /// where the affine force −k·(s − target) is the piece's; the tyre's motor its own law while
+    /// it pushes and nothing while it does not. `force` rewrites all of them.
+    fn hold_laws(&mut self, force: bool) {
+        let Some(laws) = &self.laws else { return };
+        let config = self.configuration();
+        let rates = self.suspension_rates();
+        let road = self.road();
+        let mut changes = Vec::new();
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let parts = &self.parts.corners[i];
+            let (s, rate) = (config.suspension[i], rates[i]);
+            let pieces = parts.pieces_at(s, rate);
+            let w = &self.world.bodies[self.wheels[i]];
+            let deflection = (road[i] - self.road0[i]) - config.q[wheel_dof(corner)];
+            let tyre = self.tyre(corner);
+            let road_rate = self.world.bodies[self.roads[i]].linvel().z;
+            let pushing = tyre.pushes(deflection, road_rate - w.linvel().z);
+            if force || laws.held[i] != (pieces, pushing) {
+                changes.push((i, pieces, pushing));
+            }
+        }
+        for (i, pieces, pushing) in changes {
+            let corner = Corner::ALL[i];
+            let p = *self.vehicle.corner(corner);
+            let parts = &self.parts.corners[i];
+            // The piece's force resisting compression is F0 + k·s + c·ṡ; read k, c and F0 off
+            // the law itself, so the motor cannot disagree with it.
+            let at = |s: f64, rate: f64| parts.force_in(&pieces, s, rate);
+            let offset = at(0.0, 0.0);
+            let c = at(0.0, 1.0) - offset;
+            let k = p.spring_stiffness + (at(1.0, 0.0) - offset);
+            let preload = self.statics.corners[i].spring_load + offset;
+            let laws = self.laws.as_mut().expect("checked above");
+            laws.held[i] = (pieces, pushing);
+            let (suspension, tyre_joint) = (laws.suspension[i], laws.tyres[i]);
+            let set = |data: &mut GenericJoint| {
+                data.set_motor(JointAxis::LinX, -preload / k, 0.0, k, c);
+            };
+            match suspension {
+                SuspensionJoint::Impulse(h) => set(&mut self
+                    .world
+                    .impulse_joints
+                    .get_mut(h, true)
+                    .expect("built")
+                    .data),
+                SuspensionJoint::Multibody(h) => {
+                    let (body, link) = self.world.multibody_joints.get_mut(h).expect("built");
+                    set(&mut body.link_mut(link).expect("built").joint.data)
+                }
+            }
+            // A motor of zero stiffness and damping would be a rigid velocity lock in rapier
+            // (its compliance is 1/(h²k + hc)), so a tyre that does not push keeps its law and
+            // has its force bounded to zero instead.
+            let max_force = if pushing { Real::MAX } else { 0.0 };
+            self.world
+                .impulse_joints
+                .get_mut(tyre_joint, true)
+                .expect("built")
+                .data
+                .set_motor_max_force(JointAxis::LinZ, max_force);
         }
     }
 
@@ -314,6 +473,7 @@ impl Assembly {
     }
 
     pub fn step(&mut self) {
+        self.hold_laws(false);
         self.world.step();
     }
 
@@ -412,7 +572,25 @@ impl Assembly {
             e += 0.5 * p.spring_stiffness * ((s - spring_target).powi(2) - spring_target.powi(2));
             let tyre_target = st.tyre_load / p.tyre_stiffness;
             let t = config.q[wheel_dof(corner)] - (road[i] - self.road0[i]);
-            e += 0.5 * p.tyre_stiffness * ((t - tyre_target).powi(2) - tyre_target.powi(2));
+            // A lifted unilateral tyre (t past its free length) stores nothing.
+            let squeeze = if self.parts.unilateral_tyres && t > tyre_target {
+                0.0
+            } else {
+                (t - tyre_target).powi(2)
+            };
+            e += 0.5 * p.tyre_stiffness * (squeeze - tyre_target.powi(2));
+            let parts = &self.parts.corners[i];
+            if let Some(stop) = &parts.bump_stop {
+                e += stop.energy(s);
+            }
+            if let Some(stop) = &parts.rebound_stop {
+                e += stop.energy(-s);
+            }
+        }
+        for (axle, [left, right]) in [[0, 1], [2, 3]].into_iter().enumerate() {
+            let track = 2.0 * self.anchors[left].y;
+            let (l, r) = (config.suspension[left], config.suspension[right]);
+            e += self.parts.anti_roll[axle].energy(track, l, r);
         }
         e
     }
@@ -497,6 +675,24 @@ impl Assembly {
     }
 }
 
+/// An axle's anti-roll bar as a joint from the left wheel to the right one that locks nothing and
+/// has a ForceBased LinZ motor of the bar's wheel rate K/t², target 0. The prismatic joints turn
+/// both wheels with the chassis, so the left wheel's z axis is the chassis' and the motor's
+/// coordinate is the right wheel's height above the left along it, s_right − s_left: the motor
+/// pushes the right wheel by −K/t²·(s_right − s_left) and the left by the opposite, the bar's
+/// pair exactly (`crate::parts::anti_roll`). rapier applies the left wheel's reaction at the right
+/// wheel's centre (its free axes snap the anchor there), so the pair's moment reaches the chassis
+/// through the left wheel's prismatic joint as the couple the bar puts on the body, and the
+/// force stays an implicit spring like the others, first order in h_sub.
+fn anti_roll_joint(rate: f64) -> GenericJoint {
+    GenericJointBuilder::new(JointAxesMask::empty())
+        .local_anchor1(Vector::ZERO)
+        .local_anchor2(Vector::ZERO)
+        .motor_position(JointAxis::LinZ, 0.0, rate, 0.0)
+        .motor_model(JointAxis::LinZ, MotorModel::ForceBased)
+        .build()
+}
+
 /// Watches energy over stretches where the road stands still: without input it may only fall.
 #[derive(Default)]
 struct EnergyWatch {
@@ -551,7 +747,12 @@ impl Engine for MultibodyEngine {
         }
         let m = self.settings.steps_per_sample(inputs.dt)?;
         check_inputs(inputs)?;
-        let mut assembly = Assembly::new(vehicle, &self.settings, inputs.heights_at(0));
+        let parts = match &self.parts {
+            Some(parts) => parts.clone(),
+            None => Parts::linear(vehicle),
+        };
+        let mut assembly =
+            Assembly::with_parts(vehicle, &self.settings, inputs.heights_at(0), &parts);
         let mut energy = EnergyWatch::default();
         let h = self.settings.dt;
         let mut configs = Vec::with_capacity(n + STENCIL_REACH);
@@ -579,7 +780,7 @@ impl Engine for MultibodyEngine {
                 }
             }
         }
-        Ok(traces(vehicle, assembly.statics(), inputs, &configs))
+        Ok(traces(&assembly, inputs, &configs))
     }
 }
 
@@ -625,12 +826,7 @@ fn first_difference(x: [f64; 5], dt: f64) -> f64 {
 }
 
 /// The channels at the n input instants from the n + 2 configurations at t_0 … t_{n+1}.
-fn traces(
-    vehicle: &Vehicle,
-    statics: &StaticState,
-    inputs: &WheelInputs,
-    configs: &[Configuration],
-) -> Traces {
+fn traces(assembly: &Assembly, inputs: &WheelInputs, configs: &[Configuration]) -> Traces {
     let n = inputs.len();
     let dt = inputs.dt;
     let mut traces = Traces::with_capacity(n);
@@ -654,13 +850,12 @@ fn traces(
         for corner in Corner::ALL {
             let i = corner.index();
             let w = wheel_dof(corner);
-            let p = vehicle.corner(corner);
             let wheel_rate = first_difference(stencil(w), dt);
             sample[channels::wheel(corner)] = now.q[w];
             sample[channels::susp(corner)] = now.suspension[i];
-            sample[channels::tyre(corner)] = statics.corners[i].tyre_load
-                + p.tyre_stiffness * ((heights[i] - road0[i]) - now.q[w])
-                + p.tyre_damping * (rates[i] - wheel_rate);
+            sample[channels::tyre(corner)] = assembly
+                .tyre(corner)
+                .load((heights[i] - road0[i]) - now.q[w], rates[i] - wheel_rate);
         }
         traces.push(inputs.time(k), &sample);
     }

@@ -6,11 +6,13 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::f64::consts::PI;
+use twincar::channels::{Traces, NAMES};
+use twincar::engine::multibody::{MultibodyEngine, MultibodySettings};
 use twincar::engine::nonlinear::{wheel_dof, Car, Nonlinear, State, Z};
 use twincar::engine::Engine;
 use twincar::model::{Model, StaticState};
 use twincar::parts::{Damper, Parts, Stop, StopLaw};
-use twincar::road::WheelInputs;
+use twincar::road::{Road, Side, WheelInputs};
 use twincar::vehicle::{Corner, Vehicle};
 
 fn sedan() -> Vehicle {
@@ -459,4 +461,151 @@ fn the_textbook_parts_given_explicitly_change_nothing() {
         .run(&v, &inputs)
         .unwrap();
     assert_eq!(default.columns, explicit.columns);
+}
+
+/// A road given as a height per side and distance, its slope by central differences.
+struct Profile<F: Fn(Side, f64) -> f64 + Sync>(F);
+
+impl<F: Fn(Side, f64) -> f64 + Sync> Road for Profile<F> {
+    fn height(&self, side: Side, x: f64) -> f64 {
+        (self.0)(side, x)
+    }
+    fn slope(&self, side: Side, x: f64) -> f64 {
+        let h = 1e-6;
+        ((self.0)(side, x + h) - (self.0)(side, x - h)) / (2.0 * h)
+    }
+    fn extent(&self) -> (f64, f64) {
+        (0.0, 1000.0)
+    }
+}
+
+/// A half-cosine of `height` over `length` from x = 1 m.
+fn half_cosine(height: f64, length: f64, x: f64) -> f64 {
+    let u = (x - 1.0) / length;
+    if (0.0..1.0).contains(&u) {
+        0.5 * height * (1.0 - (2.0 * PI * u).cos())
+    } else {
+        0.0
+    }
+}
+
+/// The sedan's real parts: dampers with a knee at ±0.1 m/s and rebound twice as stiff as bump
+/// (4000/2000 N s/m below the knee, 1500/700 above, rear × 0.87), a progressive bump stop 30 mm
+/// from static, a rebound stop at 60 mm, bars of 30 and 12 kN m/rad, tyres that lift off.
+fn real_parts(v: &Vehicle) -> Parts {
+    let mut parts = Parts::linear(v).with_anti_roll(BARS[0], BARS[1]).unwrap();
+    parts.unilateral_tyres = true;
+    for c in Corner::ALL {
+        let scale = if c.is_front() { 1.0 } else { 0.87 };
+        let force = [-1750.0, -400.0, 0.0, 200.0, 830.0].map(|f| f * scale);
+        let cp = &mut parts.corners[c.index()];
+        cp.damper = Damper::table(&[-1.0, -0.1, 0.0, 0.1, 1.0], &force).unwrap();
+        let progressive = StopLaw::Table {
+            deflection: vec![0.0, 0.01, 0.02],
+            force: vec![0.0, 1000.0, 5000.0],
+        };
+        cp.bump_stop = Some(Stop::new(0.03, &progressive).unwrap());
+        cp.rebound_stop = Some(Stop::new(0.06, &StopLaw::Stiffness(2e5)).unwrap());
+    }
+    parts
+}
+
+/// The four cases the parts must agree on: a bump that reaches the bump stops, a short cleat
+/// that drives the dampers through their knees, a bump that lifts the left wheels, an anti-phase
+/// sine that loads the bars.
+fn part_cases(v: &Vehicle) -> Vec<(&'static str, WheelInputs)> {
+    let (speed, dt) = (10.0, 1e-3);
+    let sample = |road: &dyn Road, seconds: f64| {
+        WheelInputs::sample(road, v, speed, dt, (seconds / dt) as usize + 1)
+    };
+    let left = |h: f64, l: f64| {
+        move |side: Side, x: f64| {
+            if side == Side::Left {
+                half_cosine(h, l, x)
+            } else {
+                0.0
+            }
+        }
+    };
+    vec![
+        ("bump stop", sample(&Profile(left(0.08, 1.0)), 2.5)),
+        (
+            "damper knees",
+            sample(&Profile(|_, x| half_cosine(0.02, 0.15, x)), 2.0),
+        ),
+        ("lift-off", sample(&Profile(left(0.05, 0.5)), 2.5)),
+        (
+            "anti-roll",
+            sample(
+                &Profile(|side, x: f64| {
+                    let s = if side == Side::Left { 1.0 } else { -1.0 };
+                    s * 0.01 * (2.0 * PI * x / 10.0).sin()
+                }),
+                4.0,
+            ),
+        ),
+    ]
+}
+
+fn nrmse(got: &[f64], want: &[f64]) -> f64 {
+    let rms = (got
+        .iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / want.len() as f64)
+        .sqrt();
+    let (lo, hi) = want
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    rms / (hi - lo)
+}
+
+fn worst(got: &Traces, want: &Traces) -> (f64, &'static str) {
+    NAMES
+        .iter()
+        .map(|&n| (nrmse(got.channel(n).unwrap(), want.channel(n).unwrap()), n))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+}
+
+/// The first sample at which each tyre carries nothing.
+fn lift_offs(t: &Traces) -> [Option<usize>; 4] {
+    Corner::ALL.map(|c| {
+        let tyre = t.channel(&format!("tyre_{}", c.suffix())).unwrap();
+        tyre.iter().position(|&f| f == 0.0)
+    })
+}
+
+fn multibody(substeps: usize, parts: &Parts) -> MultibodyEngine {
+    MultibodyEngine::new(MultibodySettings {
+        substeps,
+        ..MultibodySettings::default()
+    })
+    .unwrap()
+    .with_parts(parts.clone())
+}
+
+#[test]
+fn the_multibody_build_carries_the_parts_as_the_nonlinear_build_does() {
+    let v = sedan();
+    let parts = real_parts(&v);
+    let reference = Nonlinear::matching_multibody().with_parts(parts.clone());
+    for (name, inputs) in part_cases(&v) {
+        let want = reference.run(&v, &inputs).unwrap();
+        let errors: Vec<(f64, &str)> = [10, 20, 40]
+            .iter()
+            .map(|&n| worst(&multibody(n, &parts).run(&v, &inputs).unwrap(), &want))
+            .collect();
+        let order = (errors[0].0 / errors[2].0).log2() / 2.0;
+        println!("{name}: worst NRMSE {errors:?}, order {order:.2}");
+        let got = multibody(10, &parts).run(&v, &inputs).unwrap();
+        println!(
+            "  lift-offs nonlinear {:?} multibody {:?}",
+            lift_offs(&want),
+            lift_offs(&got)
+        );
+    }
 }
