@@ -229,6 +229,18 @@ struct Laws {
     suspension: [SuspensionJoint; 4],
     tyres: [ImpulseJointHandle; 4],
     held: [(Pieces, bool); 4],
+    /// The suspension and tyre deflection rates at the last step's start and that step's
+    /// length, to extrapolate where the next step ends.
+    last: Option<([f64; 4], [f64; 4], f64)>,
+}
+
+/// Where each corner's laws stand: suspension compression and rate, tyre deflection from static
+/// and rate.
+struct CornerState {
+    s: [f64; 4],
+    s_rate: [f64; 4],
+    tyre: [f64; 4],
+    tyre_rate: [f64; 4],
 }
 
 impl Assembly {
@@ -350,6 +362,7 @@ impl Assembly {
             suspension: [0, 1, 2, 3].map(|i| suspension_joints[i]),
             tyres: [0, 1, 2, 3].map(|i| tyre_joints[i]),
             held: [(Pieces::default(), true); 4],
+            last: None,
         });
         let mut assembly = Assembly {
             world,
@@ -396,22 +409,32 @@ impl Assembly {
     /// suspension stiffness ks plus the stops' slopes, damping the damper's slope, and the target
     /// where the affine force −k·(s − target) is the piece's; the tyre's motor its own law while
     /// it pushes and nothing while it does not. `force` rewrites all of them.
+    fn corner_state(&self) -> CornerState {
+        let config = self.configuration();
+        let road = self.road();
+        let mut state = CornerState {
+            s: config.suspension,
+            s_rate: self.suspension_rates(),
+            tyre: [0.0; 4],
+            tyre_rate: [0.0; 4],
+        };
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let w = &self.world.bodies[self.wheels[i]];
+            state.tyre[i] = (road[i] - self.road0[i]) - config.q[wheel_dof(corner)];
+            state.tyre_rate[i] = self.world.bodies[self.roads[i]].linvel().z - w.linvel().z;
+        }
+        state
+    }
+
     fn hold_laws(&mut self, force: bool) {
         let Some(laws) = &self.laws else { return };
-        let config = self.configuration();
-        let rates = self.suspension_rates();
-        let road = self.road();
+        let now = self.corner_state();
         let mut changes = Vec::new();
         for corner in Corner::ALL {
             let i = corner.index();
-            let parts = &self.parts.corners[i];
-            let (s, rate) = (config.suspension[i], rates[i]);
-            let pieces = parts.pieces_at(s, rate);
-            let w = &self.world.bodies[self.wheels[i]];
-            let deflection = (road[i] - self.road0[i]) - config.q[wheel_dof(corner)];
-            let tyre = self.tyre(corner);
-            let road_rate = self.world.bodies[self.roads[i]].linvel().z;
-            let pushing = tyre.pushes(deflection, road_rate - w.linvel().z);
+            let pieces = self.parts.corners[i].pieces_at(now.s[i], now.s_rate[i]);
+            let pushing = self.tyre(corner).pushes(now.tyre[i], now.tyre_rate[i]);
             if force || laws.held[i] != (pieces, pushing) {
                 changes.push((i, pieces, pushing));
             }
@@ -475,6 +498,73 @@ impl Assembly {
     pub fn step(&mut self) {
         self.hold_laws(false);
         self.world.step();
+    }
+
+    /// One physics step with the road moving linearly to `heights`. A car with piecewise laws
+    /// whose held pieces, extrapolated over the step from the rates now and at the last step,
+    /// would change within it takes the step in two, split where the change is predicted, so
+    /// that each law switches near its event rather than at the next step's start.
+    pub fn advance(&mut self, heights: [f64; 4]) {
+        let dt = self.world.integration_parameters.dt;
+        let split = self.predicted_event(dt);
+        if let Some(tau) = split {
+            let from = self.road();
+            let part = tau / dt;
+            self.world.integration_parameters.dt = tau;
+            self.set_road([0, 1, 2, 3].map(|i| from[i] + part * (heights[i] - from[i])));
+            self.step();
+            self.world.integration_parameters.dt = dt - tau;
+        }
+        self.set_road(heights);
+        self.step();
+        self.world.integration_parameters.dt = dt;
+    }
+
+    /// The first instant within the next `dt` at which a held piece or tyre state stops
+    /// holding, with each corner's state extrapolated linearly (its rates' change over the last
+    /// step giving the accelerations) and each event function interpolated linearly between the
+    /// step's ends. `None` when none changes, or the change is within 0.1 % of either end.
+    fn predicted_event(&mut self, dt: f64) -> Option<f64> {
+        let laws = self.laws.as_ref()?;
+        let now = self.corner_state();
+        let accel = |rate: &[f64; 4], last: &[f64; 4], h: f64| {
+            [0, 1, 2, 3].map(|i| (rate[i] - last[i]) / h)
+        };
+        let (s_acc, tyre_acc) = match laws.last {
+            Some((s_last, tyre_last, h)) => (
+                accel(&now.s_rate, &s_last, h),
+                accel(&now.tyre_rate, &tyre_last, h),
+            ),
+            None => ([0.0; 4], [0.0; 4]),
+        };
+        let mut first: Option<f64> = None;
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let (pieces, pushing) = laws.held[i];
+            let parts = &self.parts.corners[i];
+            let tyre = self.tyre(corner);
+            let g = |s: f64, sr: f64, d: f64, dr: f64| {
+                let g = parts.switch(&pieces, s, sr);
+                if tyre.unilateral {
+                    g.min(tyre.switch(pushing, d, dr))
+                } else {
+                    g
+                }
+            };
+            let g0 = g(now.s[i], now.s_rate[i], now.tyre[i], now.tyre_rate[i]);
+            let g1 = g(
+                now.s[i] + now.s_rate[i] * dt,
+                now.s_rate[i] + s_acc[i] * dt,
+                now.tyre[i] + now.tyre_rate[i] * dt,
+                now.tyre_rate[i] + tyre_acc[i] * dt,
+            );
+            if g0 >= 0.0 && g1 < 0.0 {
+                let tau = dt * g0 / (g0 - g1);
+                first = Some(first.map_or(tau, |t: f64| t.min(tau)));
+            }
+        }
+        self.laws.as_mut().expect("checked above").last = Some((now.s_rate, now.tyre_rate, dt));
+        first.filter(|&tau| tau > 1e-3 * dt && tau < (1.0 - 1e-3) * dt)
     }
 
     /// Road height under each wheel now.
@@ -770,8 +860,7 @@ impl Engine for MultibodyEngine {
             let (from, to) = (road_at(k), road_at(k + 1));
             for j in 1..=m {
                 let s = j as f64 / m as f64;
-                assembly.set_road([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
-                assembly.step();
+                assembly.advance([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
                 let time = (k * m + j) as f64 * h;
                 let config = assembly.check(time)?;
                 energy.observe(time, assembly.road(), assembly.energy_of(&config))?;
