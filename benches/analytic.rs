@@ -4,8 +4,9 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Instant;
-use twincar::engine::analytic::{Analytic, Discretisation, LinearSystem, Step, Stepper};
+use twincar::engine::analytic::Analytic;
 use twincar::engine::Engine;
+use twincar::linear::{Discretisation, LinearSystem, Step, Stepper};
 use twincar::road::WheelInputs;
 use twincar::vehicle::Vehicle;
 
@@ -36,7 +37,7 @@ fn heights() -> Vec<[f64; 4]> {
 
 fn bench(c: &mut Criterion) {
     let vehicle = sedan();
-    let system = LinearSystem::new(&vehicle, None);
+    let system = LinearSystem::new(&vehicle);
     let disc = Discretisation::exact(&system.state_space, 1e-3);
     let road = heights();
 

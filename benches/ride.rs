@@ -136,7 +136,7 @@ fn main() {
 
 /// The same model's body accelerations over the same road through scipy.signal.lsim.
 fn reference(pair: &Pair, spacing: f64, drive_seconds: f64, dir: &std::path::Path) {
-    let system = twincar::engine::analytic::LinearSystem::new(&pair.vehicle, None);
+    let system = twincar::linear::LinearSystem::new(&pair.vehicle);
     let ss = &system.state_space;
     let matrix = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Vec<Vec<f64>> {
         (0..r).map(|i| (0..c).map(|j| m(i, j)).collect()).collect()
@@ -177,9 +177,9 @@ fn reference(pair: &Pair, spacing: f64, drive_seconds: f64, dir: &std::path::Pat
 /// the car's eigenbasis is refused), and the indexing (four weighting filters and the interval
 /// accumulator) of precomputed accelerations.
 fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
-    use twincar::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
+    use twincar::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
     let dt = 0.05 / pair.speed;
-    let system = LinearSystem::new(&pair.vehicle, None);
+    let system = LinearSystem::new(&pair.vehicle);
     let disc = Discretisation::exact(&system.state_space, dt);
     let start = [
         profile[0].left,

@@ -15,7 +15,7 @@
 
 use crate::channels::{Traces, NAMES, N_CHANNELS};
 use crate::compare::{default_floor, interpolate};
-use crate::engine::analytic::LinearSystem;
+use crate::engine::analytic::linear_system;
 use crate::engine::BuildError;
 use crate::error::{toml_error, InputError};
 use crate::harness::{self, Overrides};
@@ -159,7 +159,7 @@ pub fn compute(scenario: &Scenario, overrides: &Overrides) -> Result<Run, Baseli
         .and_then(|e| e.run(&vehicle, &inputs))
         .map_err(build_error)?;
     // The same equations the build stepped, fault included, so modes and statics move with them.
-    let system = LinearSystem::new(&vehicle, overrides.fault);
+    let system = linear_system(&vehicle, overrides.fault);
     let heights = std::array::from_fn(|c| inputs.height[c][0]);
     let statics = system.static_state(heights);
     let figures = Figures {

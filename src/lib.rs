@@ -14,6 +14,7 @@ pub mod interval;
 pub mod io;
 pub mod iri;
 pub mod limits;
+pub mod linear;
 pub mod model;
 pub mod modes;
 pub mod report;

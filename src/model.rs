@@ -21,18 +21,6 @@ pub type MatX = SMatrix<f64, NX, NX>;
 pub type MatXW = SMatrix<f64, NX, 4>;
 pub type VecX = SVector<f64, NX>;
 
-/// The first-order form of the model about static equilibrium: ẋ = A x + B_h w + B_r ẇ, with x the
-/// deviation of [q; q̇] from static equilibrium and w the deviation of the road heights from those
-/// the car stands on at rest. Gravity is absent because static equilibrium absorbs it exactly.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StateSpace {
-    pub a: MatX,
-    /// Input matrix of the road heights: [0; M⁻¹K_w].
-    pub b_height: MatXW,
-    /// Input matrix of the road rates: [0; M⁻¹C_w].
-    pub b_rate: MatXW,
-}
-
 /// Index of a corner's wheel in q.
 pub fn wheel_dof(corner: Corner) -> usize {
     3 + corner.index()
@@ -111,30 +99,6 @@ impl Model {
             .expect("M is positive definite for positive masses and inertias")
     }
 
-    pub fn state_space(&self) -> StateSpace {
-        let m_inv = self.mass_inverse();
-        let mut a = MatX::zeros();
-        a.fixed_view_mut::<NQ, NQ>(0, NQ)
-            .copy_from(&MatQ::identity());
-        a.fixed_view_mut::<NQ, NQ>(NQ, 0)
-            .copy_from(&(-m_inv * self.stiffness));
-        a.fixed_view_mut::<NQ, NQ>(NQ, NQ)
-            .copy_from(&(-m_inv * self.damping));
-        let mut b_height = MatXW::zeros();
-        b_height
-            .fixed_view_mut::<NQ, 4>(NQ, 0)
-            .copy_from(&(m_inv * self.road_stiffness));
-        let mut b_rate = MatXW::zeros();
-        b_rate
-            .fixed_view_mut::<NQ, 4>(NQ, 0)
-            .copy_from(&(m_inv * self.road_damping));
-        StateSpace {
-            a,
-            b_height,
-            b_rate,
-        }
-    }
-
     /// Suspension compression at a corner for coordinates q.
     pub fn suspension_compression(&self, q: &VecQ, corner: Corner) -> f64 {
         let r = self.corner_arm[corner.index()];
@@ -183,14 +147,20 @@ pub struct StaticCorner {
 }
 
 impl StaticState {
+    /// Every build's static equilibrium. A uniform offset of the road is an exact rigid heave, so
+    /// the solve runs on the heights taken from their mean and the mean is added back to the
+    /// heave and the wheel positions: roads carry absolute elevations of hundreds of metres, which
+    /// would otherwise cost digits in every deflection and load.
     pub fn solve(vehicle: &Vehicle, model: &Model, heights: [f64; 4]) -> StaticState {
+        let mean = heights.iter().sum::<f64>() / 4.0;
+        let heights = heights.map(|h| h - mean);
         let q = model.static_solution(heights, true);
         let corners = Corner::ALL.map(|corner| {
             let p = vehicle.corner(corner);
             let s = model.suspension_compression(&q, corner);
             let tyre = heights[corner.index()] - q[wheel_dof(corner)];
             StaticCorner {
-                wheel: q[wheel_dof(corner)],
+                wheel: q[wheel_dof(corner)] + mean,
                 spring_deflection: s,
                 spring_load: p.spring_stiffness * s,
                 tyre_deflection: tyre,
@@ -198,7 +168,7 @@ impl StaticState {
             }
         });
         StaticState {
-            heave: q[0],
+            heave: q[0] + mean,
             roll: q[1],
             pitch: q[2],
             corners,

@@ -6,6 +6,7 @@
 //! motion in both columns. Every mode is named by the motion that holds most of its kinetic energy.
 
 use crate::limits::MAX_SOLVER_ITERATIONS;
+use crate::linear::StateSpace;
 use crate::model::{MatQ, MatX, Model, VecQ, NQ, NX};
 use nalgebra::{Complex, SMatrix, SVector, Schur, SymmetricEigen, SVD};
 use std::f64::consts::PI;
@@ -115,7 +116,7 @@ pub fn eigenvalues(a: &MatX) -> Result<SVector<Complex<f64>, NX>, NotConverged> 
 /// The fastest rate of the linear model, max |λ|/2π over the state matrix's eigenvalues, Hz: a
 /// step must sample it above its Nyquist rate.
 pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
-    Ok(eigenvalues(&model.state_space().a)?
+    Ok(eigenvalues(&StateSpace::new(model).a)?
         .iter()
         .map(|l| l.norm() / (2.0 * PI))
         .fold(0.0, f64::max))
@@ -190,7 +191,7 @@ type Damped = (f64, f64, f64);
 
 /// The damped mode matched to each undamped one.
 fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Result<Vec<Damped>, NotConverged> {
-    let eigenvalues = eigenvalues(&model.state_space().a)?;
+    let eigenvalues = eigenvalues(&StateSpace::new(model).a)?;
     let pairs: Vec<Complex<f64>> = eigenvalues.iter().copied().filter(|l| l.im > 0.0).collect();
     let reals: Vec<Complex<f64>> = eigenvalues
         .iter()

@@ -12,9 +12,8 @@
 //! q = [x, y, z, φ, θ, ψ, u_fl, u_fr, u_rl, u_rr].
 
 use crate::channels::{self, Sample, Traces};
-use crate::engine::analytic::LinearSystem;
 use crate::engine::{BuildError, Engine};
-use crate::model::StaticState;
+use crate::model::{Model, StaticState};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -576,7 +575,7 @@ impl Engine for Nonlinear {
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
         self.check_settings(inputs)?;
         // The analytic build's static state, so that both builds carry the same preloads.
-        let preload = LinearSystem::new(vehicle, None).static_state(inputs.heights_at(0));
+        let preload = StaticState::solve(vehicle, &Model::new(vehicle), inputs.heights_at(0));
         let car = Car::new(vehicle, &preload, self.wheel_inertia);
         let mut traces = Traces::with_capacity(inputs.len());
         self.simulate(&car, inputs, State::rest(), |k, s, road| {

@@ -14,9 +14,9 @@ pub mod runs;
 pub mod stream;
 
 use crate::comfort::{WeightingBank, WeightingCurve};
-use crate::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
 use crate::interval::IntervalAccumulator;
 use crate::iri::IriStream;
+use crate::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
 use crate::vehicle::Vehicle;
 use anyhow::Context;
 use stream::Row;
@@ -629,7 +629,7 @@ fn drive_with(
     let substeps = settings.steps_per_sample(1.0 / dt_sample);
     let dt = dt_sample / substeps as f64;
     let step_length = spacing / substeps as f64;
-    let system = LinearSystem::new(v, None);
+    let system = LinearSystem::new(v);
     let disc = Discretisation::exact(&system.state_space, dt);
     let start = [first.left, first.right, first.left, first.right];
     let outputs = OutputMap::new(&system, &system.static_state(start));

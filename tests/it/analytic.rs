@@ -8,13 +8,11 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::f64::consts::PI;
 use twincar::channels::{self, Traces};
-use twincar::engine::analytic::{
-    Analytic, Discretisation, Fault, FusedStepper, Integrator, LinearSystem, OutputMap, Step,
-    Stepper,
-};
+use twincar::engine::analytic::{Analytic, Fault, Integrator};
 use twincar::engine::external::{External, ExternalSettings};
 use twincar::engine::{BuildError, Engine};
 use twincar::frf::{wheel_response, Frf, INPUTS};
+use twincar::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap, Step, Stepper};
 use twincar::model::{Model, StaticState, VecQ, NQ, NX};
 use twincar::road::WheelInputs;
 use twincar::vehicle::{Corner, Vehicle};
@@ -247,7 +245,7 @@ fn energy_is_conserved_without_damping_and_dissipated_by_c_with_it() {
                 c.tyre_damping = 0.0;
             }
         }
-        let system = LinearSystem::new(&car, None);
+        let system = LinearSystem::new(&car);
         let dt = 1e-4;
         let disc = Discretisation::exact(&system.state_space, dt);
         let mut stepper = Stepper::from_state(&disc, x0, [0.0; 4]);
@@ -640,7 +638,7 @@ fn analytic_agrees_with_the_independent_python_build() {
 /// stepper was modal and the largest difference of each state component and each output, relative
 /// to that quantity's largest magnitude over the run.
 fn fused_against_plain(car: &Vehicle, dt: f64, steps: usize, seed: u64) -> (bool, f64, f64) {
-    let system = LinearSystem::new(car, None);
+    let system = LinearSystem::new(car);
     let disc = Discretisation::exact(&system.state_space, dt);
     let start = [0.3, -0.2, 0.1, 0.05];
     let rows = OutputMap::new(&system, &system.static_state(start)).rows([
@@ -704,10 +702,7 @@ fn the_modal_stepper_handles_real_eigenvalues() {
     for c in &mut car.corners {
         c.damping = 30000.0;
     }
-    let eigenvalues = LinearSystem::new(&car, None)
-        .state_space
-        .a
-        .complex_eigenvalues();
+    let eigenvalues = LinearSystem::new(&car).state_space.a.complex_eigenvalues();
     assert!(eigenvalues.iter().filter(|l| l.im == 0.0).count() >= 2);
     let (modal, state, output) = fused_against_plain(&car, FUSED_STEPS[0], 4000, 7);
     assert!(modal);

@@ -3,6 +3,7 @@
 
 use nalgebra::SymmetricEigen;
 use proptest::prelude::*;
+use twincar::linear::StateSpace;
 use twincar::model::{MatQ, Model, StaticState};
 use twincar::modes::modes;
 use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
@@ -278,8 +279,7 @@ fn overdamped_modes_are_pairs_of_real_eigenvalues() {
     let found = modes(&model).expect("the model is analysable");
     let overdamped: Vec<_> = found.iter().filter(|m| m.damping_ratio > 1.0).collect();
     assert!(!overdamped.is_empty(), "{found:#?}");
-    let mut eigenvalues: Vec<nalgebra::Complex<f64>> = model
-        .state_space()
+    let mut eigenvalues: Vec<nalgebra::Complex<f64>> = StateSpace::new(&model)
         .a
         .complex_eigenvalues()
         .iter()

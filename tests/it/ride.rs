@@ -440,8 +440,8 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
 
 #[test]
 fn packed_output_rows_are_those_rows_of_the_output_map() {
-    use twincar::engine::analytic::{LinearSystem, OutputMap};
-    let system = LinearSystem::new(&sedan(), None);
+    use twincar::linear::{LinearSystem, OutputMap};
+    let system = LinearSystem::new(&sedan());
     let map = OutputMap::new(&system, &system.static_state([0.01, 0.0, -0.02, 0.005]));
     let x: [f64; twincar::model::NX] = std::array::from_fn(|j| (j as f64 * 0.37).sin() * 0.01);
     let (d, rate) = ([0.003, -0.002, 0.001, 0.004], [0.2, -0.1, 0.05, 0.3]);

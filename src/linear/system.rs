@@ -1,0 +1,74 @@
+//! The equations the kernel steps: a vehicle, its second-order model and their first-order form.
+
+use crate::model::{MatQ, MatX, MatXW, Model, StaticState, NQ};
+use crate::vehicle::Vehicle;
+
+/// The first-order form of the model about static equilibrium: ẋ = A x + B_h w + B_r ẇ, with x the
+/// deviation of [q; q̇] from static equilibrium and w the deviation of the road heights from those
+/// the car stands on at rest. Gravity is absent because static equilibrium absorbs it exactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    pub a: MatX,
+    /// Input matrix of the road heights: [0; M⁻¹K_w].
+    pub b_height: MatXW,
+    /// Input matrix of the road rates: [0; M⁻¹C_w].
+    pub b_rate: MatXW,
+}
+
+impl StateSpace {
+    pub fn new(model: &Model) -> StateSpace {
+        let m_inv = model.mass_inverse();
+        let mut a = MatX::zeros();
+        a.fixed_view_mut::<NQ, NQ>(0, NQ)
+            .copy_from(&MatQ::identity());
+        a.fixed_view_mut::<NQ, NQ>(NQ, 0)
+            .copy_from(&(-m_inv * model.stiffness));
+        a.fixed_view_mut::<NQ, NQ>(NQ, NQ)
+            .copy_from(&(-m_inv * model.damping));
+        let mut b_height = MatXW::zeros();
+        b_height
+            .fixed_view_mut::<NQ, 4>(NQ, 0)
+            .copy_from(&(m_inv * model.road_stiffness));
+        let mut b_rate = MatXW::zeros();
+        b_rate
+            .fixed_view_mut::<NQ, 4>(NQ, 0)
+            .copy_from(&(m_inv * model.road_damping));
+        StateSpace {
+            a,
+            b_height,
+            b_rate,
+        }
+    }
+}
+
+/// The equations one run steps: the vehicle, its model and their first-order form. A build that
+/// perturbs the model (the self-test's faults) does so before it builds this, so the kernel
+/// never sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearSystem {
+    pub vehicle: Vehicle,
+    pub model: Model,
+    pub state_space: StateSpace,
+}
+
+impl LinearSystem {
+    pub fn new(vehicle: &Vehicle) -> LinearSystem {
+        LinearSystem::from_model(vehicle.clone(), Model::new(vehicle))
+    }
+
+    /// The system of a model assembled (or altered) elsewhere; `vehicle` supplies the corner
+    /// parameters the outputs and the static state read.
+    pub fn from_model(vehicle: Vehicle, model: Model) -> LinearSystem {
+        let state_space = StateSpace::new(&model);
+        LinearSystem {
+            vehicle,
+            model,
+            state_space,
+        }
+    }
+
+    /// Static equilibrium on a road with these heights under the wheels.
+    pub fn static_state(&self, heights: [f64; 4]) -> StaticState {
+        StaticState::solve(&self.vehicle, &self.model, heights)
+    }
+}
