@@ -93,7 +93,7 @@ impl Analytic {
 impl Fault {
     /// The vehicle and model the faulty build stands on: the vehicle changed before the model is
     /// assembled, or the assembled matrices changed. [`Fault::RearDelayOmitted`] changes neither:
-    /// it is in what the build feeds the model ([`Analytic::fed`]).
+    /// it is in what the build feeds the model.
     pub fn apply(self, vehicle: &Vehicle) -> (Vehicle, Model) {
         let mut vehicle = vehicle.clone();
         match self {

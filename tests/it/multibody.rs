@@ -6,6 +6,7 @@ use twincar::channels::{self, Traces, NAMES};
 use twincar::engine::analytic::Analytic;
 use twincar::engine::multibody::{Assembly, JointFlavour, MultibodyEngine, MultibodySettings};
 use twincar::engine::{BuildError, Engine};
+use twincar::linear::LinearSystem;
 use twincar::model::{MatQ, Model, VecQ, NQ};
 use twincar::road::{Road, Side, WheelInputs};
 use twincar::vehicle::{Corner, Vehicle};
@@ -288,6 +289,32 @@ fn static_offsets_on_a_warped_road_match_the_static_state_with_iso_signs() {
             corner.suffix()
         );
     }
+}
+
+#[test]
+fn the_multibody_preloads_are_the_linear_static_state_on_a_road_hundreds_of_metres_up() {
+    // One rule, in StaticState::solve: the static state is solved from the heights' mean, so the
+    // multibody build carries the linear kernel's preloads to the bit on any road (it used to
+    // solve on the absolute heights), and a road 350 m up loads the car as the same road at sea
+    // level, its heave raised by the 350 m.
+    let car = sedan();
+    let warped = [0.012, -0.004, 0.003, 0.020];
+    let raised = warped.map(|h| h + 350.0);
+    let linear = LinearSystem::new(&car).static_state(raised);
+    let assembly = Assembly::new(&car, &MultibodySettings::default(), raised);
+    assert_eq!(assembly.statics(), &linear);
+    let level = twincar::model::StaticState::solve(&car, &Model::new(&car), warped);
+    for (got, want) in linear.corners.iter().zip(&level.corners) {
+        for (g, w) in [
+            (got.tyre_load, want.tyre_load),
+            (got.spring_load, want.spring_load),
+        ] {
+            assert!((g - w).abs() < 1e-9 * w.abs(), "{g} vs {w}");
+        }
+        assert!((got.wheel - (want.wheel + 350.0)).abs() < 1e-9);
+    }
+    assert!((linear.heave - (level.heave + 350.0)).abs() < 1e-9);
+    assert!((linear.roll - level.roll).abs() < 1e-12 && (linear.pitch - level.pitch).abs() < 1e-12);
 }
 
 #[test]
