@@ -58,7 +58,19 @@ impl std::error::Error for InputError {}
 /// A `toml` parse error as an [`InputError`]: toml reports the line and column and, for missing or
 /// unknown keys, the key; we keep its words and add the file.
 pub fn toml_error(file: impl AsRef<Path>, text: &str, err: &toml::de::Error) -> InputError {
-    let location = match err.span() {
+    toml_error_in(file, text, err.span(), err)
+}
+
+/// [`toml_error`] for an error whose span toml does not know (a table re-read after it was
+/// parsed, such as a corner's override merged onto its axle): `span` is where that table is in
+/// `text`.
+pub fn toml_error_in(
+    file: impl AsRef<Path>,
+    text: &str,
+    span: Option<std::ops::Range<usize>>,
+    err: &toml::de::Error,
+) -> InputError {
+    let location = match span {
         Some(span) => {
             let start = unknown_key_within(text, span.clone(), err.message()).unwrap_or(span.start);
             let line = text[..start.min(text.len())].matches('\n').count() + 1;

@@ -371,11 +371,7 @@ mod tests {
     /// Schur iteration); every solver now stops and says so.
     #[test]
     fn a_non_finite_model_is_an_error_not_a_spin() {
-        let car = crate::vehicle::Vehicle::from_toml(
-            include_str!("../scenarios/vehicles/sedan.toml"),
-            "sedan.toml",
-        )
-        .unwrap();
+        let car = crate::vehicle::sedan();
         for bad in [f64::INFINITY, f64::NAN] {
             let mut model = Model::new(&car);
             model.stiffness[(0, 0)] = bad;

@@ -29,7 +29,8 @@ use crate::model::Model;
 use crate::modes::{self, modes};
 use crate::road::Road;
 use crate::scenario::{RoadRef, Scenario, INTERNAL_BUILDS};
-use crate::vehicle::{Corner, CornerParams, Vehicle};
+use crate::vehicle::fields::{self, UnknownKey};
+use crate::vehicle::{Corner, Vehicle};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -104,7 +105,11 @@ impl Vary {
     pub fn column(&self) -> String {
         match self.levels.first() {
             Some(Level::Scale(_)) => format!("{}/base", self.key),
-            _ => channels::column_header(&self.key, key_unit(&self.key)),
+            _ => {
+                let unit =
+                    fields::resolve(&self.key).map_or(String::new(), |(f, _)| f.column_unit());
+                channels::column_header(&self.key, &unit)
+            }
         }
     }
 }
@@ -167,18 +172,6 @@ fn figure_headers() -> Vec<String> {
     figures.chain(modes).collect()
 }
 
-/// The SI unit of a vehicle key the sweep sets (see [`apply`] for the keys).
-fn key_unit(key: &str) -> &'static str {
-    match key.rsplit('.').next().unwrap_or(key) {
-        "gravity" => "m/s^2",
-        "mass" | "unsprung_mass" => "kg",
-        "roll_inertia" | "pitch_inertia" | "yaw_inertia" => "kg*m^2",
-        "spring_stiffness" | "tyre_stiffness" => "N/m",
-        "damping" | "tyre_damping" => "N*s/m",
-        _ => "m",
-    }
-}
-
 impl Sweep {
     pub fn load(path: impl AsRef<Path>) -> Result<Sweep, InputError> {
         let path = path.as_ref();
@@ -236,11 +229,11 @@ impl Sweep {
         for (i, v) in raw.vary.into_iter().enumerate() {
             let at = format!("[[vary]] entry {} (key `{}`)", i + 1, v.key);
             // Probe the key on the base vehicle: an unknown key fails here, before any run.
-            apply(&base, &v.key, Level::Scale(1.0)).map_err(|e| err(at.clone(), e))?;
+            apply(&base, &v.key, Level::Scale(1.0)).map_err(|e| err(at.clone(), e.to_string()))?;
             if vary.iter().any(|w| w.key == v.key) {
                 return Err(err(at, "the key is varied twice".into()));
             }
-            let levels = levels(&v).map_err(|rule| err(at.clone(), rule))?;
+            let levels = levels(&v).map_err(|e| err(at.clone(), e.to_string()))?;
             vary.push(Vary { key: v.key, levels });
         }
         // The grid's size before anything is allocated for it (a product of counts overflows).
@@ -297,7 +290,7 @@ impl Sweep {
         for p in 0..sweep.len() {
             let vehicle = sweep
                 .vehicle(&base, p)
-                .map_err(|rule| err(format!("point {p}"), rule))?;
+                .map_err(|e| err(format!("point {p}"), e.to_string()))?;
             harness::check_vehicle(&sweep.scenario, &vehicle)
                 .map_err(|e| err(format!("point {p}"), e.to_string()))?;
         }
@@ -339,7 +332,7 @@ impl Sweep {
     }
 
     /// The base vehicle with point `index`'s levels applied in entry order.
-    pub fn vehicle(&self, base: &Vehicle, index: usize) -> Result<Vehicle, String> {
+    pub fn vehicle(&self, base: &Vehicle, index: usize) -> Result<Vehicle, VaryError> {
         let mut v = base.clone();
         for (vary, level) in self.vary.iter().zip(self.point(index)) {
             v = apply(&v, &vary.key, level)?;
@@ -370,7 +363,44 @@ impl Sweep {
     }
 }
 
-fn levels(v: &RawVary) -> Result<Vec<Level>, String> {
+/// What is wrong with a `[[vary]]` entry's levels or with the vehicle a level gives; the sweep
+/// file's error adds the file and the entry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum VaryError {
+    #[error(transparent)]
+    UnknownKey(#[from] UnknownKey),
+    #[error("{} gives an invalid vehicle: {rule}", described(.key, *.level))]
+    InvalidVehicle {
+        key: String,
+        level: Level,
+        rule: String,
+    },
+    #[error("give exactly one of `values`, `range`, `factors`, `scale`")]
+    LevelForms,
+    #[error("`{0}` needs finite `from` and `to`")]
+    InfiniteSpan(&'static str),
+    #[error("`{form}.steps` = {steps} is more than the {max} points a sweep may have", max = MAX_SWEEP_POINTS)]
+    TooManySteps { form: &'static str, steps: usize },
+    #[error("`{0}.steps` must be at least 1")]
+    NoSteps(&'static str),
+    #[error("`{0}` with one step needs `from` = `to`")]
+    OneStepSpan(&'static str),
+    #[error("needs at least one level")]
+    NoLevels,
+    #[error("levels must be finite, got {0}")]
+    InfiniteLevel(f64),
+}
+
+/// A level as the user wrote it: `key `front.damping` = 900`, `… scaled by 0.5`.
+fn described(key: &str, level: Level) -> String {
+    match level {
+        Level::Set(x) => format!("key `{key}` = {}", crate::limits::number(x)),
+        Level::Scale(s) => format!("key `{key}` scaled by {}", crate::limits::number(s)),
+    }
+}
+
+fn levels(v: &RawVary) -> Result<Vec<Level>, VaryError> {
     let given = [
         v.values.is_some(),
         v.range.is_some(),
@@ -378,21 +408,21 @@ fn levels(v: &RawVary) -> Result<Vec<Level>, String> {
         v.scale.is_some(),
     ];
     if given.iter().filter(|g| **g).count() != 1 {
-        return Err("give exactly one of `values`, `range`, `factors`, `scale`".into());
+        return Err(VaryError::LevelForms);
     }
-    let spread = |s: &Steps, name: &str| -> Result<Vec<f64>, String> {
+    let spread = |s: &Steps, name: &'static str| -> Result<Vec<f64>, VaryError> {
         if !(s.from.is_finite() && s.to.is_finite()) {
-            return Err(format!("`{name}` needs finite `from` and `to`"));
+            return Err(VaryError::InfiniteSpan(name));
         }
         if s.steps > MAX_SWEEP_POINTS {
-            return Err(format!(
-                "`{name}.steps` = {} is more than the {MAX_SWEEP_POINTS} points a sweep may have",
-                s.steps
-            ));
+            return Err(VaryError::TooManySteps {
+                form: name,
+                steps: s.steps,
+            });
         }
         match s.steps {
-            0 => Err(format!("`{name}.steps` must be at least 1")),
-            1 if s.from != s.to => Err(format!("`{name}` with one step needs `from` = `to`")),
+            0 => Err(VaryError::NoSteps(name)),
+            1 if s.from != s.to => Err(VaryError::OneStepSpan(name)),
             1 => Ok(vec![s.from]),
             // Rounded to 12 significant digits, so that the table shows 0.8 rather than the
             // 0.7999999999999999 of the spacing arithmetic; no parameter is known that finely.
@@ -412,10 +442,10 @@ fn levels(v: &RawVary) -> Result<Vec<Level>, String> {
         _ => unreachable!("exactly one is given"),
     };
     if list.is_empty() {
-        return Err("needs at least one level".into());
+        return Err(VaryError::NoLevels);
     }
     if let Some(x) = list.iter().find(|x| !x.is_finite()) {
-        return Err(format!("levels must be finite, got {x}"));
+        return Err(VaryError::InfiniteLevel(*x));
     }
     Ok(list
         .into_iter()
@@ -429,99 +459,22 @@ fn levels(v: &RawVary) -> Result<Vec<Level>, String> {
         .collect())
 }
 
-const BODY_KEYS: [&str; 8] = [
-    "mass",
-    "roll_inertia",
-    "pitch_inertia",
-    "yaw_inertia",
-    "cg_to_front_axle",
-    "cg_to_rear_axle",
-    "track_front",
-    "track_rear",
-];
-
-const CORNER_KEYS: [&str; 5] = [
-    "unsprung_mass",
-    "spring_stiffness",
-    "damping",
-    "tyre_stiffness",
-    "tyre_damping",
-];
-
-fn body_field<'a>(v: &'a mut Vehicle, key: &str) -> Option<&'a mut f64> {
-    let b = &mut v.body;
-    Some(match key {
-        "mass" => &mut b.mass,
-        "roll_inertia" => &mut b.roll_inertia,
-        "pitch_inertia" => &mut b.pitch_inertia,
-        "yaw_inertia" => &mut b.yaw_inertia,
-        "cg_to_front_axle" => &mut b.cg_to_front_axle,
-        "cg_to_rear_axle" => &mut b.cg_to_rear_axle,
-        "track_front" => &mut b.track_front,
-        "track_rear" => &mut b.track_rear,
-        _ => return None,
-    })
-}
-
-fn corner_field<'a>(c: &'a mut CornerParams, key: &str) -> Option<&'a mut f64> {
-    Some(match key {
-        "unsprung_mass" => &mut c.unsprung_mass,
-        "spring_stiffness" => &mut c.spring_stiffness,
-        "damping" => &mut c.damping,
-        "tyre_stiffness" => &mut c.tyre_stiffness,
-        "tyre_damping" => &mut c.tyre_damping,
-        _ => return None,
-    })
-}
-
 /// The vehicle with one key changed: `gravity`, `body.<key>`, `front.<key>` / `rear.<key>` (both
-/// corners of the axle), `corners.<front_left|…>.<key>`. The result is validated by the vehicle
-/// loader's own rules (a round trip through the file format), and every error names the key.
-pub fn apply(vehicle: &Vehicle, key: &str, level: Level) -> Result<Vehicle, String> {
-    let unknown = || {
-        format!(
-            "unknown vehicle key `{key}`: use gravity, body.{{{}}}, front.<k>, rear.<k> or \
-             corners.<{}>.<k> with <k> one of {}",
-            BODY_KEYS.join(","),
-            Corner::ALL.map(Corner::key).join("|"),
-            CORNER_KEYS.join(", ")
-        )
-    };
+/// corners of the axle), `corners.<front_left|…>.<key>` ([`fields::resolve`]). The result is
+/// validated by the vehicle loader's own rules (a round trip through the file format).
+pub fn apply(vehicle: &Vehicle, key: &str, level: Level) -> Result<Vehicle, VaryError> {
     let mut v = vehicle.clone();
-    let mut fields: Vec<&mut f64> = Vec::new();
-    let parts: Vec<&str> = key.split('.').collect();
-    match parts.as_slice() {
-        ["gravity"] => fields.push(&mut v.gravity),
-        ["body", k] => fields.push(body_field(&mut v, k).ok_or_else(unknown)?),
-        [axle @ ("front" | "rear"), k] => {
-            let front = *axle == "front";
-            for (corner, c) in Corner::ALL.iter().zip(v.corners.iter_mut()) {
-                if corner.is_front() == front {
-                    fields.push(corner_field(c, k).ok_or_else(unknown)?);
-                }
-            }
-        }
-        ["corners", corner, k] => {
-            let corner = Corner::ALL
-                .into_iter()
-                .find(|c| c.key() == *corner)
-                .ok_or_else(unknown)?;
-            fields.push(corner_field(&mut v.corners[corner.index()], k).ok_or_else(unknown)?);
-        }
-        _ => return Err(unknown()),
-    }
-    for f in fields {
+    for f in fields::values_mut(&mut v, key)? {
         *f = match level {
             Level::Set(x) => x,
             Level::Scale(s) => *f * s,
         };
     }
-    let described = match level {
-        Level::Set(x) => format!("key `{key}` = {}", crate::limits::number(x)),
-        Level::Scale(s) => format!("key `{key}` scaled by {}", crate::limits::number(s)),
-    };
-    Vehicle::from_toml(&v.to_toml(), "swept vehicle")
-        .map_err(|e| format!("{described} gives an invalid vehicle: {}", e.rule))
+    Vehicle::from_toml(&v.to_toml(), "swept vehicle").map_err(|e| VaryError::InvalidVehicle {
+        key: key.to_string(),
+        level,
+        rule: e.rule,
+    })
 }
 
 /// Which points a shard runs: those with index ≡ `index` (mod `count`), so that every shard gets
@@ -806,7 +759,7 @@ pub fn run_points(
         .map(|&p| {
             let vehicle = sweep
                 .vehicle(&base, p)
-                .map_err(|rule| InputError::new(&sweep.file, format!("point {p}"), rule))?;
+                .map_err(|e| InputError::new(&sweep.file, format!("point {p}"), e.to_string()))?;
             let row = row(sweep, p, &vehicle, road.as_ref())?;
             progress();
             Ok(row)

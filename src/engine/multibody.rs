@@ -672,13 +672,7 @@ fn traces(
 mod tests {
     use super::*;
 
-    fn sedan() -> Vehicle {
-        Vehicle::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scenarios/vehicles/sedan.toml"
-        ))
-        .unwrap()
-    }
+    use crate::vehicle::sedan;
 
     #[test]
     fn the_differences_are_exact_to_fifth_degree_and_fourth_order_on_a_sine() {

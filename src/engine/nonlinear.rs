@@ -16,7 +16,7 @@ use crate::engine::analytic::LinearSystem;
 use crate::engine::{BuildError, Engine};
 use crate::model::StaticState;
 use crate::road::WheelInputs;
-use crate::vehicle::{Corner, Vehicle};
+use crate::vehicle::{Corner, CornerParams, Vehicle};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 /// Number of generalised coordinates.
@@ -85,11 +85,7 @@ pub struct RoadPoint {
 struct CornerData {
     x: f64,
     y: f64,
-    unsprung_mass: f64,
-    spring_stiffness: f64,
-    damping: f64,
-    tyre_stiffness: f64,
-    tyre_damping: f64,
+    params: CornerParams,
     /// Static spring force along the body axis, N.
     spring_preload: f64,
     /// Static vertical tyre load, N.
@@ -169,16 +165,11 @@ impl Car {
     pub fn new(vehicle: &Vehicle, preload: &StaticState, wheel_inertia: f64) -> Car {
         let b = &vehicle.body;
         let corners = Corner::ALL.map(|corner| {
-            let p = vehicle.corner(corner);
             let s = &preload.corners[corner.index()];
             CornerData {
                 x: vehicle.corner_x(corner),
                 y: vehicle.corner_y(corner),
-                unsprung_mass: p.unsprung_mass,
-                spring_stiffness: p.spring_stiffness,
-                damping: p.damping,
-                tyre_stiffness: p.tyre_stiffness,
-                tyre_damping: p.tyre_damping,
+                params: *vehicle.corner(corner),
                 spring_preload: s.spring_load,
                 tyre_preload: s.tyre_load,
             }
@@ -229,14 +220,14 @@ impl Car {
         let c = &self.corners[corner.index()];
         let i = corner.index();
         c.tyre_preload
-            + c.tyre_stiffness * (road.height[i] - wheel.height)
-            + c.tyre_damping * (road.rate[i] - wheel.height_rate)
+            + c.params.tyre_stiffness * (road.height[i] - wheel.height)
+            + c.params.tyre_damping * (road.rate[i] - wheel.height_rate)
     }
 
     fn spring_force(&self, s: &State, corner: Corner) -> f64 {
         let c = &self.corners[corner.index()];
         let dof = wheel_dof(corner);
-        c.spring_preload + c.spring_stiffness * s.q[dof] + c.damping * s.v[dof]
+        c.spring_preload + c.params.spring_stiffness * s.q[dof] + c.params.damping * s.v[dof]
     }
 
     /// World position of a wheel centre from the CG's static position, m.
@@ -282,10 +273,10 @@ impl Car {
             let bias = body.alpha_bias.cross(&w.arm)
                 + body.omega.cross(&body.omega.cross(&w.arm))
                 + 2.0 * body.omega.cross(&slide);
-            let external =
-                body.up * (self.tyre_force(&w, corner, road) - c.unsprung_mass * self.gravity);
-            mass += w.jacobian.transpose() * w.jacobian * c.unsprung_mass;
-            force += w.jacobian.transpose() * (external - bias * c.unsprung_mass);
+            let external = body.up
+                * (self.tyre_force(&w, corner, road) - c.params.unsprung_mass * self.gravity);
+            mass += w.jacobian.transpose() * w.jacobian * c.params.unsprung_mass;
+            force += w.jacobian.transpose() * (external - bias * c.params.unsprung_mass);
             force[dof] -= self.spring_force(s, corner);
         }
         mass.cholesky().map(|m| m.solve(&force))
@@ -302,12 +293,13 @@ impl Car {
         for corner in Corner::ALL {
             let c = &self.corners[corner.index()];
             let w = self.wheel_motion(&body, s, corner);
-            let spring = c.spring_preload + c.spring_stiffness * s.q[wheel_dof(corner)];
-            let tyre = c.tyre_preload + c.tyre_stiffness * (road_height[corner.index()] - w.height);
-            energy += 0.5 * c.unsprung_mass * w.velocity.norm_squared()
-                + c.unsprung_mass * self.gravity * w.height
-                + spring * spring / (2.0 * c.spring_stiffness)
-                + tyre * tyre / (2.0 * c.tyre_stiffness);
+            let spring = c.spring_preload + c.params.spring_stiffness * s.q[wheel_dof(corner)];
+            let tyre =
+                c.tyre_preload + c.params.tyre_stiffness * (road_height[corner.index()] - w.height);
+            energy += 0.5 * c.params.unsprung_mass * w.velocity.norm_squared()
+                + c.params.unsprung_mass * self.gravity * w.height
+                + spring * spring / (2.0 * c.params.spring_stiffness)
+                + tyre * tyre / (2.0 * c.params.tyre_stiffness);
         }
         energy
     }
@@ -336,7 +328,10 @@ impl Car {
     fn fastest_rate(&self) -> f64 {
         self.corners
             .iter()
-            .map(|c| ((c.spring_stiffness + c.tyre_stiffness) / c.unsprung_mass).sqrt())
+            .map(|c| {
+                ((c.params.spring_stiffness + c.params.tyre_stiffness) / c.params.unsprung_mass)
+                    .sqrt()
+            })
             .fold(0.0, f64::max)
     }
 }

@@ -22,13 +22,7 @@ use twincar::vehicle::{Corner, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::load(format!(
-        "{}/scenarios/vehicles/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
+use common::vehicle;
 
 /// Inputs whose heights are given per wheel as functions of time; the rates are the chord slopes
 /// of the piecewise-linear road the samples define (what a profile sampled at its own spacing gives).

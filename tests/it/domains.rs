@@ -20,13 +20,9 @@ fn shipped(path: &str) -> PathBuf {
     root().join("scenarios").join(path)
 }
 
-fn sedan() -> String {
-    std::fs::read_to_string(shipped("vehicles/sedan.toml")).unwrap()
-}
-
 /// The sedan with one `key = value` line replaced (the first that starts with `key =`).
 fn sedan_with(key: &str, value: &str) -> String {
-    let text = sedan();
+    let text = crate::common::SEDAN;
     let line = text
         .lines()
         .find(|l| l.starts_with(&format!("{key} =")))
@@ -507,7 +503,7 @@ fn the_streamed_analytic_run_is_the_stored_run() {
     use twincar::engine::analytic::Analytic;
     use twincar::engine::Engine;
     use twincar::road::{Road, RoadUnderWheels, WheelInputs};
-    let car = Vehicle::load(shipped("vehicles/sedan.toml")).unwrap();
+    let car = crate::common::sedan();
     // A 0.3 m kerb at 20 m/s throws the wheels off the road: the warnings are compared too.
     let road = RoadSpec::from_toml(
         "lead_in = 5.0\nlead_out = 20.0\n[[layer]]\nkind = \"bump\"\nshape = \"half-cosine\"\nheight = 0.3\nlength = 0.5\npath = \"left\"\n",

@@ -10,13 +10,7 @@ use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::load(format!(
-        "{}/scenarios/vehicles/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
+use common::vehicle;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs())

@@ -10,13 +10,7 @@ use twincar::model::{MatQ, Model, VecQ, NQ};
 use twincar::road::{Road, Side, WheelInputs};
 use twincar::vehicle::{Corner, Vehicle};
 
-fn sedan() -> Vehicle {
-    Vehicle::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
-    ))
-    .expect("the sedan loads")
-}
+use crate::common::sedan;
 
 fn engine(dt: f64, substeps: usize) -> MultibodyEngine {
     MultibodyEngine::new(MultibodySettings {

@@ -13,13 +13,7 @@ use twincar::model::{Model, StaticState};
 use twincar::road::WheelInputs;
 use twincar::vehicle::{Corner, Vehicle};
 
-fn sedan() -> Vehicle {
-    Vehicle::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
-    ))
-    .unwrap()
-}
+use crate::common::sedan;
 
 fn undamped(mut vehicle: Vehicle) -> Vehicle {
     for c in &mut vehicle.corners {

@@ -13,13 +13,8 @@ use twincar::ride::check::index_traces;
 use twincar::ride::stream::Row;
 use twincar::ride::{self, Pair, RideRow, Settings, Source, STATISTICS};
 use twincar::road::{Profile, WheelInputs};
-use twincar::vehicle::Vehicle;
 
-const SEDAN: &str = include_str!("../../scenarios/vehicles/sedan.toml");
-
-fn sedan() -> Vehicle {
-    Vehicle::from_toml(SEDAN, "sedan.toml").unwrap()
-}
+use crate::common::sedan;
 
 /// Statistic `t` of signal `s` in an interval's values.
 fn value(i: &ride::RideInterval, s: usize, t: usize) -> f64 {

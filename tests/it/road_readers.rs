@@ -285,12 +285,8 @@ fn byte_order_mark_is_accepted_by_every_reader() {
 #[test]
 fn wheel_inputs_at_knots_take_the_right_hand_slope() {
     use twincar::road::WheelInputs;
-    use twincar::vehicle::{Corner, Vehicle};
-    let car = Vehicle::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
-    ))
-    .unwrap();
+    use twincar::vehicle::Corner;
+    let car = crate::common::sedan();
     // Knots every 0.1 m, a different slope on every segment; at 20 m/s and 5 ms every sample is a
     // knot, and the 2.7 m wheelbase is 27 knots, so the rear wheels are on knots too.
     let dx = 0.1;

@@ -2,15 +2,11 @@
 //! wheels on the front wheels' paths exactly (a+b)/v later.
 
 use std::f64::consts::PI;
-use std::path::Path;
 use twincar::road::shapes::{Bump, BumpShape, Sine, Sweep, WheelPaths};
 use twincar::road::{Road, Side, WheelInputs};
-use twincar::vehicle::{Corner, Vehicle};
+use twincar::vehicle::Corner;
 
-fn sedan() -> Vehicle {
-    Vehicle::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vehicles/sedan.toml"))
-        .unwrap()
-}
+use crate::common::sedan;
 
 fn bump(shape: BumpShape, paths: WheelPaths) -> Bump {
     Bump {

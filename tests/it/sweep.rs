@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use twincar::model::Model;
 use twincar::modes::modes;
 use twincar::sweep::{self, apply, Combine, Level, MergeError, Shard, Sweep, Table};
-use twincar::vehicle::{Corner, Vehicle};
+use twincar::vehicle::Corner;
 
 /// A sweep file in a fresh folder that points at the shipped left-bump scenario.
 fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
@@ -15,9 +15,7 @@ fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
     path
 }
 
-fn sedan() -> Vehicle {
-    Vehicle::load("scenarios/vehicles/sedan.toml").unwrap()
-}
+use crate::common::sedan;
 
 #[test]
 fn a_grid_has_the_product_of_its_levels_and_the_last_entry_varies_fastest() {
@@ -108,15 +106,21 @@ fn keys_reach_the_body_the_axles_and_single_corners() {
 #[test]
 fn key_errors_name_the_key_and_the_rule() {
     let v = sedan();
-    let err = apply(&v, "corners.front_left.damping", Level::Set(-10.0)).unwrap_err();
+    let err = apply(&v, "corners.front_left.damping", Level::Set(-10.0))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("corners.front_left.damping"), "{err}");
     assert!(
         err.contains("must be within [0, 1e7] N s/m, got -10"),
         "{err}"
     );
-    let err = apply(&v, "front.dampng", Level::Scale(1.0)).unwrap_err();
+    let err = apply(&v, "front.dampng", Level::Scale(1.0))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("unknown vehicle key `front.dampng`"), "{err}");
-    let err = apply(&v, "corners.middle.damping", Level::Scale(1.0)).unwrap_err();
+    let err = apply(&v, "corners.middle.damping", Level::Scale(1.0))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("corners.middle.damping"), "{err}");
 
     // In a sweep file the error also names the file and the entry, before anything runs.

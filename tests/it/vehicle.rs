@@ -2,7 +2,7 @@
 
 use twincar::vehicle::{Corner, Vehicle};
 
-const SEDAN: &str = include_str!("../../scenarios/vehicles/sedan.toml");
+use crate::common::SEDAN;
 
 fn parse(text: &str) -> Result<Vehicle, String> {
     Vehicle::from_toml(text, "cars/test.toml").map_err(|e| e.to_string())
@@ -184,4 +184,48 @@ fn empty_name_is_rejected() {
 fn unreadable_file_names_the_file() {
     let err = Vehicle::load("no/such/car.toml").unwrap_err().to_string();
     assert!(err.starts_with("no/such/car.toml: cannot read"), "{err}");
+}
+
+/// The file an external build reads (docs/external.md): the vehicle-file layout with both axles
+/// and then every corner written out, so the command resolves no defaults or overrides.
+#[test]
+fn to_toml_writes_the_axles_and_every_corner_out() {
+    let text = format!("{SEDAN}\n[corners.rear_right]\ndamping = 900.0\n");
+    let axle = |m: &str, k: &str, c: &str| {
+        format!(
+            "unsprung_mass = {m}\nspring_stiffness = {k}\ndamping = {c}\n\
+             tyre_stiffness = 200000.0\ntyre_damping = 0.0\n"
+        )
+    };
+    let front = axle("40.0", "20000.0", "1500.0");
+    let rear = axle("35.0", "18000.0", "1300.0");
+    let expected = format!(
+        "name = \"Mid-size sedan\"\ngravity = 9.81\n\n[body]\nmass = 1200.0\nroll_inertia = 450.0\n\
+         pitch_inertia = 2000.0\nyaw_inertia = 2200.0\ncg_to_front_axle = 1.2\n\
+         cg_to_rear_axle = 1.5\ntrack_front = 1.5\ntrack_rear = 1.5\n\n[front]\n{front}\n\
+         [rear]\n{rear}\n[corners.front_left]\n{front}\n[corners.front_right]\n{front}\n\
+         [corners.rear_left]\n{rear}\n[corners.rear_right]\n{}",
+        axle("35.0", "18000.0", "900.0")
+    );
+    assert_eq!(parse(&text).unwrap().to_toml(), expected);
+}
+
+/// An override is read onto its axle's values after the file is parsed; its errors still carry the
+/// line of the key (or, for a mistyped value, of the `[corners.*]` header).
+#[test]
+fn override_errors_keep_their_line() {
+    let text = format!("{SEDAN}\n[corners.rear_right]\ndamping = 900.0\ndampng = 1.0\n");
+    let err = parse(&text).unwrap_err();
+    let line = text.lines().count();
+    assert!(
+        err.contains(&format!("line {line}: unknown field `dampng`")),
+        "{err}"
+    );
+    let text = format!("{SEDAN}\n[corners.rear_right]\ndamping = \"soft\"\n");
+    let err = parse(&text).unwrap_err();
+    let header = text.lines().count() - 1;
+    assert!(
+        err.contains(&format!("line {header}: invalid type")),
+        "{err}"
+    );
 }

@@ -1,7 +1,24 @@
-//! Generators shared by the integration tests.
+//! Fixtures and generators shared by the integration tests.
 
 use proptest::prelude::*;
 use twincar::vehicle::{Body, CornerParams, Vehicle};
+
+/// The text of the shipped sedan, the reference car of the tests.
+pub const SEDAN: &str = include_str!("../../../scenarios/vehicles/sedan.toml");
+
+/// The shipped sedan: tests that mean "the sedan" load the file, so they cannot drift from it.
+pub fn sedan() -> Vehicle {
+    vehicle("sedan")
+}
+
+/// A shipped vehicle, `scenarios/vehicles/<name>.toml`.
+pub fn vehicle(name: &str) -> Vehicle {
+    Vehicle::load(format!(
+        "{}/scenarios/vehicles/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
 
 pub fn arb_corner() -> impl Strategy<Value = CornerParams> {
     (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0).prop_map(|(mu, ks, cs, kt, ct)| {
