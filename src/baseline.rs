@@ -26,7 +26,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The build a baseline records: the one that is deterministic to rounding.
-pub const BUILD: &str = "analytic";
+pub const BUILD: &str = crate::engine::analytic::NAME;
 
 /// Samples of the record kept in `traces.csv`: enough to see a 12 Hz wheel hop's envelope on a
 /// few-second record and small enough to review.
@@ -155,7 +155,8 @@ pub fn compute(scenario: &Scenario, overrides: &Overrides) -> Result<Run, Baseli
         scenario: scenario.name.clone(),
         source,
     };
-    let traces = harness::engine(scenario, BUILD, overrides)
+    let traces = scenario
+        .engine(BUILD, overrides)
         .and_then(|e| e.run(&vehicle, &inputs))
         .map_err(build_error)?;
     // The same equations the build stepped, fault included, so modes and statics move with them.

@@ -3,11 +3,7 @@
 
 use crate::channels::Traces;
 use crate::compare::{self, Build, ScenarioVerdict, Status, Trace};
-use crate::engine::analytic::{Analytic, Fault};
-use crate::engine::external::External;
-use crate::engine::multibody::{MultibodyEngine, MultibodySettings};
-use crate::engine::nonlinear::Nonlinear;
-use crate::engine::{BuildError, Engine};
+use crate::engine::BuildError;
 use crate::error::InputError;
 use crate::limits;
 use crate::model::Model;
@@ -48,14 +44,7 @@ impl Outcome {
     }
 }
 
-/// Settings that override what scenario files say, for studies that vary one thing.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Overrides {
-    /// A deliberate fault in the analytic build (the mutation self-test).
-    pub fault: Option<Fault>,
-    /// The multibody build's substeps per physics step (convergence studies).
-    pub substeps: Option<usize>,
-}
+pub use crate::engine::registry::Overrides;
 
 /// Loads the scenario's vehicle and road.
 pub fn load_inputs(scenario: &Scenario) -> Result<(Vehicle, Box<dyn Road>), InputError> {
@@ -90,11 +79,7 @@ pub fn wheel_inputs(
         Some(d) => (d, "duration"),
         None => ((x1 - x0) / scenario.speed, "dt"),
     };
-    let n = limits::sample_count(
-        (duration / scenario.dt + 1e-9).floor() + 1.0,
-        limits::MAX_SAMPLES,
-    )
-    .map_err(|rule| {
+    let n = limits::samples_over(duration, scenario.dt, limits::MAX_SAMPLES).map_err(|rule| {
         InputError::new(
             &scenario.file,
             format!("key `{key}`"),
@@ -122,61 +107,17 @@ pub fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), Input
     })
 }
 
-/// Makes the named build with the scenario's settings.
-pub fn engine(
-    scenario: &Scenario,
-    name: &str,
-    overrides: &Overrides,
-) -> Result<Box<dyn Engine>, BuildError> {
-    Ok(match name {
-        "analytic" => {
-            let a = Analytic::new(scenario.analytic.integrator);
-            Box::new(match overrides.fault {
-                Some(f) => a.with_fault(f),
-                None => a,
-            })
-        }
-        "multibody" => Box::new(MultibodyEngine::new(multibody_settings(
-            scenario, overrides,
-        ))?),
-        "nonlinear" => Box::new(Nonlinear::matching_multibody()),
-        external => {
-            let settings = scenario
-                .external
-                .get(external)
-                .ok_or_else(|| BuildError::Failed {
-                    build: external.to_string(),
-                    message: "no such build".into(),
-                })?;
-            Box::new(External::new(external, settings.clone(), scenario.dir()))
-        }
-    })
-}
-
-/// The multibody build's settings in this scenario, overrides applied.
-pub fn multibody_settings(scenario: &Scenario, overrides: &Overrides) -> MultibodySettings {
-    let mut settings = scenario.multibody;
-    if let Some(n) = overrides.substeps {
-        settings.substeps = n;
-    }
-    settings
-}
-
 /// The coarsest numerical step among the scenario's builds (0 when none declares one): the
-/// tolerances scale with it. The multibody build's is its substep; an external build's is the
-/// `step` it declares; the analytic and nonlinear builds add no step error worth a budget.
+/// tolerances scale with it. Each build says its own ([`BuildSettings::step`]): the multibody
+/// build's substep, an external build's declared `step`; the analytic and nonlinear builds add
+/// no step error worth a budget.
+///
+/// [`BuildSettings::step`]: crate::engine::registry::BuildSettings::step
 pub fn h_sub(scenario: &Scenario, overrides: &Overrides) -> f64 {
     scenario
         .builds
         .iter()
-        .map(|b| match b.as_str() {
-            "multibody" => multibody_settings(scenario, overrides).substep(),
-            other => scenario
-                .external
-                .get(other)
-                .and_then(|e| e.step)
-                .unwrap_or(0.0),
-        })
+        .map(|b| scenario.catalogue.step(b, overrides))
         .fold(0.0, f64::max)
 }
 
@@ -204,7 +145,8 @@ pub fn run_vehicle(
         .builds
         .iter()
         .map(|name| {
-            let traces = engine(scenario, name, overrides)
+            let traces = scenario
+                .engine(name, overrides)
                 .and_then(|e| e.run(vehicle, &inputs))
                 .map_err(|e| e.within(&context));
             (name.clone(), traces)

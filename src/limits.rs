@@ -132,3 +132,14 @@ pub fn sample_count(count: f64, limit: usize) -> Result<usize, String> {
         ))
     }
 }
+
+/// The samples of a run of `duration` at a step of `dt`: the instants 0, dt, 2·dt, … up to the
+/// last at or before `duration`, if within `limit`. Every run (a scenario, `simulate`, a checked
+/// stretch) counts them here, so that `check` and `simulate` give the same run the same samples.
+/// The quotient is widened by 1e-12 of itself before it is floored, because its rounding error is
+/// relative (about 1e-16 of the count): a duration of a whole number of steps keeps its last
+/// instant at any count up to [`MAX_STREAMED_SAMPLES`], which an absolute allowance (1e-9) would
+/// lose beyond ten million steps.
+pub fn samples_over(duration: f64, dt: f64, limit: usize) -> Result<usize, String> {
+    sample_count((duration / dt * (1.0 + 1e-12)).floor() + 1.0, limit)
+}

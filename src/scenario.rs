@@ -1,13 +1,12 @@
 //! Scenario files: which car, over which road, at what speed, through which builds, compared how.
 
 use crate::compare::Tolerances;
-use crate::engine::analytic::Integrator;
-use crate::engine::external::ExternalSettings;
+use crate::engine::registry::{Catalogue, Overrides, SettingsError};
+use crate::engine::{BuildError, Engine};
 use crate::error::{toml_error, InputError};
 use crate::limits;
 use crate::speed::parse_speed;
 use serde::Deserialize;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Deserialize)]
@@ -24,22 +23,8 @@ struct RawScenario {
     builds: Vec<String>,
     channels: Option<Vec<String>>,
     #[serde(default)]
-    analytic: AnalyticSettings,
-    #[serde(default)]
-    multibody: crate::engine::multibody::MultibodySettings,
-    #[serde(default)]
-    external: BTreeMap<String, ExternalSettings>,
-    #[serde(default)]
     tolerance: Tolerances,
     convergence: Option<ConvergenceSpec>,
-}
-
-/// How the analytic build steps in this scenario.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AnalyticSettings {
-    #[serde(default)]
-    pub integrator: Integrator,
 }
 
 /// A road given by its file or written inline in the scenario.
@@ -73,9 +58,9 @@ pub struct Scenario {
     pub dt: f64,
     pub builds: Vec<String>,
     pub channels: Vec<String>,
-    pub analytic: AnalyticSettings,
-    pub multibody: crate::engine::multibody::MultibodySettings,
-    pub external: BTreeMap<String, ExternalSettings>,
+    /// Every build the scenario could name, with its settings (`[multibody]`, `[external.NAME]`,
+    /// … as the build registry reads them).
+    pub catalogue: Catalogue,
     pub tolerance: Tolerances,
     pub convergence: Option<ConvergenceSpec>,
 }
@@ -83,8 +68,6 @@ pub struct Scenario {
 /// Output step when a scenario names none: fine enough for wheel hop (12 Hz: 80 samples a cycle)
 /// and equal to the multibody default step, so no interpolation enters the comparison.
 pub const DEFAULT_DT: f64 = 1e-3;
-
-pub const INTERNAL_BUILDS: [&str; 3] = ["analytic", "multibody", "nonlinear"];
 
 impl Scenario {
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, InputError> {
@@ -94,7 +77,17 @@ impl Scenario {
     }
 
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, InputError> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+        let toml = |e: toml::de::Error| toml_error(path, text, &e);
+        // The builds' tables are read by each build's registry entry; the rest is the scenario's.
+        let mut doc = toml::de::DeTable::parse(text).map_err(toml)?;
+        let catalogue =
+            Catalogue::read(doc.get_mut(), crate::engine::BUILDS).map_err(|e| match e {
+                SettingsError::Toml(e) => toml(e),
+                SettingsError::Rule { key, rule } => {
+                    InputError::new(path, format!("key `{key}`"), rule)
+                }
+            })?;
+        let raw = RawScenario::deserialize(toml::de::Deserializer::from(doc)).map_err(toml)?;
         if let RoadRef::Inline(_) = raw.road {
             // Checked here, where the scenario's text gives every error its line.
             crate::road::RoadSpec::from_scenario_toml(text, path)?;
@@ -117,23 +110,8 @@ impl Scenario {
                     ),
                 ));
             }
-            limits::sample_count((d / dt + 1e-9).floor() + 1.0, limits::MAX_SAMPLES)
+            limits::samples_over(d, dt, limits::MAX_SAMPLES)
                 .map_err(|rule| err("duration", format!("{d} s at a step of {dt} s {rule}")))?;
-        }
-        raw.multibody
-            .check()
-            .map_err(|(key, rule)| err(&format!("multibody.{key}"), rule))?;
-        if raw.builds.iter().any(|b| b == "multibody") {
-            raw.multibody.steps_per_sample(dt).map_err(|_| {
-                err(
-                    "dt",
-                    format!(
-                        "must be a whole multiple of the multibody step `multibody.dt` = {} s, got {dt} s \
-                         (the multibody build outputs at its physics instants and interpolates none)",
-                        raw.multibody.dt
-                    ),
-                )
-            })?;
         }
         if raw.builds.len() < 2 {
             return Err(err(
@@ -141,31 +119,12 @@ impl Scenario {
                 "name at least two builds to compare (the first is the reference)".into(),
             ));
         }
-        for (i, b) in raw.builds.iter().enumerate() {
-            if !INTERNAL_BUILDS.contains(&b.as_str()) && !raw.external.contains_key(b) {
-                return Err(err(
-                    "builds",
-                    format!(
-                        "unknown build `{b}`: use {} or declare [external.{b}]",
-                        INTERNAL_BUILDS.join(", ")
-                    ),
-                ));
-            }
-            if raw.builds[..i].contains(b) {
-                return Err(err("builds", format!("`{b}` is named twice")));
-            }
-        }
-        for (name, settings) in &raw.external {
-            if INTERNAL_BUILDS.contains(&name.as_str()) {
-                return Err(err(
-                    &format!("external.{name}"),
-                    "an external build cannot take the name of an internal one".into(),
-                ));
-            }
-            settings
-                .check()
-                .map_err(|(key, rule)| err(&format!("external.{name}.{key}"), rule))?;
-        }
+        catalogue
+            .check_builds(&raw.builds)
+            .map_err(|rule| err("builds", rule))?;
+        catalogue
+            .check_step(&raw.builds, dt)
+            .map_err(|rule| err("dt", rule))?;
         let channels = match raw.channels {
             None => crate::channels::NAMES
                 .iter()
@@ -255,9 +214,7 @@ impl Scenario {
             dt,
             builds: raw.builds,
             channels,
-            analytic: raw.analytic,
-            multibody: raw.multibody,
-            external: raw.external,
+            catalogue,
             tolerance: raw.tolerance,
             convergence: raw.convergence,
         })
@@ -265,7 +222,7 @@ impl Scenario {
 
     /// The scenario as run, for reports.
     pub fn settings_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "file": self.file,
             "description": self.description,
             "vehicle": self.vehicle,
@@ -277,11 +234,17 @@ impl Scenario {
             "duration_s": self.duration,
             "dt_s": self.dt,
             "builds": self.builds,
-            "multibody": self.multibody,
-            "analytic": {"integrator": format!("{:?}", self.analytic.integrator)},
-            "external": self.external.iter().map(|(k, v)| (k.clone(), serde_json::json!({"command": v.command, "timeout_s": v.timeout, "env": v.env, "step_s": v.step}))).collect::<serde_json::Map<_, _>>(),
             "tolerance": self.tolerance,
-        })
+        });
+        if let Some(map) = json.as_object_mut() {
+            map.extend(self.catalogue.json());
+        }
+        json
+    }
+
+    /// The build `name` as this scenario configures it, `overrides` applied.
+    pub fn engine(&self, name: &str, overrides: &Overrides) -> Result<Box<dyn Engine>, BuildError> {
+        self.catalogue.engine(name, self.dir(), overrides)
     }
 
     /// The folder relative paths in this scenario resolve against.

@@ -5,12 +5,13 @@
 
 use crate::channels::{self, Traces};
 use crate::compare::{self, CompareError, Signal, Status, Tolerances};
-use crate::engine::analytic::Fault;
-use crate::engine::BuildError;
+use crate::engine::analytic::{self, Fault};
+use crate::engine::multibody::{self, MultibodySettings};
+use crate::engine::{nonlinear, registry, BuildError};
 use crate::error::InputError;
 use crate::harness::{self, Overrides};
 use crate::road::{Road, Side, WheelInputs};
-use crate::scenario::{Scenario, INTERNAL_BUILDS};
+use crate::scenario::Scenario;
 use crate::vehicle::{Corner, Vehicle};
 use rayon::prelude::*;
 
@@ -133,7 +134,7 @@ fn run_build(
     vehicle: &Vehicle,
     inputs: &WheelInputs,
 ) -> Result<Traces, BuildError> {
-    harness::engine(scenario, build, overrides)?.run(vehicle, inputs)
+    scenario.engine(build, overrides)?.run(vehicle, inputs)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -247,7 +248,13 @@ pub fn default_substeps(scenario: &Scenario) -> Vec<usize> {
         .and_then(|c| c.substeps.as_ref())
     {
         Some(list) => list.iter().map(|&s| s as usize).collect(),
-        None => (0..5).map(|k| scenario.multibody.substeps << k).collect(),
+        None => {
+            let first = scenario
+                .catalogue
+                .settings::<MultibodySettings>(multibody::NAME)
+                .map_or(MultibodySettings::default().substeps, |m| m.substeps);
+            (0..5).map(|k| first << k).collect()
+        }
     }
 }
 
@@ -267,7 +274,7 @@ pub fn converge(
     let (vehicle, inputs) = prepare(scenario)?;
     let reference = run_build(
         scenario,
-        "analytic",
+        analytic::NAME,
         &Overrides::default(),
         &vehicle,
         &inputs,
@@ -280,7 +287,7 @@ pub fn converge(
                 substeps: Some(n),
                 ..Overrides::default()
             };
-            let run = run_build(scenario, "multibody", &overrides, &vehicle, &inputs);
+            let run = run_build(scenario, multibody::NAME, &overrides, &vehicle, &inputs);
             tick();
             run
         })
@@ -297,7 +304,7 @@ pub fn converge(
             };
             Ok(Level {
                 substeps: n,
-                h_sub: harness::multibody_settings(scenario, &overrides).substep(),
+                h_sub: scenario.catalogue.step(multibody::NAME, &overrides),
                 agreement: agreement(&reference, run, channels, tol)?,
             })
         })
@@ -377,11 +384,11 @@ pub fn selftest_scenarios(scenarios: Vec<Scenario>) -> (Vec<Scenario>, Vec<Strin
     let mut usable = Vec::new();
     let mut skipped = Vec::new();
     for mut s in scenarios {
-        if s.builds.first().map(String::as_str) != Some("analytic") {
+        if s.builds.first().map(String::as_str) != Some(analytic::NAME) {
             skipped.push(format!("{}: reference build is not analytic", s.name));
             continue;
         }
-        s.builds.retain(|b| INTERNAL_BUILDS.contains(&b.as_str()));
+        s.builds.retain(|b| registry::entry(b).is_some());
         if s.builds.len() < 2 {
             skipped.push(format!("{}: compares only against external builds", s.name));
             continue;
@@ -465,7 +472,7 @@ pub fn selftest(
             let analytic = s
                 .builds
                 .iter()
-                .position(|b| b == "analytic")
+                .position(|b| b == analytic::NAME)
                 .ok_or_else(|| {
                     StudyError::Settings(format!(
                         "{}: no analytic build to inject faults into",
@@ -526,7 +533,7 @@ pub fn selftest(
                 ..Overrides::default()
             };
             let mut runs = p.runs.clone();
-            runs[p.analytic].1 = run_build(s, "analytic", &overrides, &p.vehicle, &p.inputs);
+            runs[p.analytic].1 = run_build(s, analytic::NAME, &overrides, &p.vehicle, &p.inputs);
             let judgement = judge(s, p, &runs);
             tick();
             judgement
@@ -663,12 +670,12 @@ pub fn envelope(
             };
             let inputs = harness::wheel_inputs(scenario, &vehicle, &scaled)?;
             let run = |b| run_build(scenario, b, &overrides, &vehicle, &inputs);
-            let multibody = run("multibody")?;
+            let multibody = run(multibody::NAME)?;
             let (channels, tol) = (&scenario.channels, &scenario.tolerance);
             let point = EnvelopePoint {
                 amplitude,
-                analytic: agreement(&multibody, &run("analytic")?, channels, tol)?,
-                nonlinear: agreement(&multibody, &run("nonlinear")?, channels, tol)?,
+                analytic: agreement(&multibody, &run(analytic::NAME)?, channels, tol)?,
+                nonlinear: agreement(&multibody, &run(nonlinear::NAME)?, channels, tol)?,
             };
             tick();
             Ok(point)
@@ -677,7 +684,7 @@ pub fn envelope(
     let errors: Vec<f64> = points.iter().map(|p| p.analytic.aggregate).collect();
     Ok(Envelope {
         native_amplitude: native,
-        h_sub: harness::multibody_settings(scenario, &overrides).substep(),
+        h_sub: scenario.catalogue.step(multibody::NAME, &overrides),
         limit: crossing(amplitudes, &errors, tolerance),
         points,
     })

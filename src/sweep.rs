@@ -28,7 +28,7 @@ use crate::limits::MAX_SWEEP_POINTS;
 use crate::model::Model;
 use crate::modes::{self, modes};
 use crate::road::Road;
-use crate::scenario::{RoadRef, Scenario, INTERNAL_BUILDS};
+use crate::scenario::{RoadRef, Scenario};
 use crate::vehicle::{Corner, CornerParams, Vehicle};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -198,23 +198,10 @@ impl Sweep {
                     "name at least one build".into(),
                 ));
             }
-            for (i, b) in builds.iter().enumerate() {
-                if !INTERNAL_BUILDS.contains(&b.as_str()) && !scenario.external.contains_key(b) {
-                    return Err(err(
-                        "key `run.builds`".into(),
-                        format!(
-                            "unknown build `{b}`: use {} or an external build of the scenario",
-                            INTERNAL_BUILDS.join(", ")
-                        ),
-                    ));
-                }
-                if builds[..i].contains(b) {
-                    return Err(err(
-                        "key `run.builds`".into(),
-                        format!("`{b}` is named twice"),
-                    ));
-                }
-            }
+            scenario
+                .catalogue
+                .check_builds(&builds)
+                .map_err(|rule| err("key `run.builds`".into(), rule))?;
             scenario.builds = builds;
         }
         let plot = raw.run.plot.unwrap_or_else(|| FIGURES[0].to_string());

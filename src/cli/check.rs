@@ -3,6 +3,7 @@
 
 use super::{progress, Outcome};
 use crate::compare::{Counts, Status};
+use crate::engine::external::ExternalSettings;
 use crate::harness::{self, Overrides};
 use crate::report::{self, ScenarioReport};
 use crate::scenario::{self, Scenario};
@@ -105,8 +106,8 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     if let Some(keep) = &args.keep_work {
         for s in &mut scenarios {
             let folder = keep.join(&s.name);
-            s.external
-                .values_mut()
+            s.catalogue
+                .settings_mut::<ExternalSettings>()
                 .for_each(|e| e.keep_work = Some(folder.clone()));
         }
     }

@@ -5,6 +5,7 @@
 use super::converge::table;
 use super::Outcome;
 use crate::compare::format_value;
+use crate::engine::{analytic, nonlinear};
 use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Crossing, Envelope};
@@ -152,7 +153,7 @@ fn write(
         .map(|(n, _)| n.as_str())
         .collect();
     let mut header = vec!["amplitude".to_string()];
-    for build in ["analytic", "nonlinear"] {
+    for build in [analytic::NAME, nonlinear::NAME] {
         header.extend(names.iter().map(|n| format!("{build}_{n}")));
         header.push(format!("{build}_aggregate"));
     }

@@ -1,24 +1,17 @@
 //! `twincar simulate`: one build over a road profile, every channel to CSV.
 
 use crate::channels::CsvWriter;
-use crate::engine::analytic::{Analytic, Integrator};
-use crate::engine::multibody::{JointFlavour, MultibodyEngine, MultibodySettings};
-use crate::engine::nonlinear::Nonlinear;
-use crate::engine::{BuildError, Engine};
+use crate::engine::analytic::{self, Integrator};
+use crate::engine::multibody::{self, JointFlavour, MultibodySettings};
+use crate::engine::registry::{self, SettingsError};
+use crate::engine::BuildError;
 use crate::limits;
 use crate::road::{Profile, Road, RoadUnderWheels, WheelInputs};
 use crate::speed::parse_speed;
 use crate::vehicle::Vehicle;
 use anyhow::bail;
+use clap::builder::PossibleValuesParser;
 use std::path::PathBuf;
-
-/// The builds `simulate` can run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum EngineChoice {
-    Analytic,
-    Multibody,
-    Nonlinear,
-}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -36,8 +29,8 @@ pub struct Args {
     speed: f64,
     /// The build to drive: the analytic 7-DOF model, the rapier multibody car or the nonlinear
     /// finite-rotation build.
-    #[arg(long, value_enum, default_value_t = EngineChoice::Analytic)]
-    engine: EngineChoice,
+    #[arg(long, value_parser = PossibleValuesParser::new(registry::names()), default_value = analytic::NAME)]
+    engine: String,
     /// How the analytic build steps: `exact` (matrix exponential) or `rk` (Runge–Kutta check).
     #[arg(long, value_enum, default_value_t = Integrator::Exact)]
     integrator: Integrator,
@@ -78,34 +71,37 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
         (None, Some(path)) => (crate::road::load(path)?, None),
         (None, None) => bail!("give a road: --profile P.csv or --road R.toml"),
     };
-    let multibody_dt = MultibodySettings::default().dt;
-    let dt = match (args.dt, args.engine) {
-        (Some(dt), _) => dt,
-        (None, EngineChoice::Multibody) => multibody_dt,
-        (None, _) => natural_dt.unwrap_or(multibody_dt),
+    let settings = registry::configure(&args.engine, &flag_table(&args)?).map_err(|e| match e {
+        SettingsError::Rule { key, rule } => anyhow::anyhow!("--{key} {rule}"),
+        SettingsError::Toml(e) => anyhow::anyhow!("--engine {}: {}", args.engine, e.message()),
+    })?;
+    // A build with a fixed step of its own (the multibody physics step) outputs at it and needs
+    // it to sample the car's fastest mode; the exact recurrence and the adaptive nonlinear build
+    // are right at any step.
+    let dt = match (args.dt, settings.fixed_step()) {
+        (Some(dt), _) | (None, Some(dt)) => dt,
+        (None, None) => natural_dt.unwrap_or(crate::scenario::DEFAULT_DT),
     };
     if let Err(rule) = limits::TIME_STEP.check(dt) {
         bail!("--dt {rule}");
     }
-    // The multibody build integrates explicitly and needs the step to sample the car's fastest
-    // mode; the exact recurrence and the adaptive nonlinear build are right at any step.
-    if args.engine == EngineChoice::Multibody {
+    if settings.fixed_step().is_some() {
         if let Err(rule) = crate::modes::check_step(&crate::model::Model::new(&vehicle), dt) {
             bail!("{}: at --dt {dt} s, {rule}", args.vehicle.display());
         }
     }
+    let build = settings.engine(&args.engine, std::path::Path::new("."), &Default::default())?;
     let (start, end) = road.extent();
     let duration = args.duration.unwrap_or((end - start) / args.speed);
     if !(duration.is_finite() && duration >= 0.0) {
         bail!("--duration must be finite and non-negative, got {duration}");
     }
-    // The analytic build streams its rows to the file; the others hold the run in memory.
-    let limit = match args.engine {
-        EngineChoice::Analytic => limits::MAX_STREAMED_SAMPLES,
-        _ => limits::MAX_SAMPLES,
+    // A streaming build (the analytic one) writes its rows as it goes; the others hold the run.
+    let limit = match build.streaming() {
+        Some(_) => limits::MAX_STREAMED_SAMPLES,
+        None => limits::MAX_SAMPLES,
     };
-    // The last instant at or before the duration (with a tolerance for the rounding of t/dt).
-    let n = limits::sample_count((duration / dt * (1.0 + 1e-12)).floor() + 1.0, limit)
+    let n = limits::samples_over(duration, dt, limit)
         .map_err(|rule| anyhow::anyhow!("--duration {duration} s at --dt {dt} s {rule}"))?;
     let context = format!(
         "vehicle {}, road {}",
@@ -115,13 +111,12 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let build_error = |e: BuildError| e.within(&context);
     // What the file holds, for the line that says what was written.
     let (mut rows, mut last_time) = (0usize, 0.0);
-    let warnings = if args.engine == EngineChoice::Analytic {
+    let warnings = if let Some(streaming) = build.streaming() {
         let under = RoadUnderWheels::new(road.as_ref(), &vehicle, args.speed, dt);
-        let build = Analytic::new(args.integrator);
         let mut w = CsvWriter::new(out.create(&args.out)?)?;
         let mut written = Ok(());
-        let warnings = build
-            .stream(&vehicle, &under, n, |t, sample| {
+        let warnings = streaming
+            .stream(&vehicle, &under, n, &mut |t, sample| {
                 written = w.row(t, sample);
                 last_time = t;
                 rows += 1;
@@ -133,14 +128,6 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
         warnings
     } else {
         let inputs = WheelInputs::sample(road.as_ref(), &vehicle, args.speed, dt, n);
-        let build: Box<dyn Engine> = match args.engine {
-            EngineChoice::Multibody => Box::new(MultibodyEngine::new(MultibodySettings {
-                dt,
-                substeps: args.substeps,
-                joints: args.joints,
-            })?),
-            _ => Box::new(Nonlinear::matching_multibody()),
-        };
         let traces = build.run(&vehicle, &inputs).map_err(build_error)?;
         out.write(&args.out, |file| Ok(traces.write_csv(file)?))?;
         rows = traces.len();
@@ -158,4 +145,27 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
         crate::channels::format_number(last_time)
     );
     Ok(super::Outcome::Success)
+}
+
+/// The flags as the keys of each build's scenario table, which the build's registry entry reads
+/// and checks as it does a scenario's: `--integrator` is `[analytic] integrator`; `--dt` (when
+/// given), `--substeps` and `--joints` are `[multibody] dt`, `substeps` and `joints`, so the
+/// multibody build steps at the output step. Only the driven build's table is read.
+fn flag_table(args: &Args) -> anyhow::Result<toml::Table> {
+    let mut tables = toml::Table::new();
+    let mut analytic = toml::Table::new();
+    analytic.insert("integrator".into(), toml::Value::try_from(args.integrator)?);
+    let mut multibody = toml::Table::new();
+    if let Some(dt) = args.dt {
+        multibody.insert("dt".into(), dt.into());
+    }
+    let substeps = i64::try_from(args.substeps).unwrap_or(i64::MAX);
+    multibody.insert("substeps".into(), substeps.into());
+    multibody.insert("joints".into(), toml::Value::try_from(args.joints)?);
+    tables.insert(analytic::NAME.into(), analytic.into());
+    tables.insert(multibody::NAME.into(), multibody.into());
+    Ok(match tables.remove(&args.engine) {
+        Some(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
+    })
 }

@@ -11,14 +11,26 @@
 //! caller that needs three channels does not pay for eighteen.
 
 use crate::channels::{self, Sample, Traces, N_CHANNELS};
-use crate::engine::{BuildError, Engine};
+use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
+use crate::engine::{BuildError, Engine, Streaming};
 use crate::model::{wheel_dof, MatX, MatXW, Model, StateSpace, StaticState, VecX, NQ, NX};
 use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{Complex, SMatrix, SVector};
+use std::path::Path;
 
 /// How the build advances the state from one sample to the next.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Deserialize,
+    serde::Serialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
     /// Matrix exponential with first-order hold: exact for a piecewise-linear road.
@@ -857,9 +869,66 @@ fn state_name(j: usize) -> String {
     }
 }
 
+/// The build's name in scenarios, reports and `simulate --engine`.
+pub const NAME: &str = "analytic";
+
+/// The build's registration: `[analytic]` in scenario files.
+pub const ENTRY: Entry = Entry {
+    name: NAME,
+    table: Table::One,
+    settings: registry::read::<AnalyticSettings>,
+};
+
+/// How the analytic build steps in a scenario (`[analytic]`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyticSettings {
+    #[serde(default)]
+    pub integrator: Integrator,
+}
+
+impl BuildSettings for AnalyticSettings {
+    fn engine(
+        &self,
+        _: &str,
+        _: &Path,
+        overrides: &Overrides,
+    ) -> Result<Box<dyn Engine>, BuildError> {
+        let build = Analytic::new(self.integrator);
+        Ok(Box::new(match overrides.fault {
+            Some(f) => build.with_fault(f),
+            None => build,
+        }))
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({"integrator": format!("{:?}", self.integrator)})
+    }
+
+    fn clone_box(&self) -> Box<dyn BuildSettings> {
+        Box::new(*self)
+    }
+}
+
+impl Streaming for Analytic {
+    fn stream(
+        &self,
+        vehicle: &Vehicle,
+        road: &RoadUnderWheels,
+        n: usize,
+        sink: &mut dyn FnMut(f64, &Sample) -> bool,
+    ) -> Result<Vec<crate::warning::Warning>, BuildError> {
+        Analytic::stream(self, vehicle, road, n, sink)
+    }
+}
+
 impl Engine for Analytic {
     fn name(&self) -> &str {
-        "analytic"
+        NAME
+    }
+
+    fn streaming(&self) -> Option<&dyn Streaming> {
+        Some(self)
     }
 
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {

@@ -12,6 +12,7 @@
 //! that is killed as a whole when it finishes, times out or twincar is interrupted, and its
 //! standard error and `traces.csv` are read with bounded memory.
 
+use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
 use crate::channels::{self, Traces, N_CHANNELS};
 use crate::road::WheelInputs;
@@ -113,6 +114,35 @@ impl ExternalSettings {
     }
 }
 
+/// The kind's registration: each `[external.NAME]` table of a scenario is the build `NAME`.
+pub const ENTRY: Entry = Entry {
+    name: "external",
+    table: Table::Named,
+    settings: registry::read::<ExternalSettings>,
+};
+
+impl BuildSettings for ExternalSettings {
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        ExternalSettings::check(self)
+    }
+
+    fn engine(&self, name: &str, dir: &Path, _: &Overrides) -> Result<Box<dyn Engine>, BuildError> {
+        Ok(Box::new(External::new(name, self.clone(), dir)))
+    }
+
+    fn step(&self, _: &Overrides) -> f64 {
+        self.step.unwrap_or(0.0)
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({"command": self.command, "timeout_s": self.timeout, "env": self.env, "step_s": self.step})
+    }
+
+    fn clone_box(&self) -> Box<dyn BuildSettings> {
+        Box::new(self.clone())
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Consent
 
@@ -157,7 +187,7 @@ pub fn consent<'a>(
     let mut refused = Vec::new();
     for (s, named) in scenarios {
         for build in &s.builds {
-            if let Some(e) = s.external.get(build) {
+            if let Some(e) = s.catalogue.settings::<ExternalSettings>(build) {
                 let r = Request {
                     file: s.file.clone(),
                     build: build.clone(),

@@ -1,14 +1,25 @@
 //! The builds of the car behind one trait. Every build consumes the same [`WheelInputs`] and
 //! writes the same [`Traces`] on the inputs' time grid, so the harness can compare any two.
+//! Each build is one file here and one line in [`BUILDS`].
 
 pub mod analytic;
 pub mod external;
 pub mod multibody;
 pub mod nonlinear;
+pub mod registry;
 
-use crate::channels::Traces;
-use crate::road::WheelInputs;
+use crate::channels::{Sample, Traces};
+use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::Vehicle;
+
+/// Every build, in the order messages list them: the one registration of each (see
+/// [`registry`]).
+pub const BUILDS: &[registry::Entry] = &[
+    analytic::ENTRY,
+    multibody::ENTRY,
+    nonlinear::ENTRY,
+    external::ENTRY,
+];
 
 /// Why a build produced no trustworthy traces. Never reported as agreement.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -59,4 +70,23 @@ pub trait Engine: Send + Sync {
     /// Drives the car over the per-wheel inputs from static equilibrium at t = 0 and returns every
     /// channel at the inputs' instants.
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError>;
+
+    /// The build's streaming form, if it has one (`simulate` then holds neither the inputs nor
+    /// the traces).
+    fn streaming(&self) -> Option<&dyn Streaming> {
+        None
+    }
+}
+
+/// A build that can write its run as it goes.
+pub trait Streaming {
+    /// Drives the car over `n` instants of `road` from static equilibrium, handing each sample to
+    /// `sink` (which returns false to stop), and returns the run's validity warnings.
+    fn stream(
+        &self,
+        vehicle: &Vehicle,
+        road: &RoadUnderWheels,
+        n: usize,
+        sink: &mut dyn FnMut(f64, &Sample) -> bool,
+    ) -> Result<Vec<crate::warning::Warning>, BuildError>;
 }

@@ -8,6 +8,7 @@
 //! target, so t = 0 is exact equilibrium and every channel reads its deviation from it directly.
 
 use crate::channels::{self, Sample, Traces, N_CHANNELS};
+use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
 use crate::limits;
 use crate::model::{wheel_dof, Model, StaticState, VecQ};
@@ -16,8 +17,16 @@ use crate::vehicle::{Corner, Vehicle};
 use rapier3d_f64::glamx::EulerRot;
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 pub const NAME: &str = "multibody";
+
+/// The build's registration: `[multibody]` in scenario files.
+pub const ENTRY: Entry = Entry {
+    name: NAME,
+    table: Table::One,
+    settings: registry::read::<MultibodySettings>,
+};
 
 /// Rotational inertia of each wheel body, kg m². The prismatic joint makes a wheel turn with the
 /// chassis, so whatever inertia it has is added to the chassis'; the linear model has none.
@@ -110,6 +119,58 @@ impl MultibodySettings {
             )));
         }
         Ok(m as usize)
+    }
+}
+
+impl MultibodySettings {
+    /// The settings with the study's substeps, if it sets them.
+    fn overridden(&self, overrides: &Overrides) -> MultibodySettings {
+        MultibodySettings {
+            substeps: overrides.substeps.unwrap_or(self.substeps),
+            ..*self
+        }
+    }
+}
+
+impl BuildSettings for MultibodySettings {
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        MultibodySettings::check(self)
+    }
+
+    fn check_step(&self, dt: f64) -> Result<(), String> {
+        self.steps_per_sample(dt).map(|_| ()).map_err(|_| {
+            format!(
+                "must be a whole multiple of the multibody step `multibody.dt` = {} s, got {dt} s \
+                 (the multibody build outputs at its physics instants and interpolates none)",
+                self.dt
+            )
+        })
+    }
+
+    fn engine(
+        &self,
+        _: &str,
+        _: &Path,
+        overrides: &Overrides,
+    ) -> Result<Box<dyn Engine>, BuildError> {
+        Ok(Box::new(MultibodyEngine::new(self.overridden(overrides))?))
+    }
+
+    /// The substep h_sub.
+    fn step(&self, overrides: &Overrides) -> f64 {
+        self.overridden(overrides).substep()
+    }
+
+    fn fixed_step(&self) -> Option<f64> {
+        Some(self.dt)
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+
+    fn clone_box(&self) -> Box<dyn BuildSettings> {
+        Box::new(*self)
     }
 }
 

@@ -13,11 +13,14 @@
 
 use crate::channels::{self, Sample, Traces};
 use crate::engine::analytic::LinearSystem;
+use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
 use crate::model::StaticState;
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
+use serde::Deserialize;
+use std::path::Path;
 
 /// Number of generalised coordinates.
 pub const NDOF: usize = 10;
@@ -377,7 +380,30 @@ impl Default for Nonlinear {
     }
 }
 
-const NAME: &str = "nonlinear";
+/// The build's name in scenarios, reports and `simulate --engine`.
+pub const NAME: &str = "nonlinear";
+
+/// The build's registration: it takes no settings in scenario files.
+pub const ENTRY: Entry = Entry {
+    name: NAME,
+    table: Table::None,
+    settings: registry::read::<NonlinearSettings>,
+};
+
+/// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonlinearSettings {}
+
+impl BuildSettings for NonlinearSettings {
+    fn engine(&self, _: &str, _: &Path, _: &Overrides) -> Result<Box<dyn Engine>, BuildError> {
+        Ok(Box::new(Nonlinear::matching_multibody()))
+    }
+
+    fn clone_box(&self) -> Box<dyn BuildSettings> {
+        Box::new(*self)
+    }
+}
 
 /// Past this pitch the Euler angles are too close to their singularity at ±90° to be trusted.
 const PITCH_LIMIT: f64 = 1.4;

@@ -4,9 +4,8 @@
 
 use super::{index_names, value_of_name, Indexer, Pair, RideInterval, Settings};
 use crate::channels::Traces;
-use crate::engine::analytic::Analytic;
-use crate::engine::multibody::{MultibodyEngine, MultibodySettings};
-use crate::engine::Engine;
+use crate::engine::multibody::{self, MultibodySettings};
+use crate::engine::{analytic, registry};
 use crate::ride::stream::Row;
 use crate::road::{Profile, WheelInputs};
 use anyhow::{ensure, Context};
@@ -108,18 +107,15 @@ pub fn index_traces(
 
 /// Drives every pair over the stretch with both builds at the multibody build's default step.
 pub fn run(stretch: &Stretch, pairs: &[Pair], settings: &Settings) -> anyhow::Result<CheckReport> {
-    let mb_settings = MultibodySettings::default();
-    let multibody = MultibodyEngine::new(mb_settings)?;
-    let analytic = Analytic::default();
-    let dt = mb_settings.dt;
+    let multibody = registry::default_engine(multibody::NAME)?;
+    let analytic = registry::default_engine(analytic::NAME)?;
+    let dt = MultibodySettings::default().dt;
     let mut checks = Vec::with_capacity(pairs.len());
     for pair in pairs {
         let duration = (stretch.to - stretch.from) / pair.speed;
-        let n = crate::limits::sample_count(
-            (duration / dt * (1.0 + 1e-12)).floor() + 1.0,
-            crate::limits::MAX_SAMPLES,
-        )
-        .map_err(|rule| anyhow::anyhow!("the checked stretch, {duration} s at {dt} s, {rule}"))?;
+        let n = crate::limits::samples_over(duration, dt, crate::limits::MAX_SAMPLES).map_err(
+            |rule| anyhow::anyhow!("the checked stretch, {duration} s at {dt} s, {rule}"),
+        )?;
         let inputs = WheelInputs::sample(&stretch.profile, &pair.vehicle, pair.speed, dt, n);
         let index = |traces: &Traces| {
             index_traces(
@@ -232,8 +228,8 @@ impl CheckReport {
             "complete".to_string(),
             "index".to_string(),
             // The unit of these two is the index's own, which varies by row.
-            "analytic".to_string(),
-            "multibody".to_string(),
+            analytic::NAME.to_string(),
+            multibody::NAME.to_string(),
             "relative_difference".to_string(),
         ])?;
         let names = index_names();

@@ -342,6 +342,51 @@ fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
     assert!(!written);
 }
 
+/// `check` counted a run's samples with an absolute allowance (+1e-9) and `simulate` with a
+/// relative one (×(1 + 1e-12)): 4.999999999997 s at 1 ms is 4999.999999997 steps, which the first
+/// floored to 5000 samples and the second rounded up to the 5 s instant, 5001. Both now count
+/// through `limits::samples_over`: the 3 ps short of 5 s is rounding, and the 5 s instant is in.
+#[test]
+fn simulate_and_check_give_a_run_the_same_samples() {
+    let (duration, dt) = ("4.999999999997", "1e-3");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.csv");
+    let (vehicle, road) = (
+        shipped("vehicles/sedan.toml"),
+        shipped("roads/bump-left.toml"),
+    );
+    let (code, err) = twincar(&[
+        "simulate",
+        "--vehicle",
+        vehicle.to_str().unwrap(),
+        "--road",
+        road.to_str().unwrap(),
+        "--speed",
+        "10 m/s",
+        "--duration",
+        duration,
+        "--dt",
+        dt,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let simulated = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
+    let scenario = Scenario::from_toml(
+        &format!(
+            "vehicle = {vehicle:?}\nroad = {road:?}\nspeed = \"10 m/s\"\nduration = {duration}\n\
+             dt = {dt}\nbuilds = [\"analytic\", \"multibody\"]\n"
+        ),
+        &dir.path().join("case.toml"),
+    )
+    .unwrap();
+    let (car, surface) = twincar::harness::load_inputs(&scenario).unwrap();
+    let checked = twincar::harness::wheel_inputs(&scenario, &car, surface.as_ref())
+        .unwrap()
+        .len();
+    assert_eq!((simulated, checked), (5001, 5001));
+}
+
 // ---- OpenCRG --------------------------------------------------------------------------------
 
 fn belgian() -> Vec<u8> {
