@@ -301,6 +301,12 @@ fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
 /// `twincar simulate` of `vehicle` over the shipped left bump at 10 m/s with `extra` arguments,
 /// into a file of a fresh folder: the exit code, stderr, and whether the file exists afterwards.
 fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
+    let (code, err, written) = simulate_bump_csv(vehicle, extra);
+    (code, err, written.is_some())
+}
+
+/// [`simulate_bump`] with the file's text, if it was written.
+fn simulate_bump_csv(vehicle: &Path, extra: &[&str]) -> (i32, String, Option<String>) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
     let road = shipped("roads/bump-left.toml");
@@ -317,7 +323,7 @@ fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
     ];
     args.extend(extra);
     let (code, err) = twincar(&args);
-    (code, err, out.exists())
+    (code, err, std::fs::read_to_string(&out).ok())
 }
 
 #[test]
@@ -349,29 +355,14 @@ fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
 #[test]
 fn simulate_and_check_give_a_run_the_same_samples() {
     let (duration, dt) = ("4.999999999997", "1e-3");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run.csv");
     let (vehicle, road) = (
         shipped("vehicles/sedan.toml"),
         shipped("roads/bump-left.toml"),
     );
-    let (code, err) = twincar(&[
-        "simulate",
-        "--vehicle",
-        vehicle.to_str().unwrap(),
-        "--road",
-        road.to_str().unwrap(),
-        "--speed",
-        "10 m/s",
-        "--duration",
-        duration,
-        "--dt",
-        dt,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err, csv) = simulate_bump_csv(&vehicle, &["--duration", duration, "--dt", dt]);
     assert_eq!(code, 0, "{err}");
-    let simulated = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
+    let simulated = csv.unwrap_or_default().lines().count() - 1;
+    let dir = tempfile::tempdir().unwrap();
     let scenario = Scenario::from_toml(
         &format!(
             "vehicle = {vehicle:?}\nroad = {road:?}\nspeed = \"10 m/s\"\nduration = {duration}\n\
