@@ -297,6 +297,12 @@ fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
 /// `twincar simulate` of `vehicle` over the shipped left bump at 10 m/s with `extra` arguments,
 /// into a file of a fresh folder: the exit code, stderr, and whether the file exists afterwards.
 fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
+    let (code, err, written) = simulate_bump_csv(vehicle, extra);
+    (code, err, written.is_some())
+}
+
+/// [`simulate_bump`] with the file's text, if it was written.
+fn simulate_bump_csv(vehicle: &Path, extra: &[&str]) -> (i32, String, Option<String>) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
     let road = shipped("roads/bump-left.toml");
@@ -313,7 +319,7 @@ fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
     ];
     args.extend(extra);
     let (code, err) = twincar(&args);
-    (code, err, out.exists())
+    (code, err, std::fs::read_to_string(&out).ok())
 }
 
 #[test]
@@ -336,6 +342,36 @@ fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("limit of 5000000"), "{err}");
     assert!(!written);
+}
+
+/// `check` counted a run's samples with an absolute allowance (+1e-9) and `simulate` with a
+/// relative one (×(1 + 1e-12)): 4.999999999997 s at 1 ms is 4999.999999997 steps, which the first
+/// floored to 5000 samples and the second rounded up to the 5 s instant, 5001. Both now count
+/// through `limits::samples_over`: the 3 ps short of 5 s is rounding, and the 5 s instant is in.
+#[test]
+fn simulate_and_check_give_a_run_the_same_samples() {
+    let (duration, dt) = ("4.999999999997", "1e-3");
+    let (vehicle, road) = (
+        shipped("vehicles/sedan.toml"),
+        shipped("roads/bump-left.toml"),
+    );
+    let (code, err, csv) = simulate_bump_csv(&vehicle, &["--duration", duration, "--dt", dt]);
+    assert_eq!(code, 0, "{err}");
+    let simulated = csv.unwrap_or_default().lines().count() - 1;
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario::from_toml(
+        &format!(
+            "vehicle = {vehicle:?}\nroad = {road:?}\nspeed = \"10 m/s\"\nduration = {duration}\n\
+             dt = {dt}\nbuilds = [\"analytic\", \"multibody\"]\n"
+        ),
+        &dir.path().join("case.toml"),
+    )
+    .unwrap();
+    let (car, surface) = twincar::harness::load_inputs(&scenario).unwrap();
+    let checked = twincar::harness::wheel_inputs(&scenario, &car, surface.as_ref())
+        .unwrap()
+        .len();
+    assert_eq!((simulated, checked), (5001, 5001));
 }
 
 // ---- OpenCRG --------------------------------------------------------------------------------
