@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::f64::consts::PI;
 use std::hint::black_box;
-use twincar::iri::{IriInterval, IriStream};
+use twincar::indices::iri::{IriInterval, IriStream};
 
 const SAMPLES: usize = 1_000_000;
 

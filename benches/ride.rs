@@ -12,8 +12,8 @@
 use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Instant;
-use twincar::ride::stream::{CsvRows, Row};
-use twincar::ride::{self, Pair, Settings, Source};
+use twincar::indices::ride::stream::{CsvRows, Row};
+use twincar::indices::ride::{self, Pair, Settings, Source};
 use twincar::vehicle::Vehicle;
 
 const SAMPLES: usize = 1_000_000;
@@ -106,7 +106,8 @@ fn main() {
             .unwrap();
             ride::run(
                 Source::Csv(
-                    CsvRows::open(&path, &twincar::ride::stream::Columns::default()).unwrap(),
+                    CsvRows::open(&path, &twincar::indices::ride::stream::Columns::default())
+                        .unwrap(),
                 ),
                 None,
                 std::slice::from_ref(&pair),

@@ -2,7 +2,7 @@
 //! same choices a road file's `measured` layer makes, so that a file such as the TP46 test profile
 //! (`station_m,elevation_mm,…`) is read as shipped.
 
-use crate::ride::stream::Columns;
+use crate::indices::ride::stream::Columns;
 use crate::road::spec::Format;
 use crate::road::table::{metres_per, Column, Scales};
 use anyhow::bail;

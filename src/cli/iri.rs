@@ -3,8 +3,8 @@
 use super::columns::ColumnArgs;
 use super::Outcome;
 use crate::channels::column_header;
-use crate::iri::{IriInterval, IriStream};
-use crate::ride::stream::{CsvRows, Row, Uniform};
+use crate::indices::iri::{IriInterval, IriStream};
+use crate::indices::ride::stream::{CsvRows, Row, Uniform};
 use crate::road::spec::{profile_of, Format};
 use anyhow::Context;
 use std::collections::VecDeque;

@@ -4,9 +4,9 @@
 use super::columns::ColumnArgs;
 use super::Outcome;
 use crate::error::InputError;
+use crate::indices::ride::stream::{Columns, CsvRows, Row, Uniform};
+use crate::indices::ride::{self, check, runs, Pair, RideRow, Settings, Source};
 use crate::report::plot::{line_chart, Axes, Series};
-use crate::ride::stream::{Columns, CsvRows, Row, Uniform};
-use crate::ride::{self, check, runs, Pair, RideRow, Settings, Source};
 use crate::road::filter::Filter;
 use crate::road::spec::{profile_of, Format};
 use crate::speed::parse_speed;

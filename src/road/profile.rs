@@ -36,7 +36,7 @@ pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> 
             format!(
                 "header must be `distance,left,right` or `distance,elevation`, got `{}` ({})",
                 header.join(","),
-                crate::ride::stream::PICK
+                crate::indices::ride::stream::PICK
             ),
         )),
     }

@@ -2,7 +2,7 @@
 //! analog, and the RMS / VDV accumulators against closed forms.
 
 use std::f64::consts::PI;
-use twincar::comfort::{ComfortError, Exposure, Weighting, WeightingCurve};
+use twincar::indices::comfort::{ComfortError, Exposure, Weighting, WeightingCurve};
 
 /// Nominal one-third-octave centre frequencies 0.1 … 400 Hz of ISO 2631-1
 /// Tables 3 and 4 (band numbers −10 … 26). The tables are computed at these

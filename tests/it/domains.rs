@@ -292,7 +292,7 @@ fn ride_min_rate_beyond_its_range_is_refused() {
 
 #[test]
 fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
-    let err = twincar::iri::IriStream::new(0.0, 1e-300, 100.0)
+    let err = twincar::indices::iri::IriStream::new(0.0, 1e-300, 100.0)
         .err()
         .unwrap();
     assert!(err.to_string().contains("at least"), "{err}");

@@ -2,7 +2,7 @@
 
 use nalgebra::Complex;
 use std::f64::consts::PI;
-use twincar::iri::{
+use twincar::indices::iri::{
     iri_profile, IriError, IriInterval, IriStream, BASE_LENGTH, C, K1, K2, MU, SPEED,
 };
 

@@ -5,13 +5,13 @@ use nalgebra::Complex;
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
-use twincar::comfort::{Weighting, WeightingCurve};
 use twincar::engine::analytic::Analytic;
 use twincar::engine::Engine;
+use twincar::indices::comfort::{Weighting, WeightingCurve};
+use twincar::indices::ride::check::index_traces;
+use twincar::indices::ride::stream::Row;
+use twincar::indices::ride::{self, Pair, RideRow, Settings, Source, STATISTICS};
 use twincar::model::Model;
-use twincar::ride::check::index_traces;
-use twincar::ride::stream::Row;
-use twincar::ride::{self, Pair, RideRow, Settings, Source, STATISTICS};
 use twincar::road::{Profile, WheelInputs};
 use twincar::vehicle::Vehicle;
 

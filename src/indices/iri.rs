@@ -28,7 +28,7 @@
 //! `[x0 + i·L, x0 + (i+1)·L)` counted from the first station `x0`; step `j`
 //! (from station `x_j` to `x_{j+1}`, or to `x_{j+k}` for the smoothed slope)
 //! belongs to the interval containing `x_j`, as the per-section sums of E1926
-//! do. Interval rules are those of [`crate::interval`].
+//! do. Interval rules are those of [`crate::indices::interval`].
 //!
 //! Nothing is computed until the first 11 m have arrived (the start-up needs
 //! `y(11 m)`); the intervals completed by then are emitted at once. A profile
@@ -41,7 +41,7 @@
 //! reach its nominal end it is reported with `complete = false` and its true end
 //! (`x_{N−k}`) as `end`.
 
-use crate::interval::{IntervalAccumulator, IntervalError, IntervalReport};
+use crate::indices::interval::{IntervalAccumulator, IntervalError, IntervalReport};
 use nalgebra::Matrix5;
 use thiserror::Error;
 

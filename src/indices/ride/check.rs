@@ -7,7 +7,7 @@ use crate::channels::Traces;
 use crate::engine::analytic::Analytic;
 use crate::engine::multibody::{MultibodyEngine, MultibodySettings};
 use crate::engine::Engine;
-use crate::ride::stream::Row;
+use crate::indices::ride::stream::Row;
 use crate::road::{Profile, WheelInputs};
 use anyhow::{ensure, Context};
 

@@ -13,10 +13,10 @@ pub mod check;
 pub mod runs;
 pub mod stream;
 
-use crate::comfort::{WeightingBank, WeightingCurve};
 use crate::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
-use crate::interval::IntervalAccumulator;
-use crate::iri::IriStream;
+use crate::indices::comfort::{WeightingBank, WeightingCurve};
+use crate::indices::interval::IntervalAccumulator;
+use crate::indices::iri::IriStream;
 use crate::vehicle::Vehicle;
 use anyhow::Context;
 use stream::Row;
@@ -216,7 +216,7 @@ impl Indexer {
 }
 
 fn to_ride_interval(
-    report: crate::interval::IntervalReport<8>,
+    report: crate::indices::interval::IntervalReport<8>,
     fourth: [f64; 4],
 ) -> Option<RideInterval> {
     if report.index < 0 {
@@ -252,7 +252,7 @@ type Block = std::sync::Arc<Vec<Row>>;
 /// What the consumers report to the writer.
 enum Message {
     Ride(usize, RideInterval),
-    Iri(usize, crate::iri::IriInterval),
+    Iri(usize, crate::indices::iri::IriInterval),
     Failed(anyhow::Error),
 }
 
