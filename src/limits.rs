@@ -41,12 +41,33 @@ impl Domain {
     }
 
     /// The value if it lies in the domain, else the rule broken, with the value.
-    pub fn check(&self, value: f64) -> Result<f64, String> {
+    pub fn check(&self, value: f64) -> Result<f64, LimitError> {
         if value >= self.low && value <= self.high {
             Ok(value)
         } else {
-            Err(format!("must be within {self}, got {}", number(value)))
+            Err(LimitError::OutOfDomain {
+                domain: *self,
+                value,
+            })
         }
+    }
+}
+
+/// A value outside its domain, or a count past its limit: the rule broken, with the value, in
+/// words that follow the name of what broke it (`--min-rate must be within …`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LimitError {
+    #[error("must be within {domain}, got {}", number(*.value))]
+    OutOfDomain { domain: Domain, value: f64 },
+    #[error("gives {count:.4e} samples, more than the limit of {limit}")]
+    TooManySamples { count: f64, limit: usize },
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<LimitError> for String {
+    fn from(e: LimitError) -> String {
+        e.to_string()
     }
 }
 
@@ -123,12 +144,10 @@ pub mod road {
 /// The number of samples a count in floating point stands for, if it is within `limit`: callers
 /// compute the count from their own inputs (with their own rounding) and ask here before
 /// allocating, so that a tiny step or a huge length is refused rather than aborting the process.
-pub fn sample_count(count: f64, limit: usize) -> Result<usize, String> {
+pub fn sample_count(count: f64, limit: usize) -> Result<usize, LimitError> {
     if count.is_finite() && count >= 0.0 && count <= limit as f64 {
         Ok(count as usize)
     } else {
-        Err(format!(
-            "gives {count:.4e} samples, more than the limit of {limit}"
-        ))
+        Err(LimitError::TooManySamples { count, limit })
     }
 }

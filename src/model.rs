@@ -208,8 +208,4 @@ impl StaticState {
     pub fn tyre_loads(&self) -> [f64; 4] {
         self.corners.map(|c| c.tyre_load)
     }
-
-    pub fn spring_loads(&self) -> [f64; 4] {
-        self.corners.map(|c| c.spring_load)
-    }
 }

@@ -124,16 +124,37 @@ pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
 /// The rule a time step obeys for a car: the model's fastest mode ([`fastest_hz`]) must lie below
 /// the Nyquist frequency of the step, 1/(2·dt). Above it no build samples the motion, the explicit
 /// builds diverge and any comparison is of aliases.
-pub fn check_step(model: &Model, dt: f64) -> Result<(), String> {
+pub fn check_step(model: &Model, dt: f64) -> Result<(), StepError> {
     let nyquist = 0.5 / dt;
-    let fastest = fastest_hz(model).map_err(|e| e.to_string())?;
+    let fastest = fastest_hz(model)?;
     if fastest >= nyquist {
-        return Err(format!(
-            "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
-             step ({nyquist:.4e} Hz): use a smaller step or a softer car"
-        ));
+        return Err(StepError::AboveNyquist {
+            fastest,
+            dt,
+            nyquist,
+        });
     }
     Ok(())
+}
+
+/// A time step no build can take for a car.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    #[error(
+        "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
+         step ({nyquist:.4e} Hz): use a smaller step or a softer car"
+    )]
+    AboveNyquist { fastest: f64, dt: f64, nyquist: f64 },
+    #[error("{0}")]
+    Modes(#[from] NotConverged),
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<StepError> for String {
+    fn from(e: StepError) -> String {
+        e.to_string()
+    }
 }
 
 /// (ω, φ) with φ M-normalised.

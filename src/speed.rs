@@ -1,8 +1,32 @@
 //! Speeds as people write them. A bare number is refused: km/h and m/s differ by 3.6 and both
 //! are common, so guessing would silently run the wrong test.
 
+/// A speed that cannot be read, with the text given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SpeedError {
+    #[error("`{0}` is not a speed: expected a number and a unit, e.g. `80 km/h` or `22.2 m/s`")]
+    NotANumber(String),
+    #[error("speed `{text}` has no unit: write `{value} km/h` or `{value} m/s`")]
+    NoUnit { text: String, value: f64 },
+    #[error("unknown speed unit `{unit}` in `{text}`: use km/h, m/s or mph")]
+    UnknownUnit { unit: String, text: String },
+    #[error("speed `{text}` {rule}")]
+    OutOfRange {
+        text: String,
+        rule: crate::limits::LimitError,
+    },
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<SpeedError> for String {
+    fn from(e: SpeedError) -> String {
+        e.to_string()
+    }
+}
+
 /// Parses `80 km/h`, `80kmh`, `80 kph`, `22.2 m/s`, `22.2mps` or `50 mph` into m/s.
-pub fn parse_speed(text: &str) -> Result<f64, String> {
+pub fn parse_speed(text: &str) -> Result<f64, SpeedError> {
     let t = text.trim();
     let split = t
         .find(|c: char| {
@@ -10,30 +34,34 @@ pub fn parse_speed(text: &str) -> Result<f64, String> {
         })
         .unwrap_or(t.len());
     let (number, unit) = t.split_at(split);
-    let value: f64 = number.trim().parse().map_err(|_| {
-        format!(
-            "`{text}` is not a speed: expected a number and a unit, e.g. `80 km/h` or `22.2 m/s`"
-        )
-    })?;
+    let value: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| SpeedError::NotANumber(text.to_string()))?;
     let factor = match unit.trim().to_ascii_lowercase().as_str() {
         "" => {
-            return Err(format!(
-                "speed `{text}` has no unit: write `{value} km/h` or `{value} m/s`"
-            ))
+            return Err(SpeedError::NoUnit {
+                text: text.to_string(),
+                value,
+            })
         }
         "km/h" | "kmh" | "kph" | "km/hr" => 1.0 / 3.6,
         "m/s" | "mps" => 1.0,
         // The international mile, 1609.344 m, per hour.
         "mph" | "mi/h" => 1609.344 / 3600.0,
         other => {
-            return Err(format!(
-                "unknown speed unit `{other}` in `{text}`: use km/h, m/s or mph"
-            ))
+            return Err(SpeedError::UnknownUnit {
+                unit: other.to_string(),
+                text: text.to_string(),
+            })
         }
     };
     crate::limits::SPEED
         .check(value * factor)
-        .map_err(|rule| format!("speed `{text}` {rule}"))
+        .map_err(|rule| SpeedError::OutOfRange {
+            text: text.to_string(),
+            rule,
+        })
 }
 
 #[cfg(test)]
@@ -45,9 +73,13 @@ mod tests {
         assert!((parse_speed("80 km/h").unwrap() - 80.0 / 3.6).abs() < 1e-12);
         assert!((parse_speed("80kmh").unwrap() - 80.0 / 3.6).abs() < 1e-12);
         assert_eq!(parse_speed("22.2 m/s").unwrap(), 22.2);
-        assert!(parse_speed("80").unwrap_err().contains("no unit"));
+        assert!(parse_speed("80")
+            .unwrap_err()
+            .to_string()
+            .contains("no unit"));
         assert!(parse_speed("80 knots")
             .unwrap_err()
+            .to_string()
             .contains("unknown speed unit"));
         assert!(parse_speed("-3 m/s").is_err());
     }

@@ -87,7 +87,7 @@ impl MultibodySettings {
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         limits::TIME_STEP
             .check(self.dt)
-            .map_err(|rule| ("dt", rule))?;
+            .map_err(|rule| ("dt", rule.into()))?;
         if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
             return Err((
                 "substeps",

@@ -293,14 +293,6 @@ impl Weighting {
             .fold(self.gain * x, |y, section| section.push(y)))
     }
 
-    /// Returns the filter to rest.
-    pub fn reset(&mut self) {
-        self.samples = 0;
-        for section in &mut self.sections {
-            section.state = [0.0; 2];
-        }
-    }
-
     /// Digital frequency response at `frequency` Hz.
     pub fn response(&self, frequency: f64) -> Complex<f64> {
         let z_inv = Complex::from_polar(1.0, -2.0 * PI * frequency / self.sample_rate);

@@ -125,21 +125,41 @@ pub fn report_folder(scenario: &str, pair: Option<(&str, &str)>) -> String {
 
 /// Whether `name` (a scenario's, or a pair's `<reference>-vs-<candidate>`) can be a folder of the
 /// report: not one of the report's own files, and short enough for a file name.
-pub fn check_folder_name(name: &str) -> Result<(), String> {
+pub fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
     let folder = folder_name(name);
     if RESERVED_NAMES.contains(&folder.as_str()) {
-        return Err(format!(
-            "`{name}` would be the folder `{folder}` of the report, a name the report keeps for its \
-             own file; choose another name"
-        ));
+        return Err(FolderNameError::Reserved {
+            name: name.to_string(),
+            folder,
+        });
     }
     if folder.len() > NAME_MAX {
-        return Err(format!(
-            "`{name}` is {} bytes as a folder name; file names are limited to {NAME_MAX}",
-            folder.len()
-        ));
+        return Err(FolderNameError::TooLong {
+            name: name.to_string(),
+            bytes: folder.len(),
+        });
     }
     Ok(())
+}
+
+/// A name that cannot be a folder of the report.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FolderNameError {
+    #[error(
+        "`{name}` would be the folder `{folder}` of the report, a name the report keeps for its \
+         own file; choose another name"
+    )]
+    Reserved { name: String, folder: String },
+    #[error("`{name}` is {bytes} bytes as a folder name; file names are limited to {NAME_MAX}")]
+    TooLong { name: String, bytes: usize },
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<FolderNameError> for String {
+    fn from(e: FolderNameError) -> String {
+        e.to_string()
+    }
 }
 
 /// A scenario name as a folder name: characters other than ASCII letters, digits, '-', '_' and

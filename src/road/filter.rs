@@ -152,21 +152,73 @@ pub enum Filter {
     },
 }
 
+/// Why a filter cannot be made or applied.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FilterError {
+    #[error("cutoff wavelength {wavelength} m must exceed twice the spacing ({twice_spacing} m)")]
+    CutoffTooShort { wavelength: f64, twice_spacing: f64 },
+    #[error("the profile is too short for this filter's edge padding")]
+    TooShort,
+    #[error("{0}")]
+    Order(#[from] OrderError),
+    #[error("must be shorter than long_wavelength")]
+    BandInverted,
+    /// A number of the `--prefilter` text form.
+    #[error("`{number}` in `{text}` is not a positive number")]
+    NotPositive { number: String, text: String },
+    /// An order of the `--prefilter` text form.
+    #[error("filter order {0}")]
+    TextOrder(OrderError),
+    #[error(
+        "`{0}` is not a filter: use high-pass:λ[:order], low-pass:λ[:order], \
+         band-pass:λlong:λshort[:order] or moving-average:length"
+    )]
+    Syntax(String),
+}
+
+/// A Butterworth order outside 1 to 8.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("must be 1 to 8, got {0}")]
+pub struct OrderError(pub f64);
+
+/// The order of a Butterworth filter, 1 to 8: the rule a road file's `order` key and the
+/// `--prefilter` text form share.
+pub fn order(order: f64) -> Result<usize, OrderError> {
+    if order.fract() == 0.0 && (1.0..=8.0).contains(&order) {
+        Ok(order as usize)
+    } else {
+        Err(OrderError(order))
+    }
+}
+
+/// The band of a band pass, `short` to `long` (m): `short` must be the shorter, the rule a road
+/// file's band-pass and the `--prefilter` text form share.
+pub fn band(long: f64, short: f64) -> Result<(), FilterError> {
+    if short >= long {
+        return Err(FilterError::BandInverted);
+    }
+    Ok(())
+}
+
 impl Filter {
     /// Filters a path sampled at `distance`, or explains why it cannot.
-    pub fn apply(&self, distance: &[f64], z: &[f64], spacing: f64) -> Result<Vec<f64>, String> {
+    pub fn apply(
+        &self,
+        distance: &[f64],
+        z: &[f64],
+        spacing: f64,
+    ) -> Result<Vec<f64>, FilterError> {
         let butter = |pass, wavelength: f64, order: usize, z: &[f64]| {
             if wavelength <= 2.0 * spacing {
-                return Err(format!(
-                    "cutoff wavelength {wavelength} m must exceed twice the spacing ({} m)",
-                    2.0 * spacing
-                ));
+                return Err(FilterError::CutoffTooShort {
+                    wavelength,
+                    twice_spacing: 2.0 * spacing,
+                });
             }
             Butterworth::new(pass, order, wavelength, spacing)
                 .filtfilt(z)
-                .ok_or_else(|| {
-                    "the profile is too short for this filter's edge padding".to_string()
-                })
+                .ok_or(FilterError::TooShort)
         };
         match *self {
             Filter::HighPass { wavelength, order } => butter(Pass::High, wavelength, order, z),
@@ -176,6 +228,55 @@ impl Filter {
                 butter(Pass::Low, short, order, &high)
             }
             Filter::MovingAverage { length } => Ok(moving_average(distance, z, length)),
+        }
+    }
+}
+
+/// The `--prefilter` text form: `high-pass:λ[:order]`, `low-pass:λ[:order]`,
+/// `band-pass:λlong:λshort[:order]`, `moving-average:length` (m; order 2 unless given).
+impl std::str::FromStr for Filter {
+    type Err = FilterError;
+
+    fn from_str(text: &str) -> Result<Filter, FilterError> {
+        let mut parts = text.split(':').map(str::trim);
+        let kind = parts.next().unwrap_or("");
+        let numbers: Vec<f64> = parts
+            .map(|p| {
+                p.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite() && *v > 0.0)
+                    .ok_or_else(|| FilterError::NotPositive {
+                        number: p.to_string(),
+                        text: text.to_string(),
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        let order_at = |i: usize| -> Result<usize, FilterError> {
+            numbers
+                .get(i)
+                .map_or(Ok(2), |&o| order(o).map_err(FilterError::TextOrder))
+        };
+        let usage = || FilterError::Syntax(text.to_string());
+        match (kind, numbers.len()) {
+            ("high-pass", 1 | 2) => Ok(Filter::HighPass {
+                wavelength: numbers[0],
+                order: order_at(1)?,
+            }),
+            ("low-pass", 1 | 2) => Ok(Filter::LowPass {
+                wavelength: numbers[0],
+                order: order_at(1)?,
+            }),
+            ("band-pass", 2 | 3) => {
+                // An inverted band is a misread form, answered with the usage.
+                band(numbers[0], numbers[1]).map_err(|_| usage())?;
+                Ok(Filter::BandPass {
+                    long: numbers[0],
+                    short: numbers[1],
+                    order: order_at(2)?,
+                })
+            }
+            ("moving-average", 1) => Ok(Filter::MovingAverage { length: numbers[0] }),
+            _ => Err(usage()),
         }
     }
 }
@@ -215,4 +316,84 @@ pub fn moving_average(distance: &[f64], z: &[f64], length: f64) -> Vec<f64> {
             (integral_to(b, &mut ib) - integral_to(a, &mut ia)) / (b - a)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::spec::RoadSpec;
+
+    fn refusal(text: &str) -> String {
+        text.parse::<Filter>().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn the_text_form_reads_every_kind_with_order_2_by_default() {
+        assert_eq!(
+            "band-pass:10:1:3".parse::<Filter>(),
+            Ok(Filter::BandPass {
+                long: 10.0,
+                short: 1.0,
+                order: 3
+            })
+        );
+        assert_eq!(
+            " high-pass : 5 ".parse::<Filter>(),
+            Ok(Filter::HighPass {
+                wavelength: 5.0,
+                order: 2
+            })
+        );
+        assert_eq!(
+            "moving-average:0.25".parse::<Filter>(),
+            Ok(Filter::MovingAverage { length: 0.25 })
+        );
+    }
+
+    #[test]
+    fn the_text_form_refuses_with_the_rule_broken() {
+        assert_eq!(
+            refusal("high-pass:10:9"),
+            "filter order must be 1 to 8, got 9"
+        );
+        assert_eq!(
+            refusal("low-pass:10:2.5"),
+            "filter order must be 1 to 8, got 2.5"
+        );
+        assert_eq!(
+            refusal("low-pass:-3"),
+            "`-3` in `low-pass:-3` is not a positive number"
+        );
+        // An inverted band reads as a misread form.
+        for text in ["band-pass:1:10", "notch:3", "moving-average:1:2"] {
+            assert_eq!(
+                refusal(text),
+                format!(
+                    "`{text}` is not a filter: use high-pass:λ[:order], low-pass:λ[:order], \
+                     band-pass:λlong:λshort[:order] or moving-average:length"
+                )
+            );
+        }
+    }
+
+    /// A road file's filters obey the same order and band rules, named by their keys.
+    #[test]
+    fn a_road_file_breaks_the_same_rules_at_its_keys() {
+        let road = |filter: &str| {
+            let text = format!(
+                "[[layer]]\nkind = \"measured\"\nfile = \"p.csv\"\n[[layer.filters]]\n{filter}\n"
+            );
+            RoadSpec::from_toml(&text, "r.toml")
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            road("kind = \"high-pass\"\nwavelength = 10.0\norder = 9"),
+            "r.toml: layer 1, key `filters.order`: must be 1 to 8, got 9"
+        );
+        assert_eq!(
+            road("kind = \"band-pass\"\nlong_wavelength = 1.0\nshort_wavelength = 10.0\norder = 9"),
+            "r.toml: layer 1, key `filters.short_wavelength`: must be shorter than long_wavelength"
+        );
+    }
 }

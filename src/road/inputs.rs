@@ -29,6 +29,19 @@ pub trait Road: Sync {
     fn extent(&self) -> (f64, f64);
 }
 
+/// How far behind the front axle a wheel runs along its path, m: nothing for the front wheels,
+/// the wheelbase for the rear ones, which therefore see the front wheels' road (a+b)/v later.
+/// The one rule of the rear-wheel delay: [`RoadUnderWheels::sample`] places the wheels on the
+/// road by it, and the streamed ride indices (`indices::ride::drive`) size their ring of front
+/// heights by it.
+pub fn behind_front_axle(vehicle: &Vehicle, corner: Corner) -> f64 {
+    if corner.is_front() {
+        0.0
+    } else {
+        vehicle.wheelbase()
+    }
+}
+
 /// Heights and rates at each wheel at the instants t_k = k·dt, k = 0 … n−1, indexed by
 /// [`Corner::index`].
 #[derive(Debug, Clone, PartialEq)]
@@ -93,7 +106,8 @@ pub struct RoadUnderWheels<'a> {
     x0: f64,
     speed: f64,
     dt: f64,
-    wheelbase: f64,
+    /// [`behind_front_axle`] of each corner, by [`Corner::index`].
+    behind: [f64; 4],
 }
 
 impl<'a> RoadUnderWheels<'a> {
@@ -103,7 +117,7 @@ impl<'a> RoadUnderWheels<'a> {
             x0: road.extent().0,
             speed,
             dt,
-            wheelbase: vehicle.wheelbase(),
+            behind: Corner::ALL.map(|c| behind_front_axle(vehicle, c)),
         }
     }
 
@@ -116,12 +130,7 @@ impl<'a> RoadUnderWheels<'a> {
         let mut h = [0.0; 4];
         let mut r = [0.0; 4];
         for corner in Corner::ALL {
-            let behind = if corner.is_front() {
-                0.0
-            } else {
-                self.wheelbase
-            };
-            let x = self.x0 + self.speed * (k as f64 * self.dt) - behind;
+            let x = self.x0 + self.speed * (k as f64 * self.dt) - self.behind[corner.index()];
             let side = Side::of(corner);
             h[corner.index()] = self.road.height(side, x);
             r[corner.index()] = self.speed * self.road.slope(side, x);

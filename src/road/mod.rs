@@ -13,6 +13,6 @@ pub mod shapes;
 pub mod spec;
 pub mod table;
 
-pub use inputs::{Road, RoadUnderWheels, Side, WheelInputs};
+pub use inputs::{behind_front_axle, Road, RoadUnderWheels, Side, WheelInputs};
 pub use profile::Profile;
 pub use spec::{load, RoadSpec};

@@ -3,7 +3,7 @@
 
 use super::crg::CrgSurface;
 use super::erd::Erd;
-use super::filter::Filter;
+use super::filter::{self, Filter};
 use super::inputs::{Road, Side};
 use super::iso8608::{self, Coherence, Iso8608, PathRelation};
 use super::profile::Profile;
@@ -721,12 +721,8 @@ fn check_measured(m: RawMeasured, c: &Check, base: &Path) -> Result<Measured, In
                 } => {
                     let long = c.positive("filters.long_wavelength", long_wavelength)?;
                     let short = c.positive("filters.short_wavelength", short_wavelength)?;
-                    if short >= long {
-                        return Err(c.err(
-                            "filters.short_wavelength",
-                            "must be shorter than long_wavelength",
-                        ));
-                    }
+                    filter::band(long, short)
+                        .map_err(|rule| c.err("filters.short_wavelength", rule.to_string()))?;
                     Filter::BandPass {
                         long,
                         short,
@@ -756,11 +752,7 @@ fn check_measured(m: RawMeasured, c: &Check, base: &Path) -> Result<Measured, In
 }
 
 fn check_order(c: &Check, order: usize) -> Result<usize, InputError> {
-    if (1..=8).contains(&order) {
-        Ok(order)
-    } else {
-        Err(c.err("filters.order", format!("must be 1 to 8, got {order}")))
-    }
+    filter::order(order as f64).map_err(|rule| c.err("filters.order", rule.to_string()))
 }
 
 impl Measured {
@@ -852,7 +844,7 @@ impl Measured {
                 for side in [Side::Left, Side::Right] {
                     let filtered = f
                         .apply(&profile.distance, profile.path(side), dx)
-                        .map_err(|rule| c.err("filters", rule))?;
+                        .map_err(|rule| c.err("filters", rule.to_string()))?;
                     *profile.path_mut(side) = filtered;
                 }
             }

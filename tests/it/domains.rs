@@ -154,7 +154,9 @@ fn a_mode_above_the_nyquist_frequency_of_dt_is_refused_naming_both_files() {
 
 #[test]
 fn a_speed_of_1e9_km_h_is_refused_with_the_speed_range() {
-    let e = twincar::speed::parse_speed("1e9 km/h").unwrap_err();
+    let e = twincar::speed::parse_speed("1e9 km/h")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("[0.1, 150] m/s"), "{e}");
     assert_refused(
         &BUMP.replace("10 m/s", "1e9 km/h"),

@@ -115,13 +115,15 @@ fn filter_errors_explain_themselves() {
         order: 2,
     }
     .apply(&x, &z, 0.1)
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("twice the spacing"), "{e}");
     let e = Filter::LowPass {
         wavelength: 5.0,
         order: 8,
     }
     .apply(&x[..20], &z[..20], 0.1)
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("too short"), "{e}");
 }

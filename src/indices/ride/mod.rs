@@ -10,15 +10,21 @@
 //! Interval rules and the treatment of partial intervals are in `docs/indices.md`.
 
 pub mod check;
+pub mod plot;
 pub mod runs;
 pub mod stream;
 
 use crate::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
+use crate::error::InputError;
 use crate::indices::comfort::{WeightingBank, WeightingCurve};
 use crate::indices::interval::IntervalAccumulator;
 use crate::indices::iri::IriStream;
-use crate::vehicle::Vehicle;
+use crate::road::behind_front_axle;
+use crate::road::filter::{Filter, FilterError};
+use crate::road::spec::{profile_of, Format};
+use crate::vehicle::{Corner, Vehicle};
 use anyhow::Context;
+use std::path::{Path, PathBuf};
 use stream::Row;
 
 /// The four body accelerations the indices are built from, in column order.
@@ -108,7 +114,45 @@ fn filter_rate_bound() -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Settings or a profile the indices cannot be computed from. The settings are named as the
+/// `ride` command's options, the one way they are given.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RideError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("--min-rate {0}")]
+    MinRate(crate::limits::LimitError),
+    #[error("--interval must be positive and finite, got {0}")]
+    Interval(f64),
+    #[error("--spacing must be positive and finite, got {0}")]
+    Spacing(f64),
+    #[error("{}: the profile needs at least two rows", .0.display())]
+    TooFewRows(PathBuf),
+    #[error("{}: --prefilter: {rule}", file.display())]
+    Prefilter { file: PathBuf, rule: FilterError },
+}
+
+/// A resampling spacing, m: positive and finite when given.
+pub fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
+    match spacing {
+        Some(dx) if !(dx.is_finite() && dx > 0.0) => Err(RideError::Spacing(dx)),
+        _ => Ok(()),
+    }
+}
+
 impl Settings {
+    /// The step rate within [`crate::limits::STEP_RATE`], the interval positive and finite.
+    pub fn check(&self) -> Result<(), RideError> {
+        crate::limits::STEP_RATE
+            .check(self.min_rate)
+            .map_err(RideError::MinRate)?;
+        if !(self.interval.is_finite() && self.interval > 0.0) {
+            return Err(RideError::Interval(self.interval));
+        }
+        Ok(())
+    }
+
     /// Steps per profile sample at `sample_rate` Hz: the fewest that reach `min_rate` and exceed
     /// twice the weightings' 100 Hz band limit, below which the filters cannot be built.
     /// Sub-stepping is exact, not an approximation: between samples the road is linear, and the
@@ -262,6 +306,73 @@ pub enum Source {
     Csv(stream::CsvRows),
     /// Rows already in memory (pre-filtered profiles, other formats).
     Rows(Vec<Row>),
+}
+
+impl Source {
+    /// The profile as rows: a two-path or one-path CSV streamed from disk; anything else, or a
+    /// profile to pre-filter or check (`in_memory`), loaded whole.
+    pub fn open(
+        path: &Path,
+        columns: &stream::Columns,
+        spacing: Option<f64>,
+        prefilter: &[Filter],
+        in_memory: bool,
+    ) -> Result<Source, RideError> {
+        let in_memory = in_memory || !prefilter.is_empty() || Format::of(path) != Format::Csv;
+        if !in_memory {
+            return Ok(Source::Csv(stream::CsvRows::open(path, columns)?));
+        }
+        let mut rows = if Format::of(path) == Format::Csv {
+            let mut csv = stream::CsvRows::open(path, columns)?;
+            let mut rows = Vec::new();
+            while let Some(row) = csv.next_row()? {
+                rows.push(row);
+            }
+            rows
+        } else {
+            let p = profile_of(path, None)?;
+            (0..p.len())
+                .map(|i| Row {
+                    distance: p.distance[i],
+                    left: p.left[i],
+                    right: p.right[i],
+                })
+                .collect()
+        };
+        if rows.len() < 2 {
+            return Err(RideError::TooFewRows(path.to_path_buf()));
+        }
+        let dx = spacing.unwrap_or(rows[1].distance - rows[0].distance);
+        let mut uniform = stream::Uniform::new(dx);
+        let mut grid = Vec::with_capacity(rows.len());
+        for row in rows.drain(..) {
+            uniform.push(row, &mut grid);
+        }
+        for filter in prefilter {
+            let distance: Vec<f64> = grid.iter().map(|r| r.distance).collect();
+            for side in 0..2 {
+                let z: Vec<f64> = grid
+                    .iter()
+                    .map(|r| if side == 0 { r.left } else { r.right })
+                    .collect();
+                let filtered =
+                    filter
+                        .apply(&distance, &z, dx)
+                        .map_err(|rule| RideError::Prefilter {
+                            file: path.to_path_buf(),
+                            rule,
+                        })?;
+                for (r, v) in grid.iter_mut().zip(filtered) {
+                    if side == 0 {
+                        r.left = v;
+                    } else {
+                        r.right = v;
+                    }
+                }
+            }
+        }
+        Ok(Source::Rows(grid))
+    }
 }
 
 /// The whole run's figures, for the command's summary line.
@@ -579,7 +690,8 @@ fn rows(rx: std::sync::mpsc::Receiver<Block>) -> impl Iterator<Item = Row> {
 /// being `first`) and hands each finished interval to `sink`, which returns false to stop.
 ///
 /// The car takes [`Settings::steps_per_sample`] steps per sample. The rear
-/// wheels see the front wheels' heights (a+b)/v earlier: a ring of the front heights at every
+/// wheels see the front wheels' heights (a+b)/v later (the delay rule of
+/// [`crate::road::inputs::behind_front_axle`], in its streaming form): a ring of the front heights at every
 /// step, interpolated linearly between the two steps the delay falls between, which is exact
 /// because profile samples lie on the step grid. Before the profile starts they see its first
 /// height (the road's rule in `road::Profile`).
@@ -640,8 +752,9 @@ fn drive_with(
     ]);
     let mut stepper = FusedStepper::new(&system, &disc, &acc, start);
     let mut indexer = Indexer::new(settings, first.distance, 1.0 / dt)?;
-    // Rear-wheel delay in steps: whole steps `lag` plus the fraction `frac` of one more.
-    let delay = v.wheelbase() / step_length;
+    // Rear-wheel delay in steps (the road's rule, `road::behind_front_axle`): whole steps `lag`
+    // plus the fraction `frac` of one more.
+    let delay = behind_front_axle(v, Corner::RearLeft) / step_length;
     anyhow::ensure!(
         delay >= 1.0,
         "profile spacing {spacing} m exceeds the wheelbase of {} ({} m)",
