@@ -26,20 +26,8 @@ pub struct Args {
     point: (f64, f64),
 }
 
-fn parse_point(text: &str) -> Result<(f64, f64), String> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let bad = || format!("`{text}` is not a point: expected `X,Y` in metres, e.g. `1.2,-0.4`");
-    match parts[..] {
-        [x, y] => {
-            let (x, y): (f64, f64) = (x.parse().map_err(|_| bad())?, y.parse().map_err(|_| bad())?);
-            if x.is_finite() && y.is_finite() {
-                Ok((x, y))
-            } else {
-                Err(bad())
-            }
-        }
-        _ => Err(bad()),
-    }
+fn parse_point(text: &str) -> anyhow::Result<(f64, f64)> {
+    super::point::parse_point(text, "1.2,-0.4").map(|[x, y]| (x, y))
 }
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {

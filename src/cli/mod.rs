@@ -10,6 +10,7 @@ mod envelope;
 mod frf;
 mod iri;
 mod modes;
+mod point;
 mod progress;
 mod ride;
 mod road;

@@ -68,15 +68,8 @@ pub struct Args {
     to: Option<f64>,
 }
 
-fn parse_point(text: &str) -> Result<[f64; 2], String> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let numbers: Option<Vec<f64>> = parts.iter().map(|p| p.parse().ok()).collect();
-    match numbers.as_deref() {
-        Some(&[x, y]) if x.is_finite() && y.is_finite() => Ok([x, y]),
-        _ => Err(format!(
-            "`{text}` is not a point: expected `X,Y` in metres, e.g. `0,0.4`"
-        )),
-    }
+fn parse_point(text: &str) -> anyhow::Result<[f64; 2]> {
+    super::point::parse_point(text, "0,0.4")
 }
 
 pub fn run(args: Args) -> anyhow::Result<Outcome> {

@@ -2,9 +2,8 @@
 //! plotting a road's wheel paths.
 
 use super::Outcome;
-use crate::report::plot::{line_chart, Axes, Series};
-use crate::road::iso8608::{self, classify, Fit};
-use crate::road::psd::Spectrum;
+use crate::road::chart::{psd_chart, wheel_paths_chart};
+use crate::road::iso8608::classify;
 use crate::road::spec::{profile_of, RoadSpec};
 use crate::road::{erd, Profile, Road, Side};
 use anyhow::{bail, Context};
@@ -127,80 +126,6 @@ fn classify_command(
     Ok(Outcome::Success)
 }
 
-/// The measured PSDs, their fits, and the class boundaries (w = 2) over the ISO band.
-fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> anyhow::Result<String> {
-    let band: Vec<f64> = (0..=60)
-        .map(|k| iso8608::BAND.0 * (iso8608::BAND.1 / iso8608::BAND.0).powf(k as f64 / 60.0))
-        .collect();
-    let line = |gd: f64, w: f64| -> Vec<f64> {
-        band.iter()
-            .map(|n| gd * (n / iso8608::N0).powf(-w))
-            .collect()
-    };
-    let classes = iso8608::classes();
-    let boundaries: Vec<(String, Vec<f64>)> = classes
-        .windows(2)
-        .map(|c| {
-            (
-                format!("{}/{}", c[0].letter, c[1].letter),
-                line(c[0].upper, 2.0),
-            )
-        })
-        .collect();
-    let fitted: Vec<(String, Vec<f64>)> = fits
-        .iter()
-        .map(|(name, _, f)| {
-            (
-                format!(
-                    "{name} fit: {:.1}e-6 m³, w {:.2}, class {}",
-                    f.gd_n0 * 1e6,
-                    f.waviness,
-                    f.class.letter
-                ),
-                line(f.gd_n0, f.waviness),
-            )
-        })
-        .collect();
-    // The measured PSD over the ISO band only: outside it (and at n = 0) it says nothing about
-    // the class and would stretch the log axes.
-    let mut series: Vec<Series> = fits
-        .iter()
-        .map(|(name, s, _)| {
-            let from = s.frequency.partition_point(|&n| n < iso8608::BAND.0).max(1);
-            let to = s
-                .frequency
-                .partition_point(|&n| n <= iso8608::BAND.1)
-                .max(from);
-            Series {
-                label: name,
-                x: &s.frequency[from..to],
-                y: &s.psd[from..to],
-            }
-        })
-        .collect();
-    series.extend(
-        fitted
-            .iter()
-            .map(|(label, y)| Series { label, x: &band, y }),
-    );
-    series.extend(
-        boundaries
-            .iter()
-            .map(|(label, y)| Series { label, x: &band, y }),
-    );
-    let title = format!("Displacement PSD: {}", path.display());
-    Ok(line_chart(
-        &Axes {
-            title: &title,
-            x_label: "spatial frequency n [cycles/m]",
-            y_label: "Gd(n) [m³]",
-            log_x: true,
-            log_y: true,
-        },
-        &series,
-    )?)
-}
-
 fn generate(road_file: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Result<Outcome> {
     check_spacing(spacing)?;
     let spec = RoadSpec::load(road_file)?;
@@ -240,28 +165,7 @@ fn generate(road_file: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Resul
 fn show(input: &Path, out: &Path, spacing: Option<f64>) -> anyhow::Result<Outcome> {
     check_spacing(spacing)?;
     let profile = profile_of(input, spacing)?;
-    let title = format!("Wheel paths: {}", input.display());
-    let svg = line_chart(
-        &Axes {
-            title: &title,
-            x_label: "distance [m]",
-            y_label: "height [m]",
-            log_x: false,
-            log_y: false,
-        },
-        &[
-            Series {
-                label: "left",
-                x: &profile.distance,
-                y: &profile.left,
-            },
-            Series {
-                label: "right",
-                x: &profile.distance,
-                y: &profile.right,
-            },
-        ],
-    )?;
+    let svg = wheel_paths_chart(input, &profile)?;
     crate::io::write_file(out, svg)?;
     println!(
         "{}: both wheel paths, {} samples from {} m to {} m",

@@ -199,24 +199,30 @@ pub fn segment_for(samples: usize) -> usize {
     m
 }
 
+/// A path too short or too coarse for an ISO 8608 fit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ClassifyError {
+    #[error("{0} samples are too few for a PSD fit (need at least 256)")]
+    TooFewSamples(usize),
+    #[error("the profile supports only {0:.3}–{1:.3} cycles/m, less than an octave")]
+    BandTooNarrow(f64, f64),
+    #[error("fewer than three third-octave bands to fit")]
+    TooFewBands,
+}
+
 /// The PSD of a path and its ISO 8608 fit: least squares of log Gd against log n over the ISO
 /// band clipped to what the profile supports (from four frequency resolutions above zero to 0.8 of
 /// Nyquist), on third-octave band means so that each octave weighs the same.
-pub fn classify(z: &[f64], spacing: f64) -> Result<(Spectrum, Fit), String> {
+pub fn classify(z: &[f64], spacing: f64) -> Result<(Spectrum, Fit), ClassifyError> {
     if z.len() < 256 {
-        return Err(format!(
-            "{} samples are too few for a PSD fit (need at least 256)",
-            z.len()
-        ));
+        return Err(ClassifyError::TooFewSamples(z.len()));
     }
     let spectrum = welch(z, spacing, segment_for(z.len()));
     let df = spectrum.frequency[1];
     let band = (BAND.0.max(4.0 * df), BAND.1.min(0.8 * 0.5 / spacing));
     if band.0 * 2.0 > band.1 {
-        return Err(format!(
-            "the profile supports only {:.3}–{:.3} cycles/m, less than an octave",
-            band.0, band.1
-        ));
+        return Err(ClassifyError::BandTooNarrow(band.0, band.1));
     }
     // Third-octave bands about n0: index j covers n0·2^((j ± ½)/3).
     let mut groups: std::collections::BTreeMap<i64, (f64, f64, usize)> = Default::default();
@@ -236,7 +242,7 @@ pub fn classify(z: &[f64], spacing: f64) -> Result<(Spectrum, Fit), String> {
         .map(|&(lnf, p, c)| ((lnf / c as f64 - N0.ln()), (p / c as f64).ln()))
         .collect();
     if points.len() < 3 {
-        return Err("fewer than three third-octave bands to fit".to_string());
+        return Err(ClassifyError::TooFewBands);
     }
     let m = points.len() as f64;
     let mx = points.iter().map(|p| p.0).sum::<f64>() / m;

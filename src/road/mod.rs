@@ -2,6 +2,7 @@
 //! road files (layers of analytic shapes, ISO 8608 random roads and measured files), the readers for
 //! measured formats (CSV, whitespace columns, ERD, OpenCRG), profile filters and PSD classification.
 
+pub mod chart;
 pub mod crg;
 pub mod erd;
 pub mod filter;

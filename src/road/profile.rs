@@ -42,6 +42,22 @@ pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> 
     }
 }
 
+/// A stretch of road that would take more samples than a profile may hold.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{length} m at a spacing of {spacing} m {rule}")]
+pub struct TooManySamples {
+    pub length: f64,
+    pub spacing: f64,
+    pub rule: crate::limits::LimitError,
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<TooManySamples> for String {
+    fn from(e: TooManySamples) -> String {
+        e.to_string()
+    }
+}
+
 impl Profile {
     /// Reads a CSV with the header `distance,left,right` or `distance,elevation` (one path used on
     /// both sides), metres.
@@ -77,12 +93,16 @@ impl Profile {
 
     /// Samples any road at `x0, x0 + dx, …` up to and including `x1` (within rounding), or the
     /// rule broken when that is more than [`crate::limits::MAX_SAMPLES`] samples.
-    pub fn sample(road: &dyn Road, x0: f64, x1: f64, dx: f64) -> Result<Profile, String> {
+    pub fn sample(road: &dyn Road, x0: f64, x1: f64, dx: f64) -> Result<Profile, TooManySamples> {
         let n = crate::limits::sample_count(
             ((x1 - x0) / dx + 1e-9).floor() + 1.0,
             crate::limits::MAX_SAMPLES,
         )
-        .map_err(|rule| format!("{} m at a spacing of {dx} m {rule}", x1 - x0))?;
+        .map_err(|rule| TooManySamples {
+            length: x1 - x0,
+            spacing: dx,
+            rule,
+        })?;
         let distance: Vec<f64> = (0..n).map(|k| x0 + k as f64 * dx).collect();
         let left = distance
             .iter()
@@ -124,7 +144,7 @@ impl Profile {
     }
 
     /// Linear resampling onto `first, first + dx, …` within the profile.
-    pub fn resampled(&self, dx: f64) -> Result<Profile, String> {
+    pub fn resampled(&self, dx: f64) -> Result<Profile, TooManySamples> {
         let (x0, x1) = self.extent();
         Profile::sample(self, x0, x1, dx)
     }

@@ -35,55 +35,98 @@ impl Scales {
     };
 }
 
+/// A cell or row of a profile file that breaks a rule of every profile reader.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CellError {
+    #[error(
+        "height `{text}` ({metres:e} m) is beyond ±{MAX_HEIGHT} m, the most a road profile \
+         can hold (check the file and its units)"
+    )]
+    Height { text: String, metres: f64 },
+    #[error(
+        "distance `{text}` ({metres:e} m) is beyond ±{MAX_DISTANCE:e} m, the most a road \
+         profile can span (check the file and its units)"
+    )]
+    Distance { text: String, metres: f64 },
+    #[error("distance {0} repeats the previous row's; distances must increase")]
+    Repeated(f64),
+    #[error("distances must increase: {x} follows {previous}")]
+    Decreasing { x: f64, previous: f64 },
+    #[error(
+        "a gap of {gap} m after distance {previous}, more than {MAX_GAP_STEPS} times the \
+         profile's first step ({first_step} m): the road between was not measured, and \
+         interpolating it would invent it; split the file at the gap"
+    )]
+    Gap {
+        gap: f64,
+        previous: f64,
+        first_step: f64,
+    },
+    #[error("cell is not valid UTF-8 text")]
+    NotUtf8,
+    #[error("blank cell; every cell needs a number")]
+    Blank,
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+    #[error("must be a finite number, got `{0}`")]
+    NotFinite(String),
+}
+
+/// The rule as the text of an [`InputError`]'s rule.
+impl From<CellError> for String {
+    fn from(e: CellError) -> String {
+        e.to_string()
+    }
+}
+
+/// A cell's text as the file has it, for a message.
+fn cell_text(cell: &[u8]) -> String {
+    String::from_utf8_lossy(cell).trim().to_string()
+}
+
 /// A height cell in metres (`cell` as the file has it, read only for the message), or the rule it
 /// breaks.
-pub fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, String> {
+pub fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
     if metres.abs() <= MAX_HEIGHT {
         Ok(metres)
     } else {
-        let text = String::from_utf8_lossy(cell);
-        let text = text.trim();
-        Err(format!(
-            "height `{text}` ({metres:e} m) is beyond ±{MAX_HEIGHT} m, the most a road profile \
-             can hold (check the file and its units)"
-        ))
+        Err(CellError::Height {
+            text: cell_text(cell),
+            metres,
+        })
     }
 }
 
 /// A distance cell in metres (`cell` as the file has it, read only for the message), or the rule
 /// it breaks.
-pub fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, String> {
+pub fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
     if metres.abs() <= MAX_DISTANCE {
         Ok(metres)
     } else {
-        let text = String::from_utf8_lossy(cell);
-        let text = text.trim();
-        Err(format!(
-            "distance `{text}` ({metres:e} m) is beyond ±{MAX_DISTANCE:e} m, the most a road \
-             profile can span (check the file and its units)"
-        ))
+        Err(CellError::Distance {
+            text: cell_text(cell),
+            metres,
+        })
     }
 }
 
 /// The rules for the next distance of a profile after `previous` (m), given the profile's first
 /// step `first_step` once known: distances increase, and no step is a gap of more than
 /// [`MAX_GAP_STEPS`] first steps. Every profile reader calls it, so all refuse the same files.
-pub fn next_distance(previous: f64, x: f64, first_step: Option<f64>) -> Result<(), String> {
+pub fn next_distance(previous: f64, x: f64, first_step: Option<f64>) -> Result<(), CellError> {
     if x == previous {
-        return Err(format!(
-            "distance {x} repeats the previous row's; distances must increase"
-        ));
+        return Err(CellError::Repeated(x));
     }
     if x < previous {
-        return Err(format!("distances must increase: {x} follows {previous}"));
+        return Err(CellError::Decreasing { x, previous });
     }
     match first_step {
-        Some(dx) if x - previous > MAX_GAP_STEPS * dx => Err(format!(
-            "a gap of {} m after distance {previous}, more than {MAX_GAP_STEPS} times the \
-             profile's first step ({dx} m): the road between was not measured, and \
-             interpolating it would invent it; split the file at the gap",
-            x - previous
-        )),
+        Some(dx) if x - previous > MAX_GAP_STEPS * dx => Err(CellError::Gap {
+            gap: x - previous,
+            previous,
+            first_step: dx,
+        }),
         _ => Ok(()),
     }
 }
@@ -339,18 +382,18 @@ impl<'a> Builder<'a> {
 }
 
 /// A number cell: not blank, a number, finite.
-pub(crate) fn parse_cell(cell: &[u8]) -> Result<f64, String> {
+pub(crate) fn parse_cell(cell: &[u8]) -> Result<f64, CellError> {
     let text = std::str::from_utf8(cell)
-        .map_err(|_| "cell is not valid UTF-8 text".to_string())?
+        .map_err(|_| CellError::NotUtf8)?
         .trim();
     if text.is_empty() {
-        return Err("blank cell; every cell needs a number".to_string());
+        return Err(CellError::Blank);
     }
     let v: f64 = text
         .parse()
-        .map_err(|_| format!("`{text}` is not a number"))?;
+        .map_err(|_| CellError::NotANumber(text.to_string()))?;
     if !v.is_finite() {
-        return Err(format!("must be a finite number, got `{text}`"));
+        return Err(CellError::NotFinite(text.to_string()));
     }
     Ok(v)
 }

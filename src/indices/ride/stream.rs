@@ -108,7 +108,7 @@ impl CsvRows {
         self.reader.position().byte()
     }
 
-    fn error(&self, column: &str, rule: String) -> InputError {
+    fn error(&self, column: &str, rule: impl Into<String>) -> InputError {
         let location = if column.is_empty() {
             format!("line {}", self.line)
         } else {
