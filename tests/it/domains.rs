@@ -150,7 +150,9 @@ fn a_mode_above_the_nyquist_frequency_of_dt_is_refused_naming_both_files() {
 
 #[test]
 fn a_speed_of_1e9_km_h_is_refused_with_the_speed_range() {
-    let e = twincar::speed::parse_speed("1e9 km/h").unwrap_err();
+    let e = twincar::speed::parse_speed("1e9 km/h")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("[0.1, 150] m/s"), "{e}");
     assert_refused(
         &BUMP.replace("10 m/s", "1e9 km/h"),
@@ -288,7 +290,7 @@ fn ride_min_rate_beyond_its_range_is_refused() {
 
 #[test]
 fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
-    let err = twincar::iri::IriStream::new(0.0, 1e-300, 100.0)
+    let err = twincar::indices::iri::IriStream::new(0.0, 1e-300, 100.0)
         .err()
         .unwrap();
     assert!(err.to_string().contains("at least"), "{err}");

@@ -6,7 +6,7 @@ use super::{index_names, value_of_name, Indexer, Pair, RideInterval, Settings};
 use crate::channels::Traces;
 use crate::engine::multibody::{self, MultibodySettings};
 use crate::engine::{analytic, registry};
-use crate::ride::stream::Row;
+use crate::indices::ride::stream::Row;
 use crate::road::{Profile, WheelInputs};
 use anyhow::{ensure, Context};
 
