@@ -20,6 +20,7 @@ use crate::engine::BuildError;
 use crate::error::{toml_error, InputError};
 use crate::harness::{self, Overrides};
 use crate::modes::modes;
+use crate::report::text::{self, Align};
 use crate::scenario::Scenario;
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -517,31 +518,12 @@ pub fn changes_table(changes: &[Change]) -> String {
         "new".into(),
         "change/scale".into(),
     ];
-    let widths: Vec<usize> = (0..4)
-        .map(|i| {
-            rows.iter()
-                .chain(std::iter::once(&header))
-                .map(|r| r[i].len())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    let mut out = String::new();
-    for r in std::iter::once(&header).chain(&rows) {
-        let _ = writeln!(
-            out,
-            "  {:<w0$}  {:>w1$}  {:>w2$}  {:>w3$}",
-            r[0],
-            r[1],
-            r[2],
-            r[3],
-            w0 = widths[0],
-            w1 = widths[1],
-            w2 = widths[2],
-            w3 = widths[3]
-        );
-    }
-    out
+    let right = [Align::Left, Align::Right, Align::Right, Align::Right];
+    text::aligned(
+        &std::iter::once(header).chain(rows).collect::<Vec<_>>(),
+        "  ",
+        &right,
+    )
 }
 
 fn fmt_short(x: f64) -> String {

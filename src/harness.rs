@@ -245,7 +245,7 @@ pub fn as_build<'a>(name: &'a str, traces: &'a Result<Traces, BuildError>) -> Bu
                     .map(|(n, c)| (*n, c.as_slice()))
                     .collect(),
             }),
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err(e.clone()),
         },
     }
 }

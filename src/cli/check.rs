@@ -192,20 +192,7 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
             ]);
         }
     }
-    let last = rows[0].len() - 1;
-    let widths: Vec<usize> = (0..last)
-        .map(|i| rows.iter().map(|r| r[i].chars().count()).max().unwrap_or(0))
-        .collect();
-    let mut out = String::new();
-    for r in &rows {
-        let mut line = String::new();
-        for i in 0..last {
-            line.push_str(&format!("{:<w$}  ", r[i], w = widths[i]));
-        }
-        line.push_str(&r[last]);
-        out.push_str(line.trim_end());
-        out.push('\n');
-    }
+    let mut out = crate::report::text::table(&rows);
     let counts = Counts::of(outcomes.iter().flat_map(|o| &o.verdicts));
     out.push_str(&format!("{counts}\n"));
     let all: Vec<BuildWarning> = outcomes.iter().flat_map(|o| o.warnings.clone()).collect();

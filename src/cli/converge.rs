@@ -3,6 +3,7 @@
 
 use super::Outcome;
 use crate::compare::format_value;
+use crate::report::text::table;
 use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Convergence, BODY_CHANNELS, FLOOR_MARGIN};
@@ -181,31 +182,6 @@ pub fn summary(scenario: &Scenario, c: &Convergence) -> String {
          channel's Richardson residual:\n"
     ));
     out.push_str(&table(&rows));
-    out
-}
-
-/// Columns padded to their widest cell, two spaces apart.
-pub(super) fn table(rows: &[Vec<String>]) -> String {
-    let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let widths: Vec<usize> = (0..columns)
-        .map(|i| {
-            rows.iter()
-                .filter_map(|r| r.get(i))
-                .map(|s| s.chars().count())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    let mut out = String::new();
-    for r in rows {
-        let line: Vec<String> = r
-            .iter()
-            .zip(&widths)
-            .map(|(cell, w)| format!("{cell:<w$}"))
-            .collect();
-        out.push_str(line.join("  ").trim_end());
-        out.push('\n');
-    }
     out
 }
 

@@ -2,9 +2,9 @@
 //! amplitude, the analytic and nonlinear builds against the multibody build, and the amplitude
 //! where the linear model's error passes a tolerance.
 
-use super::converge::table;
 use super::Outcome;
 use crate::compare::format_value;
+use crate::report::text::table;
 use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Crossing, Envelope};

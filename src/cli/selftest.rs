@@ -2,8 +2,8 @@
 //! into the analytic build and the shipped scenarios must catch every one, while the correct
 //! model passes them all; otherwise the comparison is too lax (or too strict) to trust.
 
-use super::converge::table;
 use super::Outcome;
+use crate::report::text::table;
 use crate::study::{self, FaultResult, FAULTS};
 use std::path::PathBuf;
 

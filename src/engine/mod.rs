@@ -10,8 +10,10 @@ use crate::channels::Traces;
 use crate::road::WheelInputs;
 use crate::vehicle::Vehicle;
 
-/// Why a build produced no trustworthy traces. Never reported as agreement.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// Why a build produced no trustworthy traces. Never reported as agreement. Reports keep its
+/// kind as data: `{"kind": "diverged", "build": …, "time": …, "body": …, "quantity": …}`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum BuildError {
     /// The state went NaN/infinite, a joint drifted, or energy grew without input.
     #[error("{build} build failed at t = {time:.6} s: {body}: {quantity}")]
@@ -29,6 +31,34 @@ pub enum BuildError {
 }
 
 impl BuildError {
+    /// The build that failed.
+    pub fn build(&self) -> &str {
+        match self {
+            BuildError::Diverged { build, .. } | BuildError::Failed { build, .. } => build,
+        }
+    }
+
+    /// The error as the fields a report shows: its kind (`diverged` or `failed`, as in JSON),
+    /// then for a divergence when and where, and what went wrong.
+    pub fn fields(&self) -> Vec<(&'static str, String)> {
+        match self {
+            BuildError::Diverged {
+                time,
+                body,
+                quantity,
+                ..
+            } => vec![
+                ("kind", "diverged".into()),
+                ("time", time.to_string()),
+                ("body", body.clone()),
+                ("what", quantity.clone()),
+            ],
+            BuildError::Failed { message, .. } => {
+                vec![("kind", "failed".into()), ("what", message.clone())]
+            }
+        }
+    }
+
     /// The same error with where it happened appended (`scenario X, vehicle Y`): a build that
     /// fails numerically is read by someone who must find the file at fault.
     pub fn within(self, context: &str) -> BuildError {

@@ -3,9 +3,7 @@
 
 use super::plot::{line_chart, overlay_with_difference, Axes, Series};
 use super::ScenarioReport;
-use crate::compare::{
-    format_value, ChannelVerdict, Counts, Limits, Metrics, ScenarioVerdict, Status,
-};
+use crate::compare::{format_value, ChannelVerdict, Counts, ScenarioVerdict, Status, METRICS};
 use crate::warning;
 use std::fmt::Write;
 
@@ -57,75 +55,6 @@ fn warn_badge(flag: &str) -> String {
     }
 }
 
-/// One column of the verdict table: its heading, the failure metrics that mark it red, its
-/// value and the limit it is held to.
-struct Column {
-    heading: &'static str,
-    failures: &'static [&'static str],
-    value: fn(&Metrics) -> String,
-    limit: fn(&Limits) -> Option<String>,
-}
-
-fn opt(v: Option<f64>) -> String {
-    v.map_or("undefined".into(), format_value)
-}
-
-fn at_most(v: Option<f64>) -> Option<String> {
-    v.map(|l| format!("≤ {}", format_value(l)))
-}
-
-const COLUMNS: [Column; 7] = [
-    Column {
-        heading: "NRMSE",
-        failures: &["nrmse"],
-        value: |m| format_value(m.nrmse),
-        limit: |l| at_most(l.nrmse),
-    },
-    Column {
-        heading: "max |error|",
-        failures: &["max_abs_error"],
-        value: |m| format_value(m.max_abs_error),
-        limit: |l| at_most(l.max_abs_error),
-    },
-    Column {
-        heading: "peak error (rel.)",
-        failures: &["peak_error"],
-        value: |m| format_value(m.peak_error_rel),
-        limit: |l| at_most(l.peak_error),
-    },
-    Column {
-        heading: "peak shift [s]",
-        failures: &["peak_time_shift"],
-        value: |m| format_value(m.peak_time_shift),
-        limit: |l| at_most(l.peak_time_shift),
-    },
-    Column {
-        heading: "correlation",
-        failures: &["correlation"],
-        value: |m| opt(m.correlation),
-        limit: |l| l.correlation.map(|c| format!("≥ {}", format_value(c))),
-    },
-    Column {
-        heading: "lag [s]",
-        failures: &["lag", "lag_window"],
-        value: |m| opt(m.lag),
-        limit: |l| at_most(l.lag),
-    },
-    Column {
-        heading: "tube outside",
-        failures: &["tube_outside_fraction"],
-        value: |m| {
-            format!(
-                "{} ({}/{})",
-                format_value(m.tube_outside_fraction),
-                m.tube_outside,
-                m.tube_tested
-            )
-        },
-        limit: |l| at_most(l.tube_max_outside),
-    },
-];
-
 fn verdict_row(out: &mut String, c: &ChannelVerdict) {
     let status = c.status.label();
     let _ = write!(
@@ -133,14 +62,17 @@ fn verdict_row(out: &mut String, c: &ChannelVerdict) {
         "<tr><td class=\"name\"><a href=\"#ch-{0}\">{0}</a></td><td class=\"{status}\">{status}</td>",
         escape(&c.channel)
     );
-    for column in &COLUMNS {
-        let failed = c
-            .failures
-            .iter()
-            .any(|f| column.failures.contains(&f.metric.as_str()));
-        let value = c.metrics.as_ref().map_or("–".into(), column.value);
-        let limit = (column.limit)(&c.limits)
-            .map(|l| format!("<br><small>{}</small>", escape(&l)))
+    for metric in &METRICS {
+        let failed = c.failures.iter().any(|f| metric.owns(&f.metric));
+        let value = c.metrics.as_ref().map_or("–".into(), |m| {
+            let shown = metric.shown(m);
+            match (metric.detail)(m) {
+                Some(detail) => format!("{shown} {detail}"),
+                None => shown,
+            }
+        });
+        let limit = (metric.limit)(&c.limits)
+            .map(|l| format!("<br><small>{}</small>", escape(&metric.bound.limit_text(l))))
             .unwrap_or_default();
         let class = if failed { " class=\"bad\"" } else { "" };
         let _ = write!(out, "<td{class}>{}{limit}</td>", escape(&value));
@@ -258,11 +190,39 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
         body.push_str("</ul>\n");
     }
 
+    if !v.build_errors.is_empty() {
+        body.push_str(
+            "<h2>Build errors</h2>\n<table>\n<tr><th class=\"name\">build</th>\
+             <th class=\"name\">kind</th><th>time [s]</th><th class=\"name\">body</th>\
+             <th class=\"name\">what</th></tr>\n",
+        );
+        for e in &v.build_errors {
+            let fields = e.fields();
+            let field = |name: &str| {
+                fields
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map_or(String::new(), |(_, value)| escape(value))
+            };
+            let _ = writeln!(
+                body,
+                "<tr><td class=\"name\">{}</td><td class=\"name error\">{}</td><td>{}</td>\
+                 <td class=\"name\">{}</td><td class=\"name\">{}</td></tr>",
+                escape(e.build()),
+                field("kind"),
+                field("time"),
+                field("body"),
+                field("what")
+            );
+        }
+        body.push_str("</table>\n");
+    }
+
     body.push_str(
         "<h2>Verdict per channel</h2>\n<table>\n<tr><th class=\"name\">channel</th><th>status</th>",
     );
-    for column in &COLUMNS {
-        let _ = write!(body, "<th>{}</th>", escape(column.heading));
+    for metric in &METRICS {
+        let _ = write!(body, "<th>{}</th>", escape(&metric.heading()));
     }
     body.push_str("<th class=\"name\">reasons</th></tr>\n");
     for c in &v.channels {

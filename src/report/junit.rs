@@ -1,6 +1,6 @@
 //! JUnit XML for CI dashboards: one testsuite per scenario, one testcase per channel.
 
-use crate::compare::{format_value, ChannelVerdict, ScenarioVerdict, Status};
+use crate::compare::{ChannelVerdict, ScenarioVerdict, Status, METRICS};
 use crate::warning;
 use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
 
@@ -9,22 +9,10 @@ fn metric_lines(channel: &ChannelVerdict) -> String {
     let Some(m) = &channel.metrics else {
         return String::new();
     };
-    let opt = |v: Option<f64>| v.map_or("undefined".to_string(), format_value);
-    [
-        ("nrmse", format_value(m.nrmse)),
-        ("max_abs_error", format_value(m.max_abs_error)),
-        ("peak_error_rel", format_value(m.peak_error_rel)),
-        ("peak_time_shift", format_value(m.peak_time_shift)),
-        ("correlation", opt(m.correlation)),
-        ("lag", opt(m.lag)),
-        (
-            "tube_outside_fraction",
-            format_value(m.tube_outside_fraction),
-        ),
-    ]
-    .iter()
-    .map(|(name, value)| format!("{name} = {value}\n"))
-    .collect()
+    METRICS
+        .iter()
+        .map(|metric| format!("{} = {}\n", metric.field, metric.shown(m)))
+        .collect()
 }
 
 fn test_case(suite: &str, channel: &ChannelVerdict) -> TestCase {
@@ -74,6 +62,12 @@ pub fn junit_xml(verdicts: &[ScenarioVerdict]) -> Result<String, quick_junit::Se
             Property::new("scenario", verdict.group.as_str()),
             Property::new("verdict", verdict.status.word()),
         ]);
+        // Each build error as data: `build_error.<build>.kind` = diverged, `….time`, ….
+        suite.add_properties(verdict.build_errors.iter().flat_map(|e| {
+            e.fields().into_iter().map(|(field, value)| {
+                Property::new(format!("build_error.{}.{field}", e.build()), value)
+            })
+        }));
         let warnings = warning::merge(&verdict.validity);
         suite.add_properties(
             warnings

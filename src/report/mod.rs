@@ -17,6 +17,7 @@
 pub mod html;
 pub mod junit;
 pub mod plot;
+pub mod text;
 
 use crate::channels::format_number;
 use crate::compare::{compared_range, resample, Build, Counts, ScenarioVerdict, Trace};

@@ -5,7 +5,7 @@
 //! element with a generic `font-family`; the browser renders it with its own fonts. No font file
 //! is needed, and the only cost is that label boxes are laid out from an estimated glyph width.
 
-use crate::compare::{compared_range, format_value, resample, Signal};
+use crate::compare::{format_value, Aligned, Signal};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -17,6 +17,15 @@ pub struct Series<'a> {
     pub label: &'a str,
     pub x: &'a [f64],
     pub y: &'a [f64],
+}
+
+impl<'a> Series<'a> {
+    fn signal(&self) -> Signal<'a> {
+        Signal {
+            time: self.x,
+            values: self.y,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -365,27 +374,13 @@ pub fn overlay_with_difference(
             });
         }
     }
-    let range = compared_range(rs.x, cs.x);
-    let grid = &rs.x[range.clone()];
-    let r_on_grid = &rs.y[range];
-    if grid.len() < 2 {
+    let Some(aligned) = Aligned::of(rs.signal(), cs.signal()) else {
         return Err(PlotError::NoOverlap {
             reference: rs.label.to_string(),
             candidate: cs.label.to_string(),
         });
-    }
-    let c_on_grid = resample(
-        Signal {
-            time: cs.x,
-            values: cs.y,
-        },
-        grid,
-    );
-    let diff: Vec<f64> = c_on_grid
-        .iter()
-        .zip(r_on_grid)
-        .map(|(c, r)| c - r)
-        .collect();
+    };
+    let (grid, diff) = (aligned.grid, aligned.difference());
     let diff_label = format!("{} − {}", cs.label, rs.label);
     let diff_series = Series {
         label: "",

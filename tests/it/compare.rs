@@ -7,6 +7,7 @@ use twincar::compare::{
     compare_channel, compare_scenario, error_budget, format_value, metrics, Build, Limits, Signal,
     Status, Tolerances, Trace,
 };
+use twincar::engine::BuildError;
 
 /// Limits with every check on and all tube terms zero unless a test sets them.
 fn limits() -> Limits {
@@ -310,7 +311,10 @@ fn failed_build_is_an_error_never_agreement() {
     let reference = trace_build("analytic", &t, &[("heave", &r)]);
     let candidate = Build {
         name: "multibody",
-        outcome: Err("solver diverged at t = 1.2 s".into()),
+        outcome: Err(BuildError::Failed {
+            build: "multibody".into(),
+            message: "solver diverged at t = 1.2 s".into(),
+        }),
     };
     let s = compare_scenario(
         "bump",

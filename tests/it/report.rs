@@ -4,6 +4,7 @@ use std::f64::consts::PI;
 use std::fs;
 use std::path::Path;
 use twincar::compare::{compare_scenario, Build, ScenarioVerdict, Status, Tolerances, Trace};
+use twincar::engine::BuildError;
 use twincar::io::{write_folder, Output, MARKER};
 use twincar::report::plot::{line_chart, overlay_with_difference, Axes, PlotError, Series};
 use twincar::report::{
@@ -94,7 +95,10 @@ fn junit_has_a_testcase_per_channel_and_failures_where_expected() {
     );
     let failed_build = Build {
         name: "multibody",
-        outcome: Err("solver diverged at t = 0.4 s".into()),
+        outcome: Err(BuildError::Failed {
+            build: "multibody".into(),
+            message: "solver diverged at t = 0.4 s".into(),
+        }),
     };
     let verdicts = [
         verdict(&r, &c, "bump"),
@@ -619,4 +623,93 @@ fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
         .file_name()
         .to_string_lossy()
         .ends_with('_')));
+}
+
+#[test]
+fn a_build_error_keeps_its_kind_in_json_html_and_junit() {
+    let f = fixture();
+    let r = build("analytic", &f.t_ref, &f.reference);
+    let diverged = Build {
+        name: "multibody",
+        outcome: Err(BuildError::Diverged {
+            build: "multibody".into(),
+            time: 0.4,
+            body: "wheel_fl".into(),
+            quantity: "speed 1e9 m/s".into(),
+        }),
+    };
+    let failed = Build {
+        name: "nonlinear",
+        outcome: Err(BuildError::Failed {
+            build: "nonlinear".into(),
+            message: "step too large".into(),
+        }),
+    };
+    let v = verdict(&diverged, &failed, "pothole");
+    assert!(matches!(v.status, Status::Error(_)));
+
+    // summary.json: the kind and, for a divergence, its time and body are fields, not only text.
+    let json = serde_json::to_value(&v).unwrap();
+    let errors = json["build_errors"].as_array().unwrap();
+    assert_eq!(errors.len(), 2);
+    assert_eq!(errors[0]["kind"], "diverged");
+    assert_eq!(errors[0]["build"], "multibody");
+    assert_eq!(errors[0]["time"], 0.4);
+    assert_eq!(errors[0]["body"], "wheel_fl");
+    assert_eq!(errors[1]["kind"], "failed");
+    assert_eq!(errors[1]["message"], "step too large");
+    let back: ScenarioVerdict = serde_json::from_value(json).unwrap();
+    assert_eq!(back.build_errors, v.build_errors);
+    // A comparison without a build error has no such key: summary.json stays as it was.
+    let c = build("multibody", &f.t_cand, &f.candidate);
+    let ok = serde_json::to_value(verdict(&r, &c, "bump")).unwrap();
+    assert!(ok.get("build_errors").is_none());
+
+    // report.html: a row per build error, the kind and body in their own cells.
+    let settings = serde_json::json!({});
+    let report = ScenarioReport {
+        verdict: &v,
+        reference: &diverged,
+        candidate: &failed,
+        settings: &settings,
+        warnings: &[],
+        folder: "pothole".into(),
+    };
+    let page = html::scenario_html(&report);
+    assert!(page.contains("<h2>Build errors</h2>"));
+    let row = |build: &str| {
+        page.lines()
+            .find(|l| l.starts_with(&format!("<tr><td class=\"name\">{build}</td>")))
+            .unwrap_or_else(|| panic!("no build error row for {build}"))
+            .to_string()
+    };
+    assert!(row("multibody").contains(">diverged</td><td>0.4</td><td class=\"name\">wheel_fl<"));
+    assert!(row("nonlinear").contains(">failed</td><td></td><td class=\"name\"></td>"));
+
+    // junit.xml: the same fields as suite properties.
+    let xml = junit::junit_xml(std::slice::from_ref(&v)).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let property = |name: &str| {
+        doc.descendants()
+            .find(|n| n.has_tag_name("property") && n.attribute("name") == Some(name))
+            .and_then(|n| n.attribute("value"))
+            .map(str::to_string)
+    };
+    assert_eq!(
+        property("build_error.multibody.kind").as_deref(),
+        Some("diverged")
+    );
+    assert_eq!(
+        property("build_error.multibody.time").as_deref(),
+        Some("0.4")
+    );
+    assert_eq!(
+        property("build_error.multibody.body").as_deref(),
+        Some("wheel_fl")
+    );
+    assert_eq!(
+        property("build_error.nonlinear.kind").as_deref(),
+        Some("failed")
+    );
+    assert_eq!(property("build_error.nonlinear.time"), None);
 }

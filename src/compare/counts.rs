@@ -1,0 +1,50 @@
+//! The one count of a run that the terminal, index.html, summary.json and junit.xml all give.
+
+use super::{ScenarioVerdict, Status};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+/// How many scenarios and comparisons a run had, and how the comparisons ended: the one count
+/// the terminal, index.html, summary.json and junit.xml all give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Counts {
+    pub scenarios: usize,
+    pub comparisons: usize,
+    pub agree: usize,
+    pub disagree: usize,
+    pub errors: usize,
+    /// Scenarios with at least one validity warning.
+    pub warned: usize,
+}
+
+impl Counts {
+    pub fn of<'a>(verdicts: impl IntoIterator<Item = &'a ScenarioVerdict>) -> Counts {
+        let mut counts = Counts::default();
+        let mut groups: Vec<(&str, bool)> = Vec::new();
+        for v in verdicts {
+            counts.comparisons += 1;
+            match v.status {
+                Status::Pass => counts.agree += 1,
+                Status::Fail => counts.disagree += 1,
+                Status::Error(_) => counts.errors += 1,
+            }
+            match groups.iter_mut().find(|(g, _)| *g == v.group) {
+                Some((_, warned)) => *warned |= !v.validity.is_empty(),
+                None => groups.push((&v.group, !v.validity.is_empty())),
+            }
+        }
+        counts.scenarios = groups.len();
+        counts.warned = groups.iter().filter(|(_, w)| *w).count();
+        counts
+    }
+}
+
+impl fmt::Display for Counts {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(
+            f,
+            "{} scenarios, {} comparisons: {} agree, {} disagree, {} errors; {} scenarios with \
+             warnings",
+            self.scenarios, self.comparisons, self.agree, self.disagree, self.errors, self.warned
+        )
+    }
+}

@@ -1,0 +1,240 @@
+//! Tolerances: what a scenario may set per channel, how each is checked, and the limits they
+//! resolve to with the defaults derived from the multibody substep (docs/metrics.md).
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Relative amplitude error budget of the multibody build that is not due to its substep:
+/// linearisation of the analytic model, output interpolation, constraint softness.
+pub const EPSILON_BASE: f64 = 0.03;
+/// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
+pub const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
+/// Lightest modal damping ratio of a passenger car's body and wheel-hop modes.
+pub const ZETA_MIN: f64 = 0.25;
+/// Default half-width of the cross-correlation lag search: half a wheel-hop period at 12 Hz, so
+/// the search cannot jump to a neighbouring wheel-hop cycle.
+const DEFAULT_LAG_WINDOW: f64 = 0.04;
+/// Declares [`ChannelTolerances`] from one list of its fields, each with the rule its value must
+/// keep, so that the struct, its validation and its merging cannot disagree on the fields.
+macro_rules! channel_tolerances {
+    ($(#[$meta:meta])* pub struct $name:ident {
+        $($(#[doc = $doc:literal])+ $field:ident: $rule:ident,)+
+    }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $($(#[doc = $doc])+ pub $field: Option<f64>,)+
+        }
+
+        impl $name {
+            /// Every field: its name, its value and the rule the value must keep.
+            fn fields(&self) -> Vec<(&'static str, Option<f64>, Rule)> {
+                vec![$((stringify!($field), self.$field, Rule::$rule)),+]
+            }
+
+            /// Fields set here win over those of `base`.
+            fn over(&self, base: &$name) -> $name {
+                $name { $($field: self.$field.or(base.$field)),+ }
+            }
+        }
+    };
+}
+
+channel_tolerances! {
+    /// Tolerances for one channel, every field optional; the defaults and their reasoning are in
+    /// docs/metrics.md and [`Tolerances::resolve`]. In TOML, `[all]` sets fields for every channel
+    /// and `[channels.roll]` for one (nested under whatever table holds the tolerances).
+    pub struct ChannelTolerances {
+        /// Absolute floor in channel units for the NRMSE normaliser, the peak-error normaliser and
+        /// the tube's absolute half-height. A reference whose range stays within it is a zero
+        /// channel (zero by symmetry, say), judged only by the candidate staying within it too.
+        floor: NonNegative,
+        /// Largest NRMSE (RMSE over the reference range).
+        nrmse: NonNegative,
+        /// Largest absolute error in channel units.
+        max_abs_error: NonNegative,
+        /// Largest error at the reference peak, relative to the peak magnitude.
+        peak_error: NonNegative,
+        /// Largest |peak time shift| in seconds.
+        peak_time_shift: NonNegative,
+        /// Smallest Pearson correlation.
+        correlation: Correlation,
+        /// Largest |cross-correlation lag| in seconds.
+        lag: NonNegative,
+        /// Half-width of the lag search in seconds.
+        lag_window: Positive,
+        /// Tube half-height relative to the reference range.
+        tube_rel: NonNegative,
+        /// Tube half-height added in channel units.
+        tube_abs: NonNegative,
+        /// Tube widening in time, seconds each side.
+        tube_slack: NonNegative,
+        /// Largest fraction of candidate samples outside the tube.
+        tube_max_outside: Fraction,
+    }
+}
+
+/// What a tolerance value must be, in the order [`ChannelTolerances::check`] applies the rules,
+/// so that of two bad values the same one is always reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rule {
+    NonNegative,
+    Positive,
+    Correlation,
+    Fraction,
+}
+
+impl Rule {
+    const ALL: [Rule; 4] = [
+        Rule::NonNegative,
+        Rule::Positive,
+        Rule::Correlation,
+        Rule::Fraction,
+    ];
+
+    fn holds(self, v: f64) -> bool {
+        match self {
+            Rule::NonNegative => v.is_finite() && v >= 0.0,
+            Rule::Positive => v.is_finite() && v > 0.0,
+            Rule::Correlation => (-1.0..=1.0).contains(&v),
+            Rule::Fraction => (0.0..=1.0).contains(&v),
+        }
+    }
+
+    fn text(self) -> &'static str {
+        match self {
+            Rule::NonNegative => "must be finite and >= 0",
+            Rule::Positive => "must be finite and > 0",
+            Rule::Correlation => "must lie in [-1, 1]",
+            Rule::Fraction => "must lie in [0, 1]",
+        }
+    }
+}
+
+/// Tolerances of a comparison: `all` applies to every channel, `channels` overrides field by
+/// field for a named channel.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerances {
+    #[serde(default)]
+    pub all: ChannelTolerances,
+    #[serde(default)]
+    pub channels: BTreeMap<String, ChannelTolerances>,
+}
+
+/// A tolerance that cannot be used, named by its path in the tolerance table.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ToleranceError {
+    #[error("tolerances.{field}: {rule}, got {value}")]
+    Invalid {
+        field: String,
+        rule: &'static str,
+        value: f64,
+    },
+    #[error("tolerances.channels.{0}: no such channel in this comparison")]
+    UnknownChannel(String),
+}
+
+impl ChannelTolerances {
+    fn check(&self, path: &str) -> Result<(), ToleranceError> {
+        let fields = self.fields();
+        for rule in Rule::ALL {
+            for &(name, value, _) in fields.iter().filter(|f| f.2 == rule) {
+                if let Some(v) = value.filter(|&v| !rule.holds(v)) {
+                    return Err(ToleranceError::Invalid {
+                        field: format!("{path}.{name}"),
+                        rule: rule.text(),
+                        value: v,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Tolerances {
+    /// Checks every value and that every overridden channel is one of `channels`.
+    pub fn check(&self, channels: &[&str]) -> Result<(), ToleranceError> {
+        self.all.check("all")?;
+        for (name, tol) in &self.channels {
+            if !channels.contains(&name.as_str()) {
+                return Err(ToleranceError::UnknownChannel(name.clone()));
+            }
+            tol.check(&format!("channels.{name}"))?;
+        }
+        Ok(())
+    }
+
+    /// The limits for `channel` given the multibody substep `h_sub` (0 when neither build has
+    /// one) and the reference output step `dt_out`, both in seconds.
+    pub fn resolve(&self, channel: &str, h_sub: f64, dt_out: f64) -> Limits {
+        let tol = match self.channels.get(channel) {
+            Some(own) => own.over(&self.all),
+            None => self.all.clone(),
+        };
+        let epsilon = error_budget(h_sub);
+        let floor = tol.floor.unwrap_or_else(|| default_floor(channel));
+        let lag = tol.lag.unwrap_or(dt_out + h_sub / (2.0 * ZETA_MIN));
+        Limits {
+            floor,
+            nrmse: Some(
+                tol.nrmse
+                    .unwrap_or(epsilon / (2.0 * std::f64::consts::SQRT_2)),
+            ),
+            max_abs_error: tol.max_abs_error,
+            peak_error: Some(tol.peak_error.unwrap_or(epsilon)),
+            peak_time_shift: tol.peak_time_shift,
+            correlation: Some(tol.correlation.unwrap_or(1.0 - epsilon * epsilon / 2.0)),
+            lag: Some(lag),
+            lag_window: tol.lag_window.unwrap_or(DEFAULT_LAG_WINDOW.max(4.0 * lag)),
+            tube_rel: tol.tube_rel.unwrap_or(epsilon / 2.0),
+            tube_abs: tol.tube_abs.unwrap_or(floor),
+            tube_slack: tol.tube_slack.unwrap_or(dt_out),
+            tube_max_outside: Some(tol.tube_max_outside.unwrap_or(0.0)),
+        }
+    }
+}
+
+/// Relative amplitude error the multibody build may show at substep `h_sub`: the substep adds a
+/// numerical damping ratio of about ω·h_sub/2, which changes a mode's response by at most
+/// Δζ/ζ relative (worst at resonance). Derivation in docs/metrics.md.
+pub fn error_budget(h_sub: f64) -> f64 {
+    EPSILON_BASE + OMEGA_MAX / (2.0 * ZETA_MIN) * h_sub
+}
+
+/// Default absolute floor for a channel, chosen by the quantity its name denotes (the project's
+/// channel naming convention). The floor is about a thousandth of the response to a 10 mm road
+/// input, so it only matters for channels that are zero by symmetry.
+pub fn default_floor(channel: &str) -> f64 {
+    let quantity = channel.split('_').next().unwrap_or(channel);
+    let is_acc = channel.ends_with("_acc");
+    match (quantity, is_acc) {
+        // m and rad: a 10 mm input moves the body ~10 mm and rolls it ~7 mrad on a 1.5 m track.
+        ("heave" | "wheel" | "susp" | "roll" | "pitch", false) => 1e-5,
+        // m/s² and rad/s²: a 10 mm bump at road speed accelerates the body by ~1 m/s².
+        ("heave" | "roll" | "pitch", true) => 1e-3,
+        // N: a 10 mm tyre deflection changes the load by ~2 kN.
+        ("tyre", false) => 1.0,
+        // Unknown quantity: only guards the division.
+        _ => 1e-12,
+    }
+}
+
+/// The resolved limits of one channel; `None` is a check that is not made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub floor: f64,
+    pub nrmse: Option<f64>,
+    pub max_abs_error: Option<f64>,
+    pub peak_error: Option<f64>,
+    pub peak_time_shift: Option<f64>,
+    pub correlation: Option<f64>,
+    pub lag: Option<f64>,
+    pub lag_window: f64,
+    pub tube_rel: f64,
+    pub tube_abs: f64,
+    pub tube_slack: f64,
+    pub tube_max_outside: Option<f64>,
+}

@@ -1,0 +1,262 @@
+//! The verdicts: one channel compared and judged, and a scenario's pair of builds compared over
+//! its channels, with every way the comparison can be impossible made an error, never agreement.
+
+use super::judge::{failure, judge, Failure};
+use super::metric::format_value;
+use super::signal::{check_signal, check_time, median_step, non_finite};
+use super::{metrics, Build, Limits, Metrics, Signal, Tolerances};
+use crate::engine::BuildError;
+use crate::warning::BuildWarning;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The compared span may be this much shorter than a build's span before a warning is raised.
+const SPAN_WARNING_FRACTION: f64 = 0.99;
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "status", content = "message", rename_all = "snake_case")]
+pub enum Status {
+    Pass,
+    Fail,
+    /// The comparison could not be made; the message says why.
+    Error(String),
+}
+
+impl Status {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Status::Pass => "pass",
+            Status::Fail => "fail",
+            Status::Error(_) => "error",
+        }
+    }
+
+    /// The comparison's ending in the words of [`Counts`]: agree, disagree, error.
+    pub fn word(&self) -> &'static str {
+        match self {
+            Status::Pass => "agree",
+            Status::Fail => "disagree",
+            Status::Error(_) => "error",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelVerdict {
+    pub channel: String,
+    #[serde(flatten)]
+    pub status: Status,
+    pub metrics: Option<Metrics>,
+    pub limits: Limits,
+    pub failures: Vec<Failure>,
+    /// Checks that were skipped and why.
+    pub notes: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioVerdict {
+    /// The comparison's name: the scenario's, with the pair when the scenario has three or more
+    /// builds (`harness::verdict_name`).
+    pub scenario: String,
+    /// The scenario the comparison belongs to: the unit that [`Counts`] calls a scenario.
+    pub group: String,
+    pub reference: String,
+    pub candidate: String,
+    pub h_sub: f64,
+    #[serde(flatten)]
+    pub status: Status,
+    pub channels: Vec<ChannelVerdict>,
+    /// Warnings of the comparison itself (a compared span shorter than a build's).
+    pub warnings: Vec<String>,
+    /// Where either build's run left the model's validity. They do not change the status: both
+    /// builds may agree on the same idealisation (docs/metrics.md), but every display flags them.
+    pub validity: Vec<BuildWarning>,
+    /// The builds that produced no trace, each with its kind of failure (diverged, with where
+    /// and when, or failed): the status's message says the same in words.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub build_errors: Vec<BuildError>,
+}
+/// Compares one channel. A non-finite candidate sample fails the channel; a non-finite reference
+/// sample makes the comparison impossible (an error). The time grids are checked here too.
+pub fn compare_channel(
+    channel: &str,
+    reference: Signal,
+    candidate: Signal,
+    limits: Limits,
+) -> ChannelVerdict {
+    let verdict = |status, metrics, failures, notes| ChannelVerdict {
+        channel: channel.to_string(),
+        status,
+        metrics,
+        limits: limits.clone(),
+        failures,
+        notes,
+    };
+    let checked = check_signal("reference", reference).and(check_signal("candidate", candidate));
+    if let Err(e) = checked {
+        return verdict(Status::Error(e.to_string()), None, vec![], vec![]);
+    }
+    if let Some((count, t)) = non_finite(reference) {
+        let message = format!("reference has {count} non-finite samples, the first at t = {t} s");
+        return verdict(Status::Error(message), None, vec![], vec![]);
+    }
+    if let Some((count, t)) = non_finite(candidate) {
+        let reason = format!("candidate has {count} non-finite samples, the first at t = {t} s");
+        let failed = failure("finite", count as f64, 0.0, reason);
+        return verdict(Status::Fail, None, vec![failed], vec![]);
+    }
+    match metrics(reference, candidate, &limits) {
+        Err(e) => verdict(Status::Error(e.to_string()), None, vec![], vec![]),
+        Ok(m) => {
+            let (failures, notes) = judge(&m, &limits);
+            let status = if failures.is_empty() {
+                Status::Pass
+            } else {
+                Status::Fail
+            };
+            verdict(status, Some(m), failures, notes)
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self {
+            Status::Error(message) => write!(f, "error: {message}"),
+            other => f.write_str(other.label()),
+        }
+    }
+}
+
+/// Compares `channels` of two builds of `scenario`. `h_sub` is the multibody substep in seconds
+/// (0 when neither build has one); tolerances must have passed [`Tolerances::check`].
+///
+/// A failed build, a bad time grid, a channel missing from a build or non-finite values in a
+/// build make the scenario an error naming that build, never agreement; the channels still get
+/// verdicts (non-finite candidate channels fail) so the report shows where.
+pub fn compare_scenario(
+    scenario: &str,
+    channels: &[&str],
+    reference: &Build,
+    candidate: &Build,
+    h_sub: f64,
+    tolerances: &Tolerances,
+) -> ScenarioVerdict {
+    let mut errors = Vec::new();
+    let mut warnings = Vec::new();
+    let mut build_errors = Vec::new();
+    for build in [reference, candidate] {
+        match &build.outcome {
+            Err(e) => {
+                errors.push(format!("build {} failed: {e}", build.name));
+                build_errors.push(e.clone());
+            }
+            Ok(trace) => {
+                if let Err(e) = check_time("time", trace.time) {
+                    errors.push(format!("build {}: {e}", build.name));
+                }
+            }
+        }
+    }
+    if channels.is_empty() {
+        errors.push("no channels to compare".to_string());
+    }
+    if !(h_sub.is_finite() && h_sub >= 0.0) {
+        errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
+    }
+    let traces = match (&reference.outcome, &candidate.outcome) {
+        (Ok(r), Ok(c)) if errors.is_empty() => Some((r, c)),
+        _ => None,
+    };
+    let dt_out = traces.map_or(0.0, |(r, _)| median_step(r.time));
+    let mut verdicts = Vec::with_capacity(channels.len());
+    for &channel in channels {
+        let limits = tolerances.resolve(channel, h_sub, dt_out);
+        let Some((r, c)) = traces else {
+            verdicts.push(ChannelVerdict {
+                channel: channel.to_string(),
+                status: Status::Error("not compared: a build has no usable trace".into()),
+                metrics: None,
+                limits,
+                failures: vec![],
+                notes: vec![],
+            });
+            continue;
+        };
+        let missing: Vec<&str> = [(reference.name, r), (candidate.name, c)]
+            .iter()
+            .filter(|(_, t)| t.signal(channel).is_none())
+            .map(|(name, _)| *name)
+            .collect();
+        if !missing.is_empty() {
+            let message = format!(
+                "channel {channel} missing from build {}",
+                missing.join(", ")
+            );
+            errors.push(message.clone());
+            verdicts.push(ChannelVerdict {
+                channel: channel.to_string(),
+                status: Status::Error(message),
+                metrics: None,
+                limits,
+                failures: vec![],
+                notes: vec![],
+            });
+            continue;
+        }
+        let (rs, cs) = (
+            r.signal(channel).expect("checked above"),
+            c.signal(channel).expect("checked above"),
+        );
+        let mut finite = true;
+        for (name, s) in [(reference.name, rs), (candidate.name, cs)] {
+            if let Some((count, t)) = non_finite(s) {
+                finite = false;
+                errors.push(format!(
+                    "build {name} produced {count} non-finite {channel} samples, the first at t = {t} s"
+                ));
+            }
+        }
+        let verdict = compare_channel(channel, rs, cs, limits);
+        if let (Status::Error(message), true) = (&verdict.status, finite) {
+            errors.push(format!("{channel}: {message}"));
+        }
+        verdicts.push(verdict);
+    }
+    if let Some((r, c)) = traces {
+        let span = |t: &[f64]| t[t.len() - 1] - t[0];
+        if let Some(m) = verdicts.iter().find_map(|v| v.metrics.as_ref()) {
+            let common = m.span[1] - m.span[0];
+            for (name, t) in [(reference.name, r.time), (candidate.name, c.time)] {
+                if common < SPAN_WARNING_FRACTION * span(t) {
+                    warnings.push(format!(
+                        "compared over [{}, {}] s only; build {name} covers [{}, {}] s",
+                        format_value(m.span[0]),
+                        format_value(m.span[1]),
+                        format_value(t[0]),
+                        format_value(t[t.len() - 1])
+                    ));
+                }
+            }
+        }
+    }
+    let status = if !errors.is_empty() {
+        Status::Error(errors.join("; "))
+    } else if verdicts.iter().any(|v| v.status != Status::Pass) {
+        Status::Fail
+    } else {
+        Status::Pass
+    };
+    ScenarioVerdict {
+        scenario: scenario.to_string(),
+        group: scenario.to_string(),
+        reference: reference.name.to_string(),
+        candidate: candidate.name.to_string(),
+        h_sub,
+        status,
+        channels: verdicts,
+        warnings,
+        validity: Vec::new(),
+        build_errors,
+    }
+}
