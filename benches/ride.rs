@@ -12,8 +12,8 @@
 use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Instant;
-use twincar::ride::stream::{CsvRows, Row};
-use twincar::ride::{self, Pair, Settings, Source};
+use twincar::indices::ride::stream::{CsvRows, Row};
+use twincar::indices::ride::{self, Pair, Settings, Source};
 use twincar::vehicle::Vehicle;
 
 const SAMPLES: usize = 1_000_000;
@@ -106,7 +106,8 @@ fn main() {
             .unwrap();
             ride::run(
                 Source::Csv(
-                    CsvRows::open(&path, &twincar::ride::stream::Columns::default()).unwrap(),
+                    CsvRows::open(&path, &twincar::indices::ride::stream::Columns::default())
+                        .unwrap(),
                 ),
                 None,
                 std::slice::from_ref(&pair),
@@ -136,7 +137,7 @@ fn main() {
 
 /// The same model's body accelerations over the same road through scipy.signal.lsim.
 fn reference(pair: &Pair, spacing: f64, drive_seconds: f64, dir: &std::path::Path) {
-    let system = twincar::engine::analytic::LinearSystem::new(&pair.vehicle, None);
+    let system = twincar::linear::LinearSystem::new(&pair.vehicle);
     let ss = &system.state_space;
     let matrix = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| -> Vec<Vec<f64>> {
         (0..r).map(|i| (0..c).map(|j| m(i, j)).collect()).collect()
@@ -177,9 +178,9 @@ fn reference(pair: &Pair, spacing: f64, drive_seconds: f64, dir: &std::path::Pat
 /// the car's eigenbasis is refused), and the indexing (four weighting filters and the interval
 /// accumulator) of precomputed accelerations.
 fn split(pair: &Pair, settings: &Settings, profile: &[Row]) {
-    use twincar::engine::analytic::{Discretisation, FusedStepper, LinearSystem, OutputMap};
+    use twincar::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
     let dt = 0.05 / pair.speed;
-    let system = LinearSystem::new(&pair.vehicle, None);
+    let system = LinearSystem::new(&pair.vehicle);
     let disc = Discretisation::exact(&system.state_space, dt);
     let start = [
         profile[0].left,

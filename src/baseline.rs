@@ -15,18 +15,19 @@
 
 use crate::channels::{Traces, NAMES, N_CHANNELS};
 use crate::compare::{default_floor, interpolate};
-use crate::engine::analytic::LinearSystem;
+use crate::engine::analytic::linear_system;
 use crate::engine::BuildError;
 use crate::error::{toml_error, InputError};
 use crate::harness::{self, Overrides};
 use crate::modes::modes;
+use crate::report::text::{self, Align};
 use crate::scenario::Scenario;
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The build a baseline records: the one that is deterministic to rounding.
-pub const BUILD: &str = "analytic";
+pub const BUILD: &str = crate::engine::analytic::NAME;
 
 /// Samples of the record kept in `traces.csv`: enough to see a 12 Hz wheel hop's envelope on a
 /// few-second record and small enough to review.
@@ -155,11 +156,12 @@ pub fn compute(scenario: &Scenario, overrides: &Overrides) -> Result<Run, Baseli
         scenario: scenario.name.clone(),
         source,
     };
-    let traces = harness::engine(scenario, BUILD, overrides)
+    let traces = scenario
+        .engine(BUILD, overrides)
         .and_then(|e| e.run(&vehicle, &inputs))
         .map_err(build_error)?;
     // The same equations the build stepped, fault included, so modes and statics move with them.
-    let system = LinearSystem::new(&vehicle, overrides.fault);
+    let system = linear_system(&vehicle, overrides.fault);
     let heights = std::array::from_fn(|c| inputs.height[c][0]);
     let statics = system.static_state(heights);
     let figures = Figures {
@@ -517,31 +519,12 @@ pub fn changes_table(changes: &[Change]) -> String {
         "new".into(),
         "change/scale".into(),
     ];
-    let widths: Vec<usize> = (0..4)
-        .map(|i| {
-            rows.iter()
-                .chain(std::iter::once(&header))
-                .map(|r| r[i].len())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    let mut out = String::new();
-    for r in std::iter::once(&header).chain(&rows) {
-        let _ = writeln!(
-            out,
-            "  {:<w0$}  {:>w1$}  {:>w2$}  {:>w3$}",
-            r[0],
-            r[1],
-            r[2],
-            r[3],
-            w0 = widths[0],
-            w1 = widths[1],
-            w2 = widths[2],
-            w3 = widths[3]
-        );
-    }
-    out
+    let right = [Align::Left, Align::Right, Align::Right, Align::Right];
+    text::aligned(
+        &std::iter::once(header).chain(rows).collect::<Vec<_>>(),
+        "  ",
+        &right,
+    )
 }
 
 fn fmt_short(x: f64) -> String {

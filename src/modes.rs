@@ -6,6 +6,7 @@
 //! motion in both columns. Every mode is named by the motion that holds most of its kinetic energy.
 
 use crate::limits::MAX_SOLVER_ITERATIONS;
+use crate::linear::StateSpace;
 use crate::model::{MatQ, MatX, Model, VecQ, NQ, NX};
 use nalgebra::{Complex, SMatrix, SVector, Schur, SymmetricEigen, SVD};
 use std::f64::consts::PI;
@@ -115,7 +116,7 @@ pub fn eigenvalues(a: &MatX) -> Result<SVector<Complex<f64>, NX>, NotConverged> 
 /// The fastest rate of the linear model, max |λ|/2π over the state matrix's eigenvalues, Hz: a
 /// step must sample it above its Nyquist rate.
 pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
-    Ok(eigenvalues(&model.state_space().a)?
+    Ok(eigenvalues(&StateSpace::new(model).a)?
         .iter()
         .map(|l| l.norm() / (2.0 * PI))
         .fold(0.0, f64::max))
@@ -124,16 +125,37 @@ pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
 /// The rule a time step obeys for a car: the model's fastest mode ([`fastest_hz`]) must lie below
 /// the Nyquist frequency of the step, 1/(2·dt). Above it no build samples the motion, the explicit
 /// builds diverge and any comparison is of aliases.
-pub fn check_step(model: &Model, dt: f64) -> Result<(), String> {
+pub fn check_step(model: &Model, dt: f64) -> Result<(), StepError> {
     let nyquist = 0.5 / dt;
-    let fastest = fastest_hz(model).map_err(|e| e.to_string())?;
+    let fastest = fastest_hz(model)?;
     if fastest >= nyquist {
-        return Err(format!(
-            "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
-             step ({nyquist:.4e} Hz): use a smaller step or a softer car"
-        ));
+        return Err(StepError::AboveNyquist {
+            fastest,
+            dt,
+            nyquist,
+        });
     }
     Ok(())
+}
+
+/// A time step no build can take for a car.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    #[error(
+        "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
+         step ({nyquist:.4e} Hz): use a smaller step or a softer car"
+    )]
+    AboveNyquist { fastest: f64, dt: f64, nyquist: f64 },
+    #[error("{0}")]
+    Modes(#[from] NotConverged),
+}
+
+/// The rule as the text of an [`crate::error::InputError`]'s rule.
+impl From<StepError> for String {
+    fn from(e: StepError) -> String {
+        e.to_string()
+    }
 }
 
 /// (ω, φ) with φ M-normalised.
@@ -190,7 +212,7 @@ type Damped = (f64, f64, f64);
 
 /// The damped mode matched to each undamped one.
 fn match_damped(model: &Model, undamped: &[(f64, VecQ)]) -> Result<Vec<Damped>, NotConverged> {
-    let eigenvalues = eigenvalues(&model.state_space().a)?;
+    let eigenvalues = eigenvalues(&StateSpace::new(model).a)?;
     let pairs: Vec<Complex<f64>> = eigenvalues.iter().copied().filter(|l| l.im > 0.0).collect();
     let reals: Vec<Complex<f64>> = eigenvalues
         .iter()
@@ -371,11 +393,7 @@ mod tests {
     /// Schur iteration); every solver now stops and says so.
     #[test]
     fn a_non_finite_model_is_an_error_not_a_spin() {
-        let car = crate::vehicle::Vehicle::from_toml(
-            include_str!("../scenarios/vehicles/sedan.toml"),
-            "sedan.toml",
-        )
-        .unwrap();
+        let car = crate::vehicle::sedan();
         for bad in [f64::INFINITY, f64::NAN] {
             let mut model = Model::new(&car);
             model.stiffness[(0, 0)] = bad;

@@ -2,9 +2,10 @@
 //! amplitude, the analytic and nonlinear builds against the multibody build, and the amplitude
 //! where the linear model's error passes a tolerance.
 
-use super::converge::table;
 use super::Outcome;
 use crate::compare::format_value;
+use crate::engine::{analytic, nonlinear};
+use crate::report::text::table;
 use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
 use crate::study::{self, Crossing, Envelope};
@@ -152,7 +153,7 @@ fn write(
         .map(|(n, _)| n.as_str())
         .collect();
     let mut header = vec!["amplitude".to_string()];
-    for build in ["analytic", "nonlinear"] {
+    for build in [analytic::NAME, nonlinear::NAME] {
         header.extend(names.iter().map(|n| format!("{build}_{n}")));
         header.push(format!("{build}_aggregate"));
     }

@@ -12,13 +12,15 @@
 //! q = [x, y, z, φ, θ, ψ, u_fl, u_fr, u_rl, u_rr].
 
 use crate::channels::{self, Sample, Traces};
-use crate::engine::analytic::LinearSystem;
+use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
-use crate::model::StaticState;
+use crate::model::{Model, StaticState};
 use crate::parts::{AntiRoll, CornerParts, Parts, Pieces, Tyre};
 use crate::road::WheelInputs;
-use crate::vehicle::{Corner, Vehicle};
+use crate::vehicle::{Corner, CornerParams, Vehicle};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
+use serde::Deserialize;
+use std::path::Path;
 
 /// Number of generalised coordinates.
 pub const NDOF: usize = 10;
@@ -86,8 +88,7 @@ pub struct RoadPoint {
 struct CornerData {
     x: f64,
     y: f64,
-    unsprung_mass: f64,
-    spring_stiffness: f64,
+    params: CornerParams,
     /// Static suspension force along the body axis (spring and bar together), N.
     spring_preload: f64,
     /// The damper and the stops.
@@ -209,8 +210,7 @@ impl Car {
             CornerData {
                 x: vehicle.corner_x(corner),
                 y: vehicle.corner_y(corner),
-                unsprung_mass: p.unsprung_mass,
-                spring_stiffness: p.spring_stiffness,
+                params: *p,
                 spring_preload: s.spring_load,
                 parts: parts.corners[corner.index()].clone(),
                 tyre: Tyre {
@@ -294,7 +294,7 @@ impl Car {
         let dof = wheel_dof(corner);
         let (u, rate) = (s.q[dof], s.v[dof]);
         let parts = c.parts.force_in(&mode[corner.index()].pieces, u, rate);
-        let mut f = c.spring_preload + c.spring_stiffness * u + parts;
+        let mut f = c.spring_preload + c.params.spring_stiffness * u + parts;
         if !c.bar.is_none() {
             f += self.bar_force(s, corner);
         }
@@ -404,9 +404,9 @@ impl Car {
                 + body.omega.cross(&body.omega.cross(&w.arm))
                 + 2.0 * body.omega.cross(&slide);
             let tyre = self.tyre_force(mode[corner.index()].pushing, &w, corner, road);
-            let external = body.up * (tyre - c.unsprung_mass * self.gravity);
-            mass += w.jacobian.transpose() * w.jacobian * c.unsprung_mass;
-            force += w.jacobian.transpose() * (external - bias * c.unsprung_mass);
+            let external = body.up * (tyre - c.params.unsprung_mass * self.gravity);
+            mass += w.jacobian.transpose() * w.jacobian * c.params.unsprung_mass;
+            force += w.jacobian.transpose() * (external - bias * c.params.unsprung_mass);
             force[dof] -= self.spring_force(mode, s, corner);
         }
         mass.cholesky().map(|m| m.solve(&force))
@@ -425,7 +425,7 @@ impl Car {
             let c = &self.corners[corner.index()];
             let w = self.wheel_motion(&body, s, corner);
             let u = s.q[wheel_dof(corner)];
-            let spring = c.spring_preload + c.spring_stiffness * u;
+            let spring = c.spring_preload + c.params.spring_stiffness * u;
             let tyre = c
                 .tyre
                 .linear_load(road_height[corner.index()] - w.height, 0.0);
@@ -435,9 +435,9 @@ impl Car {
             } else {
                 tyre * tyre / (2.0 * c.tyre.stiffness)
             };
-            energy += 0.5 * c.unsprung_mass * w.velocity.norm_squared()
-                + c.unsprung_mass * self.gravity * w.height
-                + spring * spring / (2.0 * c.spring_stiffness)
+            energy += 0.5 * c.params.unsprung_mass * w.velocity.norm_squared()
+                + c.params.unsprung_mass * self.gravity * w.height
+                + spring * spring / (2.0 * c.params.spring_stiffness)
                 + tyre_energy;
             if let Some(stop) = &c.parts.bump_stop {
                 energy += stop.energy(u);
@@ -480,7 +480,9 @@ impl Car {
     fn fastest_rate(&self) -> f64 {
         self.corners
             .iter()
-            .map(|c| ((c.spring_stiffness + c.tyre.stiffness) / c.unsprung_mass).sqrt())
+            .map(|c| {
+                ((c.params.spring_stiffness + c.tyre.stiffness) / c.params.unsprung_mass).sqrt()
+            })
             .fold(0.0, f64::max)
     }
 }
@@ -532,7 +534,30 @@ impl Default for Nonlinear {
     }
 }
 
-const NAME: &str = "nonlinear";
+/// The build's name in scenarios, reports and `simulate --engine`.
+pub const NAME: &str = "nonlinear";
+
+/// The build's registration: it takes no settings in scenario files.
+pub const ENTRY: Entry = Entry {
+    name: NAME,
+    table: Table::None,
+    settings: registry::read::<NonlinearSettings>,
+};
+
+/// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonlinearSettings {}
+
+impl BuildSettings for NonlinearSettings {
+    fn engine(&self, _: &str, _: &Path, _: &Overrides) -> Result<Box<dyn Engine>, BuildError> {
+        Ok(Box::new(Nonlinear::matching_multibody()))
+    }
+
+    fn clone_box(&self) -> Box<dyn BuildSettings> {
+        Box::new(*self)
+    }
+}
 
 /// Past this pitch the Euler angles are too close to their singularity at ±90° to be trusted.
 const PITCH_LIMIT: f64 = 1.4;
@@ -757,7 +782,7 @@ impl Engine for Nonlinear {
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
         self.check_settings(inputs)?;
         // The analytic build's static state, so that both builds carry the same preloads.
-        let preload = LinearSystem::new(vehicle, None).static_state(inputs.heights_at(0));
+        let preload = StaticState::solve(vehicle, &Model::new(vehicle), inputs.heights_at(0));
         let parts = match &self.parts {
             Some(parts) => parts.clone(),
             None => Parts::linear(vehicle),

@@ -211,14 +211,7 @@ impl Parts {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn sedan() -> Vehicle {
-        Vehicle::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scenarios/vehicles/sedan.toml"
-        ))
-        .unwrap()
-    }
+    use crate::vehicle::sedan;
 
     #[test]
     fn the_linear_parts_are_the_vehicle_files_dampers_and_nothing_else() {

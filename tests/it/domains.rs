@@ -20,13 +20,9 @@ fn shipped(path: &str) -> PathBuf {
     root().join("scenarios").join(path)
 }
 
-fn sedan() -> String {
-    std::fs::read_to_string(shipped("vehicles/sedan.toml")).unwrap()
-}
-
 /// The sedan with one `key = value` line replaced (the first that starts with `key =`).
 fn sedan_with(key: &str, value: &str) -> String {
-    let text = sedan();
+    let text = crate::common::SEDAN;
     let line = text
         .lines()
         .find(|l| l.starts_with(&format!("{key} =")))
@@ -154,7 +150,9 @@ fn a_mode_above_the_nyquist_frequency_of_dt_is_refused_naming_both_files() {
 
 #[test]
 fn a_speed_of_1e9_km_h_is_refused_with_the_speed_range() {
-    let e = twincar::speed::parse_speed("1e9 km/h").unwrap_err();
+    let e = twincar::speed::parse_speed("1e9 km/h")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("[0.1, 150] m/s"), "{e}");
     assert_refused(
         &BUMP.replace("10 m/s", "1e9 km/h"),
@@ -292,7 +290,7 @@ fn ride_min_rate_beyond_its_range_is_refused() {
 
 #[test]
 fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
-    let err = twincar::iri::IriStream::new(0.0, 1e-300, 100.0)
+    let err = twincar::indices::iri::IriStream::new(0.0, 1e-300, 100.0)
         .err()
         .unwrap();
     assert!(err.to_string().contains("at least"), "{err}");
@@ -301,6 +299,12 @@ fn iri_at_a_spacing_too_fine_for_its_start_up_buffer_is_an_error() {
 /// `twincar simulate` of `vehicle` over the shipped left bump at 10 m/s with `extra` arguments,
 /// into a file of a fresh folder: the exit code, stderr, and whether the file exists afterwards.
 fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
+    let (code, err, written) = simulate_bump_csv(vehicle, extra);
+    (code, err, written.is_some())
+}
+
+/// [`simulate_bump`] with the file's text, if it was written.
+fn simulate_bump_csv(vehicle: &Path, extra: &[&str]) -> (i32, String, Option<String>) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
     let road = shipped("roads/bump-left.toml");
@@ -317,7 +321,7 @@ fn simulate_bump(vehicle: &Path, extra: &[&str]) -> (i32, String, bool) {
     ];
     args.extend(extra);
     let (code, err) = twincar(&args);
-    (code, err, out.exists())
+    (code, err, std::fs::read_to_string(&out).ok())
 }
 
 #[test]
@@ -340,6 +344,36 @@ fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("limit of 5000000"), "{err}");
     assert!(!written);
+}
+
+/// `check` counted a run's samples with an absolute allowance (+1e-9) and `simulate` with a
+/// relative one (×(1 + 1e-12)): 4.999999999997 s at 1 ms is 4999.999999997 steps, which the first
+/// floored to 5000 samples and the second rounded up to the 5 s instant, 5001. Both now count
+/// through `limits::samples_over`: the 3 ps short of 5 s is rounding, and the 5 s instant is in.
+#[test]
+fn simulate_and_check_give_a_run_the_same_samples() {
+    let (duration, dt) = ("4.999999999997", "1e-3");
+    let (vehicle, road) = (
+        shipped("vehicles/sedan.toml"),
+        shipped("roads/bump-left.toml"),
+    );
+    let (code, err, csv) = simulate_bump_csv(&vehicle, &["--duration", duration, "--dt", dt]);
+    assert_eq!(code, 0, "{err}");
+    let simulated = csv.unwrap_or_default().lines().count() - 1;
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario::from_toml(
+        &format!(
+            "vehicle = {vehicle:?}\nroad = {road:?}\nspeed = \"10 m/s\"\nduration = {duration}\n\
+             dt = {dt}\nbuilds = [\"analytic\", \"multibody\"]\n"
+        ),
+        &dir.path().join("case.toml"),
+    )
+    .unwrap();
+    let (car, surface) = twincar::harness::load_inputs(&scenario).unwrap();
+    let checked = twincar::harness::wheel_inputs(&scenario, &car, surface.as_ref())
+        .unwrap()
+        .len();
+    assert_eq!((simulated, checked), (5001, 5001));
 }
 
 // ---- OpenCRG --------------------------------------------------------------------------------
@@ -507,7 +541,7 @@ fn the_streamed_analytic_run_is_the_stored_run() {
     use twincar::engine::analytic::Analytic;
     use twincar::engine::Engine;
     use twincar::road::{Road, RoadUnderWheels, WheelInputs};
-    let car = Vehicle::load(shipped("vehicles/sedan.toml")).unwrap();
+    let car = crate::common::sedan();
     // A 0.3 m kerb at 20 m/s throws the wheels off the road: the warnings are compared too.
     let road = RoadSpec::from_toml(
         "lead_in = 5.0\nlead_out = 20.0\n[[layer]]\nkind = \"bump\"\nshape = \"half-cosine\"\nheight = 0.3\nlength = 0.5\npath = \"left\"\n",

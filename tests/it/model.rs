@@ -3,6 +3,7 @@
 
 use nalgebra::SymmetricEigen;
 use proptest::prelude::*;
+use twincar::linear::StateSpace;
 use twincar::model::{MatQ, Model, StaticState};
 use twincar::modes::modes;
 use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
@@ -10,13 +11,7 @@ use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::load(format!(
-        "{}/scenarios/vehicles/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
+use common::vehicle;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs())
@@ -278,8 +273,7 @@ fn overdamped_modes_are_pairs_of_real_eigenvalues() {
     let found = modes(&model).expect("the model is analysable");
     let overdamped: Vec<_> = found.iter().filter(|m| m.damping_ratio > 1.0).collect();
     assert!(!overdamped.is_empty(), "{found:#?}");
-    let mut eigenvalues: Vec<nalgebra::Complex<f64>> = model
-        .state_space()
+    let mut eigenvalues: Vec<nalgebra::Complex<f64>> = StateSpace::new(&model)
         .a
         .complex_eigenvalues()
         .iter()

@@ -4,6 +4,7 @@
 //! moves its centre of mass on a parabola; an anti-roll bar's roll stiffness and the roll
 //! frequency it gives follow from a hand calculation.
 
+use crate::common::sedan;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::f64::consts::PI;
 use twincar::channels::{Traces, NAMES};
@@ -14,14 +15,6 @@ use twincar::model::{Model, StaticState};
 use twincar::parts::{Damper, Parts, Stop, StopLaw};
 use twincar::road::{Road, Side, WheelInputs};
 use twincar::vehicle::{Corner, Vehicle};
-
-fn sedan() -> Vehicle {
-    Vehicle::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
-    ))
-    .unwrap()
-}
 
 /// The sedan with a body of 10¹⁵ kg (and inertias to match), no gravity and no damping: the body
 /// stays put to 10⁻¹³ m while a wheel rings (at 10¹² kg its 10⁻¹⁰ m showed in the amplitudes),
