@@ -11,7 +11,7 @@ use twincar::model::{MatQ, Model, VecQ, NQ};
 use twincar::road::{Road, Side, WheelInputs};
 use twincar::vehicle::{Corner, Vehicle};
 
-use crate::common::sedan;
+use crate::common::{nrmse, sedan};
 
 fn engine(dt: f64, substeps: usize) -> MultibodyEngine {
     MultibodyEngine::new(MultibodySettings {
@@ -113,24 +113,6 @@ fn reference(vehicle: &Vehicle, inputs: &WheelInputs) -> Traces {
     Analytic::default()
         .run(vehicle, inputs)
         .expect("the analytic build runs")
-}
-
-/// RMS error over the range of the reference channel.
-fn nrmse(got: &[f64], want: &[f64]) -> f64 {
-    let n = want.len() as f64;
-    let rms = (got
-        .iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / n)
-        .sqrt();
-    let (lo, hi) = want
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    rms / (hi - lo)
 }
 
 fn peak_index(x: &[f64]) -> usize {

@@ -13,7 +13,7 @@ use twincar::model::{Model, StaticState};
 use twincar::road::WheelInputs;
 use twincar::vehicle::{Corner, Vehicle};
 
-use crate::common::sedan;
+use crate::common::{inputs, sedan};
 
 fn undamped(mut vehicle: Vehicle) -> Vehicle {
     for c in &mut vehicle.corners {
@@ -21,27 +21,6 @@ fn undamped(mut vehicle: Vehicle) -> Vehicle {
         c.tyre_damping = 0.0;
     }
     vehicle
-}
-
-/// Inputs sampled from `road(corner, t)`, with rates by central differences. The builds drive the
-/// car with the slope of the interpolation between samples and report the instants with these.
-fn inputs(dt: f64, n: usize, road: impl Fn(Corner, f64) -> f64) -> WheelInputs {
-    let height = Corner::ALL.map(|c| (0..n).map(|k| road(c, k as f64 * dt)).collect());
-    let h = 1e-7;
-    let rate = Corner::ALL.map(|c| {
-        (0..n)
-            .map(|k| {
-                let t = k as f64 * dt;
-                (road(c, t + h) - road(c, t - h)) / (2.0 * h)
-            })
-            .collect()
-    });
-    WheelInputs {
-        dt,
-        speed: 10.0,
-        height,
-        rate,
-    }
 }
 
 fn car_on(vehicle: &Vehicle, heights: [f64; 4]) -> Car {

@@ -4,7 +4,7 @@
 //! moves its centre of mass on a parabola; an anti-roll bar's roll stiffness and the roll
 //! frequency it gives follow from a hand calculation.
 
-use crate::common::sedan;
+use crate::common::{inputs, nrmse, sedan};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::f64::consts::PI;
 use twincar::channels::{Traces, NAMES};
@@ -40,19 +40,7 @@ fn flat(dt: f64, n: usize) -> WheelInputs {
 
 /// The same road height `w(t)` under all four wheels, with its rate.
 fn road(dt: f64, n: usize, w: impl Fn(f64) -> f64) -> WheelInputs {
-    let h = 1e-7;
-    let height = Corner::ALL.map(|_| (0..n).map(|k| w(k as f64 * dt)).collect());
-    let rate = Corner::ALL.map(|_| {
-        (0..n)
-            .map(|k| (w(k as f64 * dt + h) - w(k as f64 * dt - h)) / (2.0 * h))
-            .collect()
-    });
-    WheelInputs {
-        dt,
-        speed: 10.0,
-        height,
-        rate,
-    }
+    inputs(dt, n, |_, t| w(t))
 }
 
 fn car(vehicle: &Vehicle, parts: &Parts) -> Car {
@@ -86,6 +74,15 @@ fn run(car: &Car, inputs: &WheelInputs, start: State) -> (Vec<(f64, State)>, Vec
 
 const FL: Corner = Corner::FrontLeft;
 
+/// An event located at the closed form's instant, to 10⁻⁹ s (it is located to 10⁻¹², the
+/// integrator's tolerance accounts for the rest).
+fn at_instant(got: f64, want: f64, what: &str) {
+    assert!(
+        (got - want).abs() < 1e-9,
+        "{what} at {got} s, closed form {want} s"
+    );
+}
+
 #[test]
 fn a_wheel_meets_its_bump_stop_when_and_as_hard_as_the_closed_form_says() {
     let v = fixed_body();
@@ -116,16 +113,8 @@ fn a_wheel_meets_its_bump_stop_when_and_as_hard_as_the_closed_form_says() {
     let to_peak = ((clearance - centre) / (peak - centre)).acos() / omega2;
     let release = contact + 2.0 * to_peak;
     assert!(events.len() >= 2, "{events:?}");
-    assert!(
-        (events[0].0 - contact).abs() < 1e-9,
-        "contact {} vs {contact}",
-        events[0].0
-    );
-    assert!(
-        (events[1].0 - release).abs() < 1e-9,
-        "release {} vs {release}",
-        events[1].0
-    );
+    at_instant(events[0].0, contact, "contact");
+    at_instant(events[1].0, release, "release");
     assert!((events[0].1.q[wheel_dof(FL)] - clearance).abs() < 1e-11);
     // The sampled peak sits within a sample of the true one: (ω₂Δ/2)²/2 of the swing, 2e-7.
     let sampled = samples
@@ -171,16 +160,8 @@ fn a_wheel_lifts_off_and_touches_down_at_the_closed_form_instants() {
     let lift_off = PI / omega;
     let touch_down = lift_off + PI / omega_spring;
     assert!(events.len() >= 2, "{events:?}");
-    assert!(
-        (events[0].0 - lift_off).abs() < 1e-9,
-        "{} vs {lift_off}",
-        events[0].0
-    );
-    assert!(
-        (events[1].0 - touch_down).abs() < 1e-9,
-        "{} vs {touch_down}",
-        events[1].0
-    );
+    at_instant(events[0].0, lift_off, "lift off");
+    at_instant(events[1].0, touch_down, "touch down");
     assert!((events[0].1.v[wheel_dof(FL)] - v0).abs() < 1e-8);
     // In flight the wheel rises to v0/ω_s above the road, and the tyre never pulls it back.
     let dt = 1e-4;
@@ -538,22 +519,6 @@ fn part_cases(v: &Vehicle) -> Vec<(&'static str, WheelInputs)> {
             ),
         ),
     ]
-}
-
-fn nrmse(got: &[f64], want: &[f64]) -> f64 {
-    let rms = (got
-        .iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / want.len() as f64)
-        .sqrt();
-    let (lo, hi) = want
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (l.min(x), h.max(x))
-        });
-    rms / (hi - lo)
 }
 
 /// The worst NRMSE over the channels that move, and the largest value of those that the

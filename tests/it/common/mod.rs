@@ -1,7 +1,8 @@
 //! Fixtures and generators shared by the integration tests.
 
 use proptest::prelude::*;
-use twincar::vehicle::{Body, CornerParams, Vehicle};
+use twincar::road::WheelInputs;
+use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 
 /// The text of the shipped sedan, the reference car of the tests.
 pub const SEDAN: &str = include_str!("../../../scenarios/vehicles/sedan.toml");
@@ -54,4 +55,43 @@ pub fn arb_vehicle() -> impl Strategy<Value = Vehicle> {
             },
             corners,
         })
+}
+
+/// Inputs sampled from `road(corner, t)`, with rates by central differences. The builds drive the
+/// car with the slope of the interpolation between samples and report the instants with these.
+pub fn inputs(dt: f64, n: usize, road: impl Fn(Corner, f64) -> f64) -> WheelInputs {
+    let height = Corner::ALL.map(|c| (0..n).map(|k| road(c, k as f64 * dt)).collect());
+    let h = 1e-7;
+    let rate = Corner::ALL.map(|c| {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                (road(c, t + h) - road(c, t - h)) / (2.0 * h)
+            })
+            .collect()
+    });
+    WheelInputs {
+        dt,
+        speed: 10.0,
+        height,
+        rate,
+    }
+}
+
+/// RMS error over the range of the reference channel.
+pub fn nrmse(got: &[f64], want: &[f64]) -> f64 {
+    let n = want.len() as f64;
+    let rms = (got
+        .iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let (lo, hi) = want
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    rms / (hi - lo)
 }
