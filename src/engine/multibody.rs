@@ -12,6 +12,7 @@ use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
 use crate::limits;
 use crate::model::{wheel_dof, Model, StaticState, VecQ};
+use crate::parts::{Parts, Pieces, Tyre};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use rapier3d_f64::glamx::EulerRot;
@@ -213,12 +214,25 @@ pub mod bounds {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultibodyEngine {
     settings: MultibodySettings,
+    /// `None`: the vehicle file's textbook car ([`Parts::linear`]).
+    parts: Option<Parts>,
 }
 
 impl MultibodyEngine {
     pub fn new(settings: MultibodySettings) -> Result<Self, BuildError> {
         settings.validate()?;
-        Ok(MultibodyEngine { settings })
+        Ok(MultibodyEngine {
+            settings,
+            parts: None,
+        })
+    }
+
+    /// The same build carrying `parts`.
+    pub fn with_parts(self, parts: Parts) -> MultibodyEngine {
+        MultibodyEngine {
+            parts: Some(parts),
+            ..self
+        }
     }
 
     pub fn settings(&self) -> &MultibodySettings {
@@ -256,11 +270,55 @@ pub struct Assembly {
     statics: StaticState,
     vehicle: Vehicle,
     joints: JointFlavour,
+    parts: Parts,
+    /// The motors that carry the piecewise laws, `None` for a smooth car (its motors never change).
+    laws: Option<Laws>,
+}
+
+/// A suspension joint of either flavour, to rewrite its motor.
+#[derive(Clone, Copy)]
+enum SuspensionJoint {
+    Impulse(ImpulseJointHandle),
+    Multibody(MultibodyJointHandle),
+}
+
+/// The motors of a car with piecewise laws and what each one carries now. Within a piece every
+/// law is affine in the travel and its rate, so one motor carries it exactly, implicitly, like
+/// the linear car's springs: stiffness and damping are the piece's slopes, the target its
+/// offset. Between steps the pieces are chosen afresh from the state.
+struct Laws {
+    suspension: [SuspensionJoint; 4],
+    tyres: [ImpulseJointHandle; 4],
+    held: [(Pieces, bool); 4],
+    /// The suspension and tyre deflection rates at the last step's start and that step's
+    /// length, to extrapolate where the next step ends.
+    last: Option<([f64; 4], [f64; 4], f64)>,
+}
+
+/// Where each corner's laws stand: suspension compression and rate, tyre deflection from static
+/// and rate.
+struct CornerState {
+    s: [f64; 4],
+    s_rate: [f64; 4],
+    tyre: [f64; 4],
+    tyre_rate: [f64; 4],
 }
 
 impl Assembly {
     /// Builds the car in static equilibrium on a road with heights `road0` under the wheels.
     pub fn new(vehicle: &Vehicle, settings: &MultibodySettings, road0: [f64; 4]) -> Assembly {
+        Assembly::with_parts(vehicle, settings, road0, &Parts::linear(vehicle))
+    }
+
+    /// [`Assembly::new`] carrying `parts`. The bars are joints between the two wheels of an axle
+    /// (see [`anti_roll_joint`]); the damper curves, stops and unilateral tyres are the
+    /// suspension and tyre motors, set to the pieces that hold before every step.
+    pub fn with_parts(
+        vehicle: &Vehicle,
+        settings: &MultibodySettings,
+        road0: [f64; 4],
+        parts: &Parts,
+    ) -> Assembly {
         let model = Model::new(vehicle);
         let statics = StaticState::solve(vehicle, &model, road0);
         let mut world = PhysicsWorld::new();
@@ -285,6 +343,8 @@ impl Assembly {
             Corner::ALL.map(|c| Vector::new(vehicle.corner_x(c), vehicle.corner_y(c), 0.0));
         let mut wheels = [chassis; 4];
         let mut roads = [chassis; 4];
+        let mut suspension_joints = Vec::with_capacity(4);
+        let mut tyre_joints = Vec::with_capacity(4);
         for corner in Corner::ALL {
             let i = corner.index();
             let p = vehicle.corner(corner);
@@ -318,19 +378,19 @@ impl Assembly {
                     p.damping,
                 )
                 .motor_model(MotorModel::ForceBased);
-            match settings.joints {
-                JointFlavour::Impulse => {
+            suspension_joints.push(match settings.joints {
+                JointFlavour::Impulse => SuspensionJoint::Impulse(
                     world
                         .impulse_joints
-                        .insert(chassis, wheel, suspension, true);
-                }
-                JointFlavour::Multibody => {
+                        .insert(chassis, wheel, suspension, true),
+                ),
+                JointFlavour::Multibody => SuspensionJoint::Multibody(
                     world
                         .multibody_joints
                         .insert(chassis, wheel, suspension, true)
-                        .expect("a chassis with four wheel links is a tree");
-                }
-            }
+                        .expect("a chassis with four wheel links is a tree"),
+                ),
+            });
             // Locks nothing: the loop chassis→wheel→road→(ground) is closed in z only. Locking
             // x/y here over-constrains it against the prismatic joint.
             let tyre = GenericJointBuilder::new(JointAxesMask::empty())
@@ -343,11 +403,29 @@ impl Assembly {
                     p.tyre_damping,
                 )
                 .motor_model(JointAxis::LinZ, MotorModel::ForceBased);
-            world.impulse_joints.insert(road, wheel, tyre, true);
+            tyre_joints.push(world.impulse_joints.insert(road, wheel, tyre, true));
             wheels[i] = wheel;
             roads[i] = road;
         }
-        Assembly {
+        for (axle, [left, right]) in [[0, 1], [2, 3]].into_iter().enumerate() {
+            let bar = parts.anti_roll[axle];
+            if !bar.is_none() {
+                let track = 2.0 * vehicle.corner_y(Corner::ALL[left]);
+                world.impulse_joints.insert(
+                    wheels[left],
+                    wheels[right],
+                    anti_roll_joint(bar.wheel_rate(track)),
+                    true,
+                );
+            }
+        }
+        let laws = (!parts.is_smooth()).then(|| Laws {
+            suspension: [0, 1, 2, 3].map(|i| suspension_joints[i]),
+            tyres: [0, 1, 2, 3].map(|i| tyre_joints[i]),
+            held: [(Pieces::default(), true); 4],
+            last: None,
+        });
+        let mut assembly = Assembly {
             world,
             chassis,
             wheels,
@@ -357,6 +435,110 @@ impl Assembly {
             statics,
             vehicle: vehicle.clone(),
             joints: settings.joints,
+            parts: parts.clone(),
+            laws,
+        };
+        assembly.hold_laws(true);
+        assembly
+    }
+
+    /// The tyre of a corner at its static load, with the parts' contact rule.
+    fn tyre(&self, corner: Corner) -> Tyre {
+        let p = self.vehicle.corner(corner);
+        Tyre {
+            stiffness: p.tyre_stiffness,
+            damping: p.tyre_damping,
+            static_load: self.statics.corners[corner.index()].tyre_load,
+            unilateral: self.parts.unilateral_tyres,
+        }
+    }
+
+    /// Each suspension's compression rate, m/s: the wheel's velocity relative to its corner of
+    /// the chassis, along the chassis z axis.
+    fn suspension_rates(&self) -> [f64; 4] {
+        let c = &self.world.bodies[self.chassis];
+        let axis = c.rotation() * Vector::Z;
+        [0, 1, 2, 3].map(|i| {
+            let w = &self.world.bodies[self.wheels[i]];
+            let corner = c.position().transform_point(self.anchors[i]);
+            let anchor_velocity = c.linvel() + c.angvel().cross(corner - c.translation());
+            (w.linvel() - anchor_velocity).dot(axis)
+        })
+    }
+
+    /// Sets every motor whose piece (or tyre state) has changed to the piece that holds now:
+    /// suspension stiffness ks plus the stops' slopes, damping the damper's slope, and the target
+    /// where the affine force −k·(s − target) is the piece's; the tyre's motor its own law while
+    /// it pushes and nothing while it does not. `force` rewrites all of them.
+    fn corner_state(&self) -> CornerState {
+        let config = self.configuration();
+        let road = self.road();
+        let mut state = CornerState {
+            s: config.suspension,
+            s_rate: self.suspension_rates(),
+            tyre: [0.0; 4],
+            tyre_rate: [0.0; 4],
+        };
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let w = &self.world.bodies[self.wheels[i]];
+            state.tyre[i] = (road[i] - self.road0[i]) - config.q[wheel_dof(corner)];
+            state.tyre_rate[i] = self.world.bodies[self.roads[i]].linvel().z - w.linvel().z;
+        }
+        state
+    }
+
+    fn hold_laws(&mut self, force: bool) {
+        let Some(laws) = &self.laws else { return };
+        let now = self.corner_state();
+        let mut changes = Vec::new();
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let pieces = self.parts.corners[i].pieces_at(now.s[i], now.s_rate[i]);
+            let pushing = self.tyre(corner).pushes(now.tyre[i], now.tyre_rate[i]);
+            if force || laws.held[i] != (pieces, pushing) {
+                changes.push((i, pieces, pushing));
+            }
+        }
+        for (i, pieces, pushing) in changes {
+            let corner = Corner::ALL[i];
+            let p = *self.vehicle.corner(corner);
+            let parts = &self.parts.corners[i];
+            // The piece's force resisting compression is F0 + k·s + c·ṡ; read k, c and F0 off
+            // the law itself, so the motor cannot disagree with it.
+            let at = |s: f64, rate: f64| parts.force_in(&pieces, s, rate);
+            let offset = at(0.0, 0.0);
+            let c = at(0.0, 1.0) - offset;
+            let k = p.spring_stiffness + (at(1.0, 0.0) - offset);
+            let preload = self.statics.corners[i].spring_load + offset;
+            let laws = self.laws.as_mut().expect("checked above");
+            laws.held[i] = (pieces, pushing);
+            let (suspension, tyre_joint) = (laws.suspension[i], laws.tyres[i]);
+            let set = |data: &mut GenericJoint| {
+                data.set_motor(JointAxis::LinX, -preload / k, 0.0, k, c);
+            };
+            match suspension {
+                SuspensionJoint::Impulse(h) => set(&mut self
+                    .world
+                    .impulse_joints
+                    .get_mut(h, true)
+                    .expect("built")
+                    .data),
+                SuspensionJoint::Multibody(h) => {
+                    let (body, link) = self.world.multibody_joints.get_mut(h).expect("built");
+                    set(&mut body.link_mut(link).expect("built").joint.data)
+                }
+            }
+            // A motor of zero stiffness and damping would be a rigid velocity lock in rapier
+            // (its compliance is 1/(h²k + hc)), so a tyre that does not push keeps its law and
+            // has its force bounded to zero instead.
+            let max_force = if pushing { Real::MAX } else { 0.0 };
+            self.world
+                .impulse_joints
+                .get_mut(tyre_joint, true)
+                .expect("built")
+                .data
+                .set_motor_max_force(JointAxis::LinZ, max_force);
         }
     }
 
@@ -375,7 +557,75 @@ impl Assembly {
     }
 
     pub fn step(&mut self) {
+        self.hold_laws(false);
         self.world.step();
+    }
+
+    /// One physics step with the road moving linearly to `heights`. A car with piecewise laws
+    /// whose held pieces, extrapolated over the step from the rates now and at the last step,
+    /// would change within it takes the step in two, split where the change is predicted, so
+    /// that each law switches near its event rather than at the next step's start.
+    pub fn advance(&mut self, heights: [f64; 4]) {
+        let dt = self.world.integration_parameters.dt;
+        let split = self.predicted_event(dt);
+        if let Some(tau) = split {
+            let from = self.road();
+            let part = tau / dt;
+            self.world.integration_parameters.dt = tau;
+            self.set_road([0, 1, 2, 3].map(|i| from[i] + part * (heights[i] - from[i])));
+            self.step();
+            self.world.integration_parameters.dt = dt - tau;
+        }
+        self.set_road(heights);
+        self.step();
+        self.world.integration_parameters.dt = dt;
+    }
+
+    /// The first instant within the next `dt` at which a held piece or tyre state stops
+    /// holding, with each corner's state extrapolated linearly (its rates' change over the last
+    /// step giving the accelerations) and each event function interpolated linearly between the
+    /// step's ends. `None` when none changes, or the change is within 0.1 % of either end.
+    fn predicted_event(&mut self, dt: f64) -> Option<f64> {
+        let laws = self.laws.as_ref()?;
+        let now = self.corner_state();
+        let accel = |rate: &[f64; 4], last: &[f64; 4], h: f64| {
+            [0, 1, 2, 3].map(|i| (rate[i] - last[i]) / h)
+        };
+        let (s_acc, tyre_acc) = match laws.last {
+            Some((s_last, tyre_last, h)) => (
+                accel(&now.s_rate, &s_last, h),
+                accel(&now.tyre_rate, &tyre_last, h),
+            ),
+            None => ([0.0; 4], [0.0; 4]),
+        };
+        let mut first: Option<f64> = None;
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let (pieces, pushing) = laws.held[i];
+            let parts = &self.parts.corners[i];
+            let tyre = self.tyre(corner);
+            let g = |s: f64, sr: f64, d: f64, dr: f64| {
+                let g = parts.switch(&pieces, s, sr);
+                if tyre.unilateral {
+                    g.min(tyre.switch(pushing, d, dr))
+                } else {
+                    g
+                }
+            };
+            let g0 = g(now.s[i], now.s_rate[i], now.tyre[i], now.tyre_rate[i]);
+            let g1 = g(
+                now.s[i] + now.s_rate[i] * dt,
+                now.s_rate[i] + s_acc[i] * dt,
+                now.tyre[i] + now.tyre_rate[i] * dt,
+                now.tyre_rate[i] + tyre_acc[i] * dt,
+            );
+            if g0 >= 0.0 && g1 < 0.0 {
+                let tau = dt * g0 / (g0 - g1);
+                first = Some(first.map_or(tau, |t: f64| t.min(tau)));
+            }
+        }
+        self.laws.as_mut().expect("checked above").last = Some((now.s_rate, now.tyre_rate, dt));
+        first.filter(|&tau| tau > 1e-3 * dt && tau < (1.0 - 1e-3) * dt)
     }
 
     /// Road height under each wheel now.
@@ -473,7 +723,25 @@ impl Assembly {
             e += 0.5 * p.spring_stiffness * ((s - spring_target).powi(2) - spring_target.powi(2));
             let tyre_target = st.tyre_load / p.tyre_stiffness;
             let t = config.q[wheel_dof(corner)] - (road[i] - self.road0[i]);
-            e += 0.5 * p.tyre_stiffness * ((t - tyre_target).powi(2) - tyre_target.powi(2));
+            // A lifted unilateral tyre (t past its free length) stores nothing.
+            let squeeze = if self.parts.unilateral_tyres && t > tyre_target {
+                0.0
+            } else {
+                (t - tyre_target).powi(2)
+            };
+            e += 0.5 * p.tyre_stiffness * (squeeze - tyre_target.powi(2));
+            let parts = &self.parts.corners[i];
+            if let Some(stop) = &parts.bump_stop {
+                e += stop.energy(s);
+            }
+            if let Some(stop) = &parts.rebound_stop {
+                e += stop.energy(-s);
+            }
+        }
+        for (axle, [left, right]) in [[0, 1], [2, 3]].into_iter().enumerate() {
+            let track = 2.0 * self.anchors[left].y;
+            let (l, r) = (config.suspension[left], config.suspension[right]);
+            e += self.parts.anti_roll[axle].energy(track, l, r);
         }
         e
     }
@@ -558,6 +826,24 @@ impl Assembly {
     }
 }
 
+/// An axle's anti-roll bar as a joint from the left wheel to the right one that locks nothing and
+/// has a ForceBased LinZ motor of the bar's wheel rate K/t², target 0. The prismatic joints turn
+/// both wheels with the chassis, so the left wheel's z axis is the chassis' and the motor's
+/// coordinate is the right wheel's height above the left along it, s_right − s_left: the motor
+/// pushes the right wheel by −K/t²·(s_right − s_left) and the left by the opposite, the bar's
+/// pair exactly (`crate::parts::anti_roll`). rapier applies the left wheel's reaction at the right
+/// wheel's centre (its free axes snap the anchor there), so the pair's moment reaches the chassis
+/// through the left wheel's prismatic joint as the couple the bar puts on the body, and the
+/// force stays an implicit spring like the others, first order in h_sub.
+fn anti_roll_joint(rate: f64) -> GenericJoint {
+    GenericJointBuilder::new(JointAxesMask::empty())
+        .local_anchor1(Vector::ZERO)
+        .local_anchor2(Vector::ZERO)
+        .motor_position(JointAxis::LinZ, 0.0, rate, 0.0)
+        .motor_model(JointAxis::LinZ, MotorModel::ForceBased)
+        .build()
+}
+
 /// Watches energy over stretches where the road stands still: without input it may only fall.
 #[derive(Default)]
 struct EnergyWatch {
@@ -612,7 +898,12 @@ impl Engine for MultibodyEngine {
         }
         let m = self.settings.steps_per_sample(inputs.dt)?;
         check_inputs(inputs)?;
-        let mut assembly = Assembly::new(vehicle, &self.settings, inputs.heights_at(0));
+        let parts = match &self.parts {
+            Some(parts) => parts.clone(),
+            None => Parts::linear(vehicle),
+        };
+        let mut assembly =
+            Assembly::with_parts(vehicle, &self.settings, inputs.heights_at(0), &parts);
         let mut energy = EnergyWatch::default();
         let h = self.settings.dt;
         let mut configs = Vec::with_capacity(n + STENCIL_REACH);
@@ -630,8 +921,7 @@ impl Engine for MultibodyEngine {
             let (from, to) = (road_at(k), road_at(k + 1));
             for j in 1..=m {
                 let s = j as f64 / m as f64;
-                assembly.set_road([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
-                assembly.step();
+                assembly.advance([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
                 let time = (k * m + j) as f64 * h;
                 let config = assembly.check(time)?;
                 energy.observe(time, assembly.road(), assembly.energy_of(&config))?;
@@ -640,7 +930,7 @@ impl Engine for MultibodyEngine {
                 }
             }
         }
-        Ok(traces(vehicle, assembly.statics(), inputs, &configs))
+        Ok(traces(&assembly, inputs, &configs))
     }
 }
 
@@ -686,12 +976,7 @@ fn first_difference(x: [f64; 5], dt: f64) -> f64 {
 }
 
 /// The channels at the n input instants from the n + 2 configurations at t_0 … t_{n+1}.
-fn traces(
-    vehicle: &Vehicle,
-    statics: &StaticState,
-    inputs: &WheelInputs,
-    configs: &[Configuration],
-) -> Traces {
+fn traces(assembly: &Assembly, inputs: &WheelInputs, configs: &[Configuration]) -> Traces {
     let n = inputs.len();
     let dt = inputs.dt;
     let mut traces = Traces::with_capacity(n);
@@ -715,13 +1000,12 @@ fn traces(
         for corner in Corner::ALL {
             let i = corner.index();
             let w = wheel_dof(corner);
-            let p = vehicle.corner(corner);
             let wheel_rate = first_difference(stencil(w), dt);
             sample[channels::wheel(corner)] = now.q[w];
             sample[channels::susp(corner)] = now.suspension[i];
-            sample[channels::tyre(corner)] = statics.corners[i].tyre_load
-                + p.tyre_stiffness * ((heights[i] - road0[i]) - now.q[w])
-                + p.tyre_damping * (rates[i] - wheel_rate);
+            sample[channels::tyre(corner)] = assembly
+                .tyre(corner)
+                .load((heights[i] - road0[i]) - now.q[w], rates[i] - wheel_rate);
         }
         traces.push(inputs.time(k), &sample);
     }
