@@ -17,6 +17,14 @@ use nalgebra::{Complex, SVector};
 /// two forms agree to 1e-10 on the worst random cars of the tests.
 const MODAL_TOLERANCE: f64 = 1e-12;
 
+/// Largest condition number ‖V‖₁‖V⁻¹‖₁ of the eigenbasis for which the modal form is used. The
+/// modal recurrence carries ζ = V⁻¹x, so its rounding reaches x magnified by up to the condition
+/// number: the shipped cars' bases have 34 (sedan), 80 (truck) and 120 (SUV), while a random car
+/// with an overdamped corner whose slow roots sit among the body modes had 5.6e3 and drifted
+/// 2.9e-9 from the dense recurrence over 3000 steps at 1e-4 s (the dense form is the reference;
+/// both are the same exact recurrence). Above the bound the stepper takes the dense form.
+const MAX_CONDITION: f64 = 1e3;
+
 /// The recurrence in the real modal coordinates of A.
 ///
 /// With A V = V Λ, Λ real block diagonal (a 2×2 block per complex pair, a real pair of
@@ -42,7 +50,8 @@ pub(super) struct Modal {
 }
 
 impl Modal {
-    /// None when A has no real eigenbasis in which Φ is block diagonal to [`MODAL_TOLERANCE`].
+    /// None when A has no real eigenbasis in which Φ is block diagonal to [`MODAL_TOLERANCE`], or
+    /// when that basis is conditioned worse than [`MAX_CONDITION`].
     pub(super) fn new(
         system: &LinearSystem,
         disc: &Discretisation,
@@ -50,6 +59,9 @@ impl Modal {
     ) -> Option<Modal> {
         let basis = real_eigenbasis(system)?;
         let inverse = basis.try_inverse()?;
+        if norm_1(&basis) * norm_1(&inverse) > MAX_CONDITION {
+            return None;
+        }
         let t = block_part(&(inverse * disc.phi * basis))?;
         let lift = inverse * disc.gamma1;
         let input = t * lift + inverse * disc.gamma0;
@@ -122,6 +134,11 @@ impl Advance for Modal {
         self.zeta = madd::<FMA, ROWS>(&self.p, zeta, w);
         std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]))
     }
+}
+
+/// The largest absolute column sum: the matrix norm induced by the 1-norm.
+fn norm_1(m: &MatX) -> f64 {
+    m.abs().row_sum().max()
 }
 
 /// A real basis V with A V = V Λ, Λ block diagonal in 2×2 blocks: for each complex pair σ ± iω

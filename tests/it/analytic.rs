@@ -729,6 +729,57 @@ fn a_defective_model_falls_back_to_the_dense_recurrence() {
     );
 }
 
+/// Regression: a random car (found by the property test below) with an overdamped front-left
+/// corner (10 kg, 5676 N·s/m) whose slow real roots sit among the body modes. Its real eigenbasis
+/// passes the block check but is conditioned about 5e3, and the modal form drifted 2.9e-9 from
+/// the exact recurrence over 3000 steps at 1e-4 s; such a basis is now refused for the dense form.
+#[test]
+fn an_ill_conditioned_eigenbasis_takes_the_dense_form_and_stays_exact() {
+    let mut car = vehicle("sedan");
+    car.body.mass = 2934.2806290870144;
+    car.body.roll_inertia = 836.3498998291795;
+    car.body.pitch_inertia = 5661.574806023185;
+    car.body.yaw_inertia = 6497.924705852365;
+    car.body.cg_to_front_axle = 0.4;
+    car.body.cg_to_rear_axle = 1.3378587146788214;
+    car.body.track_front = 1.4632046147457034;
+    car.body.track_rear = 1.8016089435372828;
+    let corners = [
+        (10.0, 5000.0, 5676.435040219247, 50000.0, 0.0),
+        (119.70838800829773, 5000.0, 2347.82369202207, 50000.0, 0.0),
+        (
+            13.890417440985647,
+            83763.84609339095,
+            3915.7509439632413,
+            214307.51435629078,
+            34.32749062748112,
+        ),
+        (
+            43.13808679141575,
+            5000.0,
+            6255.636202468115,
+            302329.6978836925,
+            0.0,
+        ),
+    ];
+    for (c, (mu, ks, cs, kt, ct)) in car.corners.iter_mut().zip(corners) {
+        c.unsprung_mass = mu;
+        c.spring_stiffness = ks;
+        c.damping = cs;
+        c.tyre_stiffness = kt;
+        c.tyre_damping = ct;
+    }
+    let (modal, state, output) = fused_against_plain(&car, 1e-4, 3000, 3);
+    assert!(
+        !modal,
+        "an eigenbasis conditioned about 5e3 should take the dense form"
+    );
+    assert!(
+        state <= 1e-9 && output <= 1e-9,
+        "state {state:e}, outputs {output:e}"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
