@@ -14,11 +14,11 @@ pub mod plot;
 pub mod runs;
 pub mod stream;
 
-use crate::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
 use crate::error::InputError;
 use crate::indices::comfort::{WeightingBank, WeightingCurve};
 use crate::indices::interval::IntervalAccumulator;
 use crate::indices::iri::IriStream;
+use crate::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
 use crate::road::behind_front_axle;
 use crate::road::filter::{Filter, FilterError};
 use crate::road::spec::{profile_of, Format};
