@@ -3,7 +3,6 @@
 
 use super::columns::ColumnArgs;
 use super::Outcome;
-use crate::error::InputError;
 use crate::indices::ride::{self, check, check_spacing, runs, Pair, RideRow, Settings, Source};
 use crate::road::filter::Filter;
 use crate::speed::parse_speed;
@@ -112,12 +111,12 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
 }
 
 /// An error of the run, naming the profile unless it already names its file (a refused row of a
-/// profile is an [`InputError`], which does).
-fn about(profile: &Path, e: anyhow::Error) -> anyhow::Error {
-    if e.chain().any(|c| c.is::<InputError>()) {
-        e
+/// profile is an [`crate::error::InputError`], which does).
+fn about(profile: &Path, e: ride::RideError) -> anyhow::Error {
+    if e.names_file() {
+        e.into()
     } else {
-        e.context(profile.display().to_string())
+        anyhow::Error::new(e).context(profile.display().to_string())
     }
 }
 

@@ -2,13 +2,12 @@
 //! from the same [`WheelInputs`], both indexed by the same [`Indexer`], so that a user sees how
 //! much of each index could be an artefact of the linearisation.
 
-use super::{index_names, value_of_name, Indexer, Pair, RideInterval, Settings};
+use super::{index_names, value_of_name, Indexer, Pair, RideError, RideInterval, Settings};
 use crate::channels::Traces;
 use crate::engine::multibody::{self, MultibodySettings};
 use crate::engine::{analytic, registry};
 use crate::indices::ride::stream::Row;
 use crate::road::{Profile, WheelInputs};
-use anyhow::{ensure, Context};
 
 /// The part of the profile from `from` to `to`, the front axle starting at `from`.
 #[derive(Debug, Clone)]
@@ -19,24 +18,26 @@ pub struct Stretch {
 }
 
 impl Stretch {
-    pub fn new(rows: &[Row], from: f64, to: f64) -> anyhow::Result<Stretch> {
-        ensure!(
-            from.is_finite() && to.is_finite() && from < to,
-            "--from {from} must be before --to {to}"
-        );
+    pub fn new(rows: &[Row], from: f64, to: f64) -> Result<Stretch, RideError> {
+        if !(from.is_finite() && to.is_finite() && from < to) {
+            return Err(RideError::StretchOrder { from, to });
+        }
         let (first, last) = (rows[0].distance, rows[rows.len() - 1].distance);
-        ensure!(
-            from >= first && to <= last,
-            "the checked stretch [{from}, {to}) m must lie within the profile [{first}, {last}] m"
-        );
+        if !(from >= first && to <= last) {
+            return Err(RideError::StretchOutside {
+                from,
+                to,
+                first,
+                last,
+            });
+        }
         let inside: Vec<&Row> = rows
             .iter()
             .filter(|r| r.distance >= from && r.distance <= to)
             .collect();
-        ensure!(
-            inside.len() >= 2,
-            "the checked stretch holds fewer than two profile rows"
-        );
+        if inside.len() < 2 {
+            return Err(RideError::StretchRows);
+        }
         Ok(Stretch {
             profile: Profile {
                 distance: inside.iter().map(|r| r.distance).collect(),
@@ -80,11 +81,11 @@ pub fn index_traces(
     origin: f64,
     speed: f64,
     cg_to_front_axle: f64,
-) -> anyhow::Result<Vec<RideInterval>> {
+) -> Result<Vec<RideInterval>, RideError> {
     let channel = |name: &str| {
         traces
             .channel(name)
-            .with_context(|| format!("the traces have no `{name}`"))
+            .ok_or_else(|| RideError::NoChannel(name.to_string()))
     };
     let (t, h, r, p) = (
         traces.time.as_slice(),
@@ -92,7 +93,9 @@ pub fn index_traces(
         channel("roll_acc")?,
         channel("pitch_acc")?,
     );
-    ensure!(t.len() >= 2, "the traces need at least two samples");
+    if t.len() < 2 {
+        return Err(RideError::ShortTraces);
+    }
     let dt = t[1] - t[0];
     let mut indexer = Indexer::new(settings, origin, 1.0 / dt)?;
     let x_cg = |k: usize| origin + speed * k as f64 * dt - cg_to_front_axle;
@@ -106,16 +109,19 @@ pub fn index_traces(
 }
 
 /// Drives every pair over the stretch with both builds at the multibody build's default step.
-pub fn run(stretch: &Stretch, pairs: &[Pair], settings: &Settings) -> anyhow::Result<CheckReport> {
+pub fn run(
+    stretch: &Stretch,
+    pairs: &[Pair],
+    settings: &Settings,
+) -> Result<CheckReport, RideError> {
     let multibody = registry::default_engine(multibody::NAME)?;
     let analytic = registry::default_engine(analytic::NAME)?;
     let dt = MultibodySettings::default().dt;
     let mut checks = Vec::with_capacity(pairs.len());
     for pair in pairs {
         let duration = (stretch.to - stretch.from) / pair.speed;
-        let n = crate::limits::samples_over(duration, dt, crate::limits::MAX_SAMPLES).map_err(
-            |rule| anyhow::anyhow!("the checked stretch, {duration} s at {dt} s, {rule}"),
-        )?;
+        let n = crate::limits::samples_over(duration, dt, crate::limits::MAX_SAMPLES)
+            .map_err(|rule| RideError::StretchSamples { duration, dt, rule })?;
         let inputs = WheelInputs::sample(&stretch.profile, &pair.vehicle, pair.speed, dt, n);
         let index = |traces: &Traces| {
             index_traces(

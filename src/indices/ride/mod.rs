@@ -17,13 +17,12 @@ pub mod stream;
 use crate::error::InputError;
 use crate::indices::comfort::{WeightingBank, WeightingCurve};
 use crate::indices::interval::IntervalAccumulator;
-use crate::indices::iri::IriStream;
+use crate::indices::iri::{IriError, IriStream};
 use crate::linear::{Discretisation, FusedStepper, LinearSystem, OutputMap};
 use crate::road::behind_front_axle;
 use crate::road::filter::{Filter, FilterError};
 use crate::road::spec::{profile_of, Format};
 use crate::vehicle::{Corner, Vehicle};
-use anyhow::Context;
 use std::path::{Path, PathBuf};
 use stream::Row;
 
@@ -131,6 +130,85 @@ pub enum RideError {
     TooFewRows(PathBuf),
     #[error("{}: --prefilter: {rule}", file.display())]
     Prefilter { file: PathBuf, rule: FilterError },
+    #[error("no vehicle/speed pair to drive")]
+    NoPairs,
+    /// A source handed to [`run`] without rows; [`Source::open`] names the file instead.
+    #[error("the profile has no rows")]
+    NoRows,
+    #[error("the profile needs at least two rows")]
+    OneRow,
+    #[error("spacing must be positive and finite, got {0}")]
+    RunSpacing(f64),
+    #[error("profile spacing {spacing} m exceeds the wheelbase of {vehicle} ({wheelbase} m)")]
+    SpacingOverWheelbase {
+        spacing: f64,
+        vehicle: String,
+        wheelbase: f64,
+    },
+    #[error("the rear-wheel delay of {vehicle} at a step of {step} m {rule}")]
+    RearDelay {
+        vehicle: String,
+        step: f64,
+        rule: crate::limits::LimitError,
+    },
+    #[error(transparent)]
+    Weighting(#[from] crate::indices::comfort::ComfortError),
+    #[error(transparent)]
+    Accumulator(#[from] crate::indices::interval::IntervalError),
+    /// The IRI's settings (its spacing and interval).
+    #[error(transparent)]
+    IriSettings(#[from] IriError),
+    /// The IRI of a wheel path along the run.
+    #[error("IRI")]
+    Iri(#[source] IriError),
+    #[error("pair `{label}`")]
+    Pair {
+        label: String,
+        #[source]
+        source: Box<RideError>,
+    },
+    #[error("the profile reader panicked")]
+    ReaderPanicked,
+    /// Writing a finished row failed.
+    #[error(transparent)]
+    Write(std::io::Error),
+    #[error("the traces have no `{0}`")]
+    NoChannel(String),
+    #[error("the traces need at least two samples")]
+    ShortTraces,
+    #[error("--from {from} must be before --to {to}")]
+    StretchOrder { from: f64, to: f64 },
+    #[error(
+        "the checked stretch [{from}, {to}) m must lie within the profile [{first}, {last}] m"
+    )]
+    StretchOutside {
+        from: f64,
+        to: f64,
+        first: f64,
+        last: f64,
+    },
+    #[error("the checked stretch holds fewer than two profile rows")]
+    StretchRows,
+    #[error("the checked stretch, {duration} s at {dt} s, {rule}")]
+    StretchSamples {
+        duration: f64,
+        dt: f64,
+        rule: crate::limits::LimitError,
+    },
+    #[error(transparent)]
+    Build(#[from] crate::engine::BuildError),
+}
+
+impl RideError {
+    /// Whether the message names its file already (a refused row of a profile is an
+    /// [`InputError`], which does), so that a caller adds the profile's name to the others only.
+    pub fn names_file(&self) -> bool {
+        match self {
+            RideError::Input(_) | RideError::TooFewRows(_) | RideError::Prefilter { .. } => true,
+            RideError::Pair { source, .. } => source.names_file(),
+            _ => false,
+        }
+    }
 }
 
 /// A resampling spacing, m: positive and finite when given.
@@ -194,7 +272,7 @@ pub struct Indexer {
 }
 
 impl Indexer {
-    pub fn new(settings: &Settings, origin: f64, sample_rate: f64) -> anyhow::Result<Indexer> {
+    pub fn new(settings: &Settings, origin: f64, sample_rate: f64) -> Result<Indexer, RideError> {
         Ok(Indexer {
             point: settings.point,
             filters: WeightingBank::new(WEIGHTINGS, sample_rate)?,
@@ -219,7 +297,7 @@ impl Indexer {
         heave: f64,
         roll: f64,
         pitch: f64,
-    ) -> anyhow::Result<Option<RideInterval>> {
+    ) -> Result<Option<RideInterval>, RideError> {
         let raw = [heave, roll, pitch, self.combined(heave, roll, pitch)];
         let weighted = self.filters.push(raw);
         let values: [f64; 8] =
@@ -245,7 +323,7 @@ impl Indexer {
     }
 
     /// Ends the run with the CG at `x_cg_end`; returns the last interval.
-    pub fn finish(self, x_cg_end: f64) -> anyhow::Result<Option<RideInterval>> {
+    pub fn finish(self, x_cg_end: f64) -> Result<Option<RideInterval>, RideError> {
         let fourth = self.fourth;
         Ok(self
             .intervals
@@ -297,7 +375,7 @@ type Block = std::sync::Arc<Vec<Row>>;
 enum Message {
     Ride(usize, RideInterval),
     Iri(usize, crate::indices::iri::IriInterval),
-    Failed(anyhow::Error),
+    Failed(RideError),
 }
 
 /// Where the profile comes from.
@@ -417,16 +495,18 @@ pub fn run(
     spacing: Option<f64>,
     pairs: &[Pair],
     settings: &Settings,
-    mut emit: impl FnMut(&RideRow) -> anyhow::Result<()>,
+    mut emit: impl FnMut(&RideRow) -> std::io::Result<()>,
     progress: &(dyn Fn(u64) + Sync),
-) -> anyhow::Result<RunSummary> {
+) -> Result<RunSummary, RideError> {
     use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-    anyhow::ensure!(!pairs.is_empty(), "no vehicle/speed pair to drive");
+    if pairs.is_empty() {
+        return Err(RideError::NoPairs);
+    }
     let (first, second, spacing, mut source) = open(source, spacing)?;
     let origin = first.distance;
     let consumers = pairs.len();
     let (report_tx, report_rx) = sync_channel::<Message>(1024);
-    std::thread::scope(|scope| -> anyhow::Result<RunSummary> {
+    std::thread::scope(|scope| -> Result<RunSummary, RideError> {
         let mut block_txs: Vec<SyncSender<Block>> = Vec::with_capacity(consumers);
         let mut block_rxs: Vec<Receiver<Block>> = Vec::with_capacity(consumers);
         for _ in 0..consumers {
@@ -443,7 +523,10 @@ pub fn run(
             scope.spawn(move || {
                 let sink = |i: RideInterval| tx.send(Message::Ride(p, i)).is_ok();
                 if let Err(e) = drive(pair, settings, first, spacing, rows(rx), sink) {
-                    let _ = tx.send(Message::Failed(e.context(format!("pair `{}`", pair.label))));
+                    let _ = tx.send(Message::Failed(RideError::Pair {
+                        label: pair.label.clone(),
+                        source: Box::new(e),
+                    }));
                 }
             });
         }
@@ -451,7 +534,7 @@ pub fn run(
         // few percent of the reading, and a thread of its own would compete for the cores with
         // the pairs.
         let iri_tx = report_tx;
-        let reader = scope.spawn(move || -> anyhow::Result<(u64, f64)> {
+        let reader = scope.spawn(move || -> Result<(u64, f64), RideError> {
             let mut iri = IriPaths::new(settings, first, spacing)?;
             let mut uniform = stream::Uniform::new(spacing);
             let mut block = Vec::with_capacity(BLOCK);
@@ -460,8 +543,8 @@ pub fn run(
             // Blocks go round: one every consumer has finished is refilled rather than freed, so
             // the run allocates a fixed handful of blocks, however long the road.
             let mut sent: std::collections::VecDeque<Block> = Default::default();
-            let mut send = |block: &mut Vec<Row>| -> anyhow::Result<bool> {
-                iri.push(block, &iri_tx).context("IRI")?;
+            let mut send = |block: &mut Vec<Row>| -> Result<bool, RideError> {
+                iri.push(block, &iri_tx).map_err(RideError::Iri)?;
                 let reuse = match sent.front_mut().map(std::sync::Arc::get_mut) {
                     Some(Some(_)) => sent.pop_front(),
                     _ => None,
@@ -498,7 +581,7 @@ pub fn run(
             // The blocks' senders go before the IRI's last intervals are reported, so the pairs
             // finish while the IRI does.
             drop(block_txs);
-            iri.finish(&iri_tx).context("IRI")?;
+            iri.finish(&iri_tx).map_err(RideError::Iri)?;
             progress(source.position());
             Ok((samples, last))
         });
@@ -537,14 +620,12 @@ pub fn run(
                 if *entry.key() != next_index || !entry.get().is_full() {
                     break;
                 }
-                emit(&entry.remove())?;
+                emit(&entry.remove()).map_err(RideError::Write)?;
                 written += 1;
                 next_index += 1;
             }
         }
-        let read = reader
-            .join()
-            .map_err(|_| anyhow::anyhow!("the profile reader panicked"))?;
+        let read = reader.join().map_err(|_| RideError::ReaderPanicked)?;
         // A bad row ends the stream early, which the consumers may report first as a short road:
         // the row is the cause.
         let (samples, last_distance) = read?;
@@ -559,7 +640,7 @@ pub fn run(
                 // A pair whose CG never reached this interval (a longer front overhang of the CG
                 // than another pair's) leaves its cells empty, and the row is not complete.
                 row.complete &= row.pairs.iter().all(Option::is_some);
-                emit(&row)?;
+                emit(&row).map_err(RideError::Write)?;
                 written += 1;
             }
         }
@@ -632,7 +713,7 @@ pub fn csv_record(row: &RideRow) -> Vec<String> {
 }
 
 impl Source {
-    fn next_row(&mut self) -> anyhow::Result<Option<Row>> {
+    fn next_row(&mut self) -> Result<Option<Row>, InputError> {
         match self {
             Source::Csv(rows) => Ok(rows.next_row()?),
             Source::Rows(rows) => Ok(rows.pop()),
@@ -657,7 +738,7 @@ impl Source {
 }
 
 /// Reads the first two rows and settles the spacing: the given one, or the profile's first step.
-fn open(source: Source, spacing: Option<f64>) -> anyhow::Result<(Row, Row, f64, Source)> {
+fn open(source: Source, spacing: Option<f64>) -> Result<(Row, Row, f64, Source), RideError> {
     let mut source = match source {
         // Popped from the back: reverse once so rows come out in order.
         Source::Rows(mut rows) => {
@@ -666,17 +747,12 @@ fn open(source: Source, spacing: Option<f64>) -> anyhow::Result<(Row, Row, f64, 
         }
         csv => csv,
     };
-    let first = source
-        .next_row()?
-        .ok_or_else(|| anyhow::anyhow!("the profile has no rows"))?;
-    let second = source
-        .next_row()?
-        .ok_or_else(|| anyhow::anyhow!("the profile needs at least two rows"))?;
+    let first = source.next_row()?.ok_or(RideError::NoRows)?;
+    let second = source.next_row()?.ok_or(RideError::OneRow)?;
     let spacing = spacing.unwrap_or(second.distance - first.distance);
-    anyhow::ensure!(
-        spacing.is_finite() && spacing > 0.0,
-        "spacing must be positive and finite, got {spacing}"
-    );
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(RideError::RunSpacing(spacing));
+    }
     Ok((first, second, spacing, source))
 }
 
@@ -702,7 +778,7 @@ pub fn drive(
     spacing: f64,
     rows: impl Iterator<Item = Row>,
     sink: impl FnMut(RideInterval) -> bool,
-) -> anyhow::Result<()> {
+) -> Result<(), RideError> {
     #[cfg(target_arch = "x86_64")]
     if is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU reports AVX2.
@@ -723,7 +799,7 @@ unsafe fn drive_avx2(
     spacing: f64,
     rows: impl Iterator<Item = Row>,
     sink: impl FnMut(RideInterval) -> bool,
-) -> anyhow::Result<()> {
+) -> Result<(), RideError> {
     drive_with(pair, settings, first, spacing, rows, sink)
 }
 
@@ -735,7 +811,7 @@ fn drive_with(
     spacing: f64,
     rows: impl Iterator<Item = Row>,
     mut sink: impl FnMut(RideInterval) -> bool,
-) -> anyhow::Result<()> {
+) -> Result<(), RideError> {
     let v = &pair.vehicle;
     let dt_sample = spacing / pair.speed;
     let substeps = settings.steps_per_sample(1.0 / dt_sample);
@@ -755,19 +831,21 @@ fn drive_with(
     // Rear-wheel delay in steps (the road's rule, `road::behind_front_axle`): whole steps `lag`
     // plus the fraction `frac` of one more.
     let delay = behind_front_axle(v, Corner::RearLeft) / step_length;
-    anyhow::ensure!(
-        delay >= 1.0,
-        "profile spacing {spacing} m exceeds the wheelbase of {} ({} m)",
-        v.name,
-        v.wheelbase()
-    );
+    if delay < 1.0 {
+        return Err(RideError::SpacingOverWheelbase {
+            spacing,
+            vehicle: v.name.clone(),
+            wheelbase: v.wheelbase(),
+        });
+    }
     // The ring below holds the delay's steps: counted before it is allocated.
     let lag =
         crate::limits::sample_count(delay.floor(), crate::limits::MAX_SAMPLES).map_err(|rule| {
-            anyhow::anyhow!(
-                "the rear-wheel delay of {} at a step of {step_length} m {rule}",
-                v.name
-            )
+            RideError::RearDelay {
+                vehicle: v.name.clone(),
+                step: step_length,
+                rule,
+            }
         })?;
     let frac = delay - lag as f64;
     // Front heights of the last `lag + 1` steps and the current one; a power of two so the ring
@@ -827,7 +905,7 @@ struct IriPaths {
 }
 
 impl IriPaths {
-    fn new(settings: &Settings, first: Row, spacing: f64) -> anyhow::Result<IriPaths> {
+    fn new(settings: &Settings, first: Row, spacing: f64) -> Result<IriPaths, IriError> {
         let stream = IriStream::new(first.distance, spacing, settings.interval)?;
         Ok(IriPaths {
             streams: [stream.clone(), stream],
@@ -838,7 +916,7 @@ impl IriPaths {
         &mut self,
         block: &[Row],
         tx: &std::sync::mpsc::SyncSender<Message>,
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), IriError> {
         for (side, stream) in self.streams.iter_mut().enumerate() {
             let mut sink = |i| {
                 let _ = tx.send(Message::Iri(side, i));
@@ -850,7 +928,7 @@ impl IriPaths {
         Ok(())
     }
 
-    fn finish(self, tx: &std::sync::mpsc::SyncSender<Message>) -> anyhow::Result<()> {
+    fn finish(self, tx: &std::sync::mpsc::SyncSender<Message>) -> Result<(), IriError> {
         for (side, stream) in self.streams.into_iter().enumerate() {
             stream.finish(&mut |i| {
                 let _ = tx.send(Message::Iri(side, i));
