@@ -18,16 +18,16 @@ impl InputError {
     pub fn new(
         file: impl AsRef<Path>,
         location: impl Into<String>,
-        rule: impl Into<String>,
+        rule: impl fmt::Display,
     ) -> Self {
         InputError {
             file: file.as_ref().to_path_buf(),
             location: location.into(),
-            rule: rule.into(),
+            rule: rule.to_string(),
         }
     }
 
-    pub fn whole_file(file: impl AsRef<Path>, rule: impl Into<String>) -> Self {
+    pub fn whole_file(file: impl AsRef<Path>, rule: impl fmt::Display) -> Self {
         Self::new(file, "", rule)
     }
 

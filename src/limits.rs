@@ -64,13 +64,6 @@ pub enum LimitError {
     TooManySamples { count: f64, limit: usize },
 }
 
-/// The rule as the text of an [`crate::error::InputError`]'s rule.
-impl From<LimitError> for String {
-    fn from(e: LimitError) -> String {
-        e.to_string()
-    }
-}
-
 impl fmt::Display for Domain {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let unit = if self.unit.is_empty() {

@@ -151,13 +151,6 @@ pub enum StepError {
     Modes(#[from] NotConverged),
 }
 
-/// The rule as the text of an [`crate::error::InputError`]'s rule.
-impl From<StepError> for String {
-    fn from(e: StepError) -> String {
-        e.to_string()
-    }
-}
-
 /// (ω, φ) with φ M-normalised.
 fn undamped_modes(model: &Model) -> Result<Vec<(f64, VecQ)>, NotConverged> {
     let l = model.mass.cholesky().ok_or(NotConverged)?.l();

@@ -94,10 +94,10 @@ impl Scenario {
         }
         let err = |key: &str, rule: String| InputError::new(path, format!("key `{key}`"), rule);
         let dir = folder_of(path);
-        let speed = parse_speed(&raw.speed).map_err(|e| err("speed", e.into()))?;
+        let speed = parse_speed(&raw.speed).map_err(|e| err("speed", e.to_string()))?;
         let dt = limits::TIME_STEP
             .check(raw.dt.unwrap_or(DEFAULT_DT))
-            .map_err(|rule| err("dt", rule.into()))?;
+            .map_err(|rule| err("dt", rule.to_string()))?;
         if let Some(d) = raw.duration {
             // At least one step, so that every build has a step to take; at most the samples a
             // run may hold (a duration taken from the road is checked when the road is read).
@@ -121,10 +121,10 @@ impl Scenario {
         }
         catalogue
             .check_builds(&raw.builds)
-            .map_err(|rule| err("builds", rule))?;
+            .map_err(|rule| err("builds", rule.to_string()))?;
         catalogue
             .check_step(&raw.builds, dt)
-            .map_err(|rule| err("dt", rule))?;
+            .map_err(|rule| err("dt", rule.to_string()))?;
         let channels = match raw.channels {
             None => crate::channels::NAMES
                 .iter()
@@ -196,7 +196,7 @@ impl Scenario {
             for (i, a) in raw.builds.iter().enumerate() {
                 for b in &raw.builds[i + 1..] {
                     crate::report::check_folder_name(&format!("{a}-vs-{b}"))
-                        .map_err(|rule| err("builds", rule.into()))?;
+                        .map_err(|rule| err("builds", rule.to_string()))?;
                 }
             }
         }

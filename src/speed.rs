@@ -18,13 +18,6 @@ pub enum SpeedError {
     },
 }
 
-/// The rule as the text of an [`crate::error::InputError`]'s rule.
-impl From<SpeedError> for String {
-    fn from(e: SpeedError) -> String {
-        e.to_string()
-    }
-}
-
 /// Parses `80 km/h`, `80kmh`, `80 kph`, `22.2 m/s`, `22.2mps` or `50 mph` into m/s.
 pub fn parse_speed(text: &str) -> Result<f64, SpeedError> {
     let t = text.trim();

@@ -147,8 +147,19 @@ pub fn mode_columns() -> Vec<String> {
         .collect()
 }
 
-/// The SI unit of each of [`FIGURES`].
-const FIGURE_UNITS: [&str; 5] = ["m/s^2", "rad/s^2", "rad/s^2", "N", "N"];
+/// The SI unit of each of [`FIGURES`]: that of the channel it is taken from (a tyre load's from
+/// any tyre: they share one).
+fn figure_units() -> [&'static str; 5] {
+    let tyre = channels::tyre(Corner::FrontLeft);
+    [
+        channels::HEAVE_ACC,
+        channels::ROLL_ACC,
+        channels::PITCH_ACC,
+        tyre,
+        tyre,
+    ]
+    .map(|c| channels::unit_of(channels::NAMES[c]).expect("a channel of channels::NAMES"))
+}
 
 /// The figures' names (what `run.plot` names), without units.
 fn figure_columns() -> Vec<String> {
@@ -163,7 +174,7 @@ fn figure_columns() -> Vec<String> {
 fn figure_headers() -> Vec<String> {
     let figures = FIGURES
         .iter()
-        .zip(FIGURE_UNITS)
+        .zip(figure_units())
         .map(|(f, u)| channels::column_header(f, u));
     let modes = mode_columns().into_iter().map(|m| {
         let unit = if m.starts_with("hz_") { "Hz" } else { "" };
@@ -194,7 +205,7 @@ impl Sweep {
             scenario
                 .catalogue
                 .check_builds(&builds)
-                .map_err(|rule| err("key `run.builds`".into(), rule))?;
+                .map_err(|rule| err("key `run.builds`".into(), rule.to_string()))?;
             scenario.builds = builds;
         }
         let plot = raw.run.plot.unwrap_or_else(|| FIGURES[0].to_string());
@@ -472,10 +483,15 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// A shard that is not `i/n` with 0 <= i < n, as written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("shard must be i/n with 0 <= i < n, got `{0}`")]
+pub struct ShardError(pub String);
+
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Shard, String> {
-        let bad = || format!("shard must be i/n with 0 <= i < n, got `{s}`");
+    type Err = ShardError;
+    fn from_str(s: &str) -> Result<Shard, ShardError> {
+        let bad = || ShardError(s.to_string());
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (index, count): (usize, usize) = (
             i.trim().parse().map_err(|_| bad())?,

@@ -96,7 +96,7 @@ impl MultibodySettings {
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         limits::TIME_STEP
             .check(self.dt)
-            .map_err(|rule| ("dt", rule.into()))?;
+            .map_err(|rule| ("dt", rule.to_string()))?;
         if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
             return Err((
                 "substeps",
@@ -137,14 +137,15 @@ impl BuildSettings for MultibodySettings {
         MultibodySettings::check(self)
     }
 
-    fn check_step(&self, dt: f64) -> Result<(), String> {
-        self.steps_per_sample(dt).map(|_| ()).map_err(|_| {
-            format!(
-                "must be a whole multiple of the multibody step `multibody.dt` = {} s, got {dt} s \
-                 (the multibody build outputs at its physics instants and interpolates none)",
-                self.dt
-            )
-        })
+    fn check_step(&self, dt: f64) -> Result<(), registry::StepRule> {
+        self.steps_per_sample(dt)
+            .map(|_| ())
+            .map_err(|_| registry::StepRule::NotAMultiple {
+                build: NAME,
+                key: "multibody.dt",
+                step: self.dt,
+                dt,
+            })
     }
 
     fn engine(

@@ -61,7 +61,7 @@ pub trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
     }
 
     /// The rule a scenario's output step `dt` must meet when the scenario runs this build.
-    fn check_step(&self, _dt: f64) -> Result<(), String> {
+    fn check_step(&self, _dt: f64) -> Result<(), StepRule> {
         Ok(())
     }
 
@@ -97,6 +97,33 @@ impl Clone for Box<dyn BuildSettings> {
     fn clone(&self) -> Self {
         self.clone_box()
     }
+}
+
+/// A scenario's list of builds that a catalogue refuses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BuildListError {
+    #[error(transparent)]
+    Unknown(#[from] UnknownBuild),
+    #[error("`{0}` is named twice")]
+    Twice(String),
+}
+
+/// A scenario output step a build cannot run, in words that follow the key `dt`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepRule {
+    /// The build outputs at its own physics instants and interpolates none.
+    #[error(
+        "must be a whole multiple of the {build} step `{key}` = {step} s, got {dt} s \
+         (the {build} build outputs at its physics instants and interpolates none)"
+    )]
+    NotAMultiple {
+        build: &'static str,
+        key: &'static str,
+        step: f64,
+        dt: f64,
+    },
 }
 
 /// A build name no entry and no declared table gives.
@@ -263,13 +290,13 @@ impl Catalogue {
     }
 
     /// Every name in `builds` is a build of this catalogue, named once.
-    pub fn check_builds(&self, builds: &[String]) -> Result<(), String> {
+    pub fn check_builds(&self, builds: &[String]) -> Result<(), BuildListError> {
         for (i, b) in builds.iter().enumerate() {
             if self.get(b).is_none() {
-                return Err(self.unknown(b).to_string());
+                return Err(self.unknown(b).into());
             }
             if builds[..i].contains(b) {
-                return Err(format!("`{b}` is named twice"));
+                return Err(BuildListError::Twice(b.clone()));
             }
         }
         Ok(())
@@ -294,7 +321,7 @@ impl Catalogue {
     }
 
     /// The rules the scenario's output step `dt` must meet for `builds`.
-    pub fn check_step(&self, builds: &[String], dt: f64) -> Result<(), String> {
+    pub fn check_step(&self, builds: &[String], dt: f64) -> Result<(), StepRule> {
         builds
             .iter()
             .filter_map(|b| self.get(b))
@@ -427,7 +454,10 @@ mod tests {
     #[test]
     fn an_unknown_name_lists_every_build_nearest_first() {
         let c = catalogue("[external.matlab]\ncommand = [\"m\"]\n", BUILDS).unwrap();
-        let e = c.check_builds(&["multibdy".into()]).unwrap_err();
+        let e = c
+            .check_builds(&["multibdy".into()])
+            .unwrap_err()
+            .to_string();
         // One letter from `multibody`, six from `matlab`, more from the others.
         assert!(
             e.starts_with("unknown build `multibdy`: the builds are multibody, matlab, "),

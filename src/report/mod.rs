@@ -156,13 +156,6 @@ pub enum FolderNameError {
     TooLong { name: String, bytes: usize },
 }
 
-/// The rule as the text of an [`crate::error::InputError`]'s rule.
-impl From<FolderNameError> for String {
-    fn from(e: FolderNameError) -> String {
-        e.to_string()
-    }
-}
-
 /// A scenario name as a folder name: characters other than ASCII letters, digits, '-', '_' and
 /// '.' become '_', and a name made only of dots gets a leading '_'.
 pub fn folder_name(scenario: &str) -> String {

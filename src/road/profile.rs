@@ -51,13 +51,6 @@ pub struct TooManySamples {
     pub rule: crate::limits::LimitError,
 }
 
-/// The rule as the text of an [`crate::error::InputError`]'s rule.
-impl From<TooManySamples> for String {
-    fn from(e: TooManySamples) -> String {
-        e.to_string()
-    }
-}
-
 impl Profile {
     /// Reads a CSV with the header `distance,left,right` or `distance,elevation` (one path used on
     /// both sides), metres.

@@ -298,7 +298,7 @@ impl Check<'_> {
         format!("layer {}, key `{key}`", self.layer + 1)
     }
 
-    fn err(&self, key: &str, rule: impl Into<String>) -> InputError {
+    fn err(&self, key: &str, rule: impl std::fmt::Display) -> InputError {
         InputError::new(self.file, self.at(key), rule)
     }
 

@@ -73,13 +73,6 @@ pub enum CellError {
     NotFinite(String),
 }
 
-/// The rule as the text of an [`InputError`]'s rule.
-impl From<CellError> for String {
-    fn from(e: CellError) -> String {
-        e.to_string()
-    }
-}
-
 /// A cell's text as the file has it, for a message.
 fn cell_text(cell: &[u8]) -> String {
     String::from_utf8_lossy(cell).trim().to_string()

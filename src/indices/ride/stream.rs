@@ -108,7 +108,7 @@ impl CsvRows {
         self.reader.position().byte()
     }
 
-    fn error(&self, column: &str, rule: impl Into<String>) -> InputError {
+    fn error(&self, column: &str, rule: impl std::fmt::Display) -> InputError {
         let location = if column.is_empty() {
             format!("line {}", self.line)
         } else {
