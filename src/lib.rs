@@ -15,6 +15,7 @@ pub mod limits;
 pub mod linear;
 pub mod model;
 pub mod modes;
+pub mod parts;
 pub mod report;
 pub mod road;
 pub mod scenario;
