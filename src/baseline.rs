@@ -132,7 +132,7 @@ fn stored(x: f64) -> f64 {
 }
 
 /// Sample indices kept in `traces.csv`: evenly spread over the record, first and last included.
-pub fn kept_samples(n: usize) -> Vec<usize> {
+pub(crate) fn kept_samples(n: usize) -> Vec<usize> {
     if n <= BASELINE_INSTANTS {
         return (0..n).collect();
     }
@@ -227,7 +227,7 @@ pub fn folder(dir: &Path, scenario: &str) -> PathBuf {
 }
 
 impl Baseline {
-    pub fn figures_toml(&self) -> String {
+    pub(crate) fn figures_toml(&self) -> String {
         let f = &self.figures;
         let mut out = format!(
             "# Baseline of the analytic build; written by `twincar baseline save`, compared by\n\
@@ -262,7 +262,7 @@ impl Baseline {
         out
     }
 
-    pub fn traces_csv(&self) -> String {
+    pub(crate) fn traces_csv(&self) -> String {
         let mut out = String::from("time");
         for n in NAMES {
             out.push(',');

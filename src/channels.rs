@@ -30,26 +30,35 @@ pub const NAMES: [&str; N_CHANNELS] = [
 ];
 
 /// SI unit of each channel, in the order of [`NAMES`].
-pub const UNITS: [&str; N_CHANNELS] = [
+pub(crate) const UNITS: [&str; N_CHANNELS] = [
     "m", "rad", "rad", "m/s^2", "rad/s^2", "rad/s^2", "m", "m", "m", "m", "m", "m", "m", "m", "N",
     "N", "N", "N",
 ];
 
+/// Column of body heave, m.
 pub const HEAVE: usize = 0;
+/// Column of body roll, rad (positive lifts the left side).
 pub const ROLL: usize = 1;
+/// Column of body pitch, rad (positive lowers the nose).
 pub const PITCH: usize = 2;
+/// Column of body heave acceleration, m/s².
 pub const HEAVE_ACC: usize = 3;
+/// Column of body roll acceleration, rad/s².
 pub const ROLL_ACC: usize = 4;
+/// Column of body pitch acceleration, rad/s².
 pub const PITCH_ACC: usize = 5;
 
+/// Column of a corner's wheel heave, m.
 pub fn wheel(corner: Corner) -> usize {
     6 + corner.index()
 }
 
+/// Column of a corner's suspension deflection, m.
 pub fn susp(corner: Corner) -> usize {
     10 + corner.index()
 }
 
+/// Column of a corner's total tyre load, N.
 pub fn tyre(corner: Corner) -> usize {
     14 + corner.index()
 }
@@ -71,7 +80,7 @@ pub fn column_header(name: &str, unit: &str) -> String {
 }
 
 /// The name part of a header written by [`column_header`]: `heave_acc` of `heave_acc [m/s^2]`.
-pub fn header_name(header: &str) -> &str {
+pub(crate) fn header_name(header: &str) -> &str {
     match header.strip_suffix(']').and_then(|h| h.rsplit_once(" [")) {
         Some((name, _)) => name,
         None => header,
@@ -79,7 +88,7 @@ pub fn header_name(header: &str) -> &str {
 }
 
 /// Index of a channel by name.
-pub fn index_of(name: &str) -> Option<usize> {
+pub(crate) fn index_of(name: &str) -> Option<usize> {
     NAMES.iter().position(|n| *n == name)
 }
 
@@ -90,13 +99,16 @@ pub type Sample = [f64; N_CHANNELS];
 /// read contiguous slices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Traces {
+    /// Sample times, s.
     pub time: Vec<f64>,
+    /// One column per channel, in the order of [`NAMES`], each as long as `time`.
     pub columns: Vec<Vec<f64>>,
+    /// Validity warnings the run raised (lift-off and the like).
     pub warnings: Vec<Warning>,
 }
 
 impl Traces {
-    pub fn with_capacity(n: usize) -> Self {
+    pub(crate) fn with_capacity(n: usize) -> Self {
         Traces {
             time: Vec::with_capacity(n),
             columns: (0..N_CHANNELS).map(|_| Vec::with_capacity(n)).collect(),
@@ -104,6 +116,7 @@ impl Traces {
         }
     }
 
+    /// Appends one sample of every channel at `time`.
     pub fn push(&mut self, time: f64, sample: &Sample) {
         self.time.push(time);
         for (col, v) in self.columns.iter_mut().zip(sample) {
@@ -111,14 +124,17 @@ impl Traces {
         }
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.time.len()
     }
 
+    /// Whether the run holds no sample.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }
 
+    /// The column of the channel `name`, if there is such a channel.
     pub fn channel(&self, name: &str) -> Option<&[f64]> {
         index_of(name).map(|i| self.columns[i].as_slice())
     }
@@ -126,7 +142,7 @@ impl Traces {
     /// Records a warning for every corner whose total tyre load goes below zero: the wheel would
     /// leave the road, which a linear tyre cannot represent. One warning per corner, from the
     /// first time it happens, with the lowest load and the count of samples affected.
-    pub fn warn_on_lift_off(&mut self) {
+    pub(crate) fn warn_on_lift_off(&mut self) {
         for corner in Corner::ALL {
             let channel = tyre(corner);
             self.warnings.extend(Warning::scan(
@@ -160,7 +176,7 @@ fn lifts_off(load: f64) -> bool {
 
 /// [`Traces::warn_on_lift_off`] gathered sample by sample, so that a streamed run warns as a
 /// stored one does.
-pub struct LiftOff {
+pub(crate) struct LiftOff {
     corners: [Scanner; 4],
 }
 
@@ -190,7 +206,7 @@ impl LiftOff {
 
 /// Channel CSV written row by row: `time`, then every channel, a stored run's and a streamed
 /// run's files alike.
-pub struct CsvWriter<W: std::io::Write> {
+pub(crate) struct CsvWriter<W: std::io::Write> {
     writer: csv::Writer<W>,
     row: Vec<String>,
 }
@@ -221,6 +237,6 @@ impl<W: std::io::Write> CsvWriter<W> {
 }
 
 /// Shortest text that reads back to the same f64.
-pub fn format_number(v: f64) -> String {
+pub(crate) fn format_number(v: f64) -> String {
     format!("{v:?}")
 }

@@ -7,14 +7,17 @@ use std::path::{Path, PathBuf};
 /// Bad input: the CLI maps it to exit code 2 and writes nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError {
+    /// The file at fault, as the user named it.
     pub file: PathBuf,
     /// Where in the file: `key front.damping`, `line 12`, `line 3, column 2` …; empty when the
     /// whole file is at fault (missing, unreadable, empty).
     pub location: String,
+    /// The rule broken, in words that say what to fix.
     pub rule: String,
 }
 
 impl InputError {
+    /// An error about `file` at `location` (empty for the whole file), breaking `rule`.
     pub fn new(
         file: impl AsRef<Path>,
         location: impl Into<String>,
@@ -27,7 +30,7 @@ impl InputError {
         }
     }
 
-    pub fn whole_file(file: impl AsRef<Path>, rule: impl Into<String>) -> Self {
+    pub(crate) fn whole_file(file: impl AsRef<Path>, rule: impl Into<String>) -> Self {
         Self::new(file, "", rule)
     }
 
@@ -57,14 +60,14 @@ impl std::error::Error for InputError {}
 
 /// A `toml` parse error as an [`InputError`]: toml reports the line and column and, for missing or
 /// unknown keys, the key; we keep its words and add the file.
-pub fn toml_error(file: impl AsRef<Path>, text: &str, err: &toml::de::Error) -> InputError {
+pub(crate) fn toml_error(file: impl AsRef<Path>, text: &str, err: &toml::de::Error) -> InputError {
     toml_error_in(file, text, err.span(), err)
 }
 
 /// [`toml_error`] for an error whose span toml does not know (a table re-read after it was
 /// parsed, such as a corner's override merged onto its axle): `span` is where that table is in
 /// `text`.
-pub fn toml_error_in(
+pub(crate) fn toml_error_in(
     file: impl AsRef<Path>,
     text: &str,
     span: Option<std::ops::Range<usize>>,

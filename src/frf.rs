@@ -14,10 +14,13 @@ use std::f64::consts::PI;
 /// A road input: unit amplitude at the wheels with these weights (FL, FR, RL, RR).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Input {
+    /// Short name used in column headers and plots (`fl`, `front_in_phase`, `rear_anti_phase` …).
     pub name: &'static str,
+    /// Road height under each wheel per unit input, FL, FR, RL, RR.
     pub weights: [f64; 4],
 }
 
+/// The road inputs: each wheel alone, then in-phase and anti-phase pairs.
 pub const INPUTS: [Input; 8] = [
     Input {
         name: "fl",
@@ -54,6 +57,7 @@ pub const INPUTS: [Input; 8] = [
     },
 ];
 
+/// Number of responses per input ([`OUTPUTS`]).
 pub const N_OUTPUTS: usize = 12;
 
 /// Output names and units (per metre of road input).
@@ -117,12 +121,15 @@ pub fn wheel_response(
 /// The responses over a frequency grid: `values[f][input][output]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
-    pub frequency_hz: Vec<f64>,
+    pub(crate) frequency_hz: Vec<f64>,
+    /// (X, Y) in m from the CG, vehicle axes, of the point whose vertical acceleration is `point_acc`.
     pub point: (f64, f64),
+    /// Complex response per unit road input, indexed `[frequency][input][output]`.
     pub values: Vec<[[Complex<f64>; N_OUTPUTS]; INPUTS.len()]>,
 }
 
 impl Frf {
+    /// The responses of the linear model of `vehicle` at each of `frequency_hz` (Hz).
     pub fn compute(vehicle: &Vehicle, point: (f64, f64), frequency_hz: &[f64]) -> Frf {
         let model = Model::new(vehicle);
         let values = frequency_hz
@@ -200,7 +207,7 @@ impl Frf {
 }
 
 /// `n` frequencies from `low` to `high`, evenly spaced in logarithm, both ends included.
-pub fn log_spaced(low: f64, high: f64, n: usize) -> Vec<f64> {
+pub(crate) fn log_spaced(low: f64, high: f64, n: usize) -> Vec<f64> {
     let (a, b) = (low.ln(), high.ln());
     (0..n)
         .map(|k| (a + (b - a) * k as f64 / (n.max(2) - 1) as f64).exp())

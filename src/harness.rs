@@ -15,7 +15,9 @@ use crate::warning::BuildWarning;
 
 /// Everything one scenario produced.
 pub struct Outcome {
+    /// The scenario as read, with every override applied.
     pub scenario: Scenario,
+    /// The wheel inputs every build was driven over.
     pub inputs: WheelInputs,
     /// Each build's traces, in the scenario's order.
     pub runs: Vec<(String, Result<Traces, BuildError>)>,
@@ -97,7 +99,7 @@ pub fn wheel_inputs(
 
 /// The vehicle must be sampled by the scenario's step ([`modes::check_step`]); the error names
 /// the scenario, its `dt` and the vehicle file.
-pub fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), InputError> {
+pub(crate) fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<(), InputError> {
     modes::check_step(&Model::new(vehicle), scenario.dt).map_err(|rule| {
         InputError::new(
             &scenario.file,
@@ -175,7 +177,7 @@ pub fn pairs(n: usize) -> Vec<(usize, usize)> {
 }
 
 /// Borrowed traces in the comparison's form.
-pub fn as_build<'a>(name: &'a str, traces: &'a Result<Traces, BuildError>) -> Build<'a> {
+pub(crate) fn as_build<'a>(name: &'a str, traces: &'a Result<Traces, BuildError>) -> Build<'a> {
     Build {
         name,
         outcome: match traces {
@@ -193,7 +195,7 @@ pub fn as_build<'a>(name: &'a str, traces: &'a Result<Traces, BuildError>) -> Bu
 }
 
 /// The name of one pair's verdict: the scenario's own with two builds, else with the pair.
-pub fn verdict_name(scenario: &Scenario, reference: &str, candidate: &str) -> String {
+pub(crate) fn verdict_name(scenario: &Scenario, reference: &str, candidate: &str) -> String {
     if scenario.builds.len() == 2 {
         scenario.name.clone()
     } else {
@@ -202,7 +204,7 @@ pub fn verdict_name(scenario: &Scenario, reference: &str, candidate: &str) -> St
 }
 
 /// The validity warnings of `runs`, each named by its build.
-pub fn build_warnings<'a>(
+pub(crate) fn build_warnings<'a>(
     runs: impl IntoIterator<Item = &'a (String, Result<Traces, BuildError>)>,
 ) -> Vec<BuildWarning> {
     runs.into_iter()
@@ -218,7 +220,7 @@ pub fn build_warnings<'a>(
 
 /// Compares every pair of `runs` (see [`pairs`]) of `scenario`, `h_sub` scaling the limits. Each
 /// verdict belongs to the scenario's group and carries the validity warnings of its two builds.
-pub fn compare_runs(
+pub(crate) fn compare_runs(
     scenario: &Scenario,
     runs: &[(String, Result<Traces, BuildError>)],
     h_sub: f64,

@@ -74,7 +74,7 @@ fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 
 /// On SIGINT or SIGTERM, removes every staging folder of this process and exits with 128 + the
 /// signal's number (130, 143), as a shell does. Called once, by the command line.
-pub fn clean_up_on_signals() -> std::io::Result<()> {
+pub(crate) fn clean_up_on_signals() -> std::io::Result<()> {
     use signal_hook::consts::{SIGINT, SIGTERM};
     let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])?;
     std::thread::spawn(move || {
@@ -338,7 +338,7 @@ impl Output {
     }
 
     /// Where the output file `target` is written until the commit.
-    pub fn staged(&self, target: &Path) -> PathBuf {
+    pub(crate) fn staged(&self, target: &Path) -> PathBuf {
         let name = target.file_name().expect("checked to have a name");
         self.staging.path.join(name)
     }
@@ -469,7 +469,7 @@ where
 }
 
 /// Writes the file `target` whole through `fill`.
-pub fn write_file_with(
+pub(crate) fn write_file_with(
     target: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
@@ -479,6 +479,6 @@ pub fn write_file_with(
 }
 
 /// Writes `contents` to the file `target`, whole.
-pub fn write_file(target: &Path, contents: impl AsRef<[u8]>) -> Result<(), OutputError> {
+pub(crate) fn write_file(target: &Path, contents: impl AsRef<[u8]>) -> Result<(), OutputError> {
     write_file_with(target, |f| std::io::Write::write_all(f, contents.as_ref()))
 }

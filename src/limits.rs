@@ -30,12 +30,16 @@ pub const MAX_SOLVER_ITERATIONS: usize = 10_000;
 /// A closed range of a quantity with its unit, and why it is bounded there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Domain {
+    /// Smallest value allowed, in `unit`.
     pub low: f64,
+    /// Largest value allowed, in `unit`.
     pub high: f64,
+    /// The quantity's SI unit as shown in messages (`""` for a pure number).
     pub unit: &'static str,
 }
 
 impl Domain {
+    /// The closed range [`low`, `high`] in `unit`.
     pub const fn new(low: f64, high: f64, unit: &'static str) -> Domain {
         Domain { low, high, unit }
     }
@@ -58,10 +62,22 @@ impl Domain {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum LimitError {
+    /// A value outside its domain.
     #[error("must be within {domain}, got {}", number(*.value))]
-    OutOfDomain { domain: Domain, value: f64 },
+    OutOfDomain {
+        /// The range the value must lie in.
+        domain: Domain,
+        /// The value given.
+        value: f64,
+    },
+    /// A run or resampling that would need more samples than the limit allows.
     #[error("gives {count:.4e} samples, more than the limit of {limit}")]
-    TooManySamples { count: f64, limit: usize },
+    TooManySamples {
+        /// Samples the request would need.
+        count: f64,
+        /// Most samples allowed.
+        limit: usize,
+    },
 }
 
 /// The rule as the text of an [`crate::error::InputError`]'s rule.
@@ -99,30 +115,30 @@ pub const SPEED: Domain = Domain::new(0.1, 150.0, "m/s");
 
 /// A scenario's output step: a microsecond resolves a 500 kHz band, far above any wheel hop
 /// (10–20 Hz); one second still samples body motion (1–2 Hz) at all.
-pub const TIME_STEP: Domain = Domain::new(1e-6, 1.0, "s");
+pub(crate) const TIME_STEP: Domain = Domain::new(1e-6, 1.0, "s");
 
 /// `ride --min-rate`: the rate the car is stepped at. The filters need 200 Hz and docs/indices.md
 /// finds nothing changing past 2.7 kHz; 100 kHz is a step of 10 µs.
-pub const STEP_RATE: Domain = Domain::new(1.0, 1e5, "Hz");
+pub(crate) const STEP_RATE: Domain = Domain::new(1.0, 1e5, "Hz");
 
 /// Vehicle parameters, each spanning from below a go-kart to beyond a loaded heavy truck.
 pub mod vehicle {
     use super::Domain;
 
     /// From a small moon to a hundred times Earth's.
-    pub const GRAVITY: Domain = Domain::new(0.1, 100.0, "m/s^2");
+    pub(crate) const GRAVITY: Domain = Domain::new(0.1, 100.0, "m/s^2");
     /// Sprung mass: real cars and trucks have 200–40 000 kg.
-    pub const BODY_MASS: Domain = Domain::new(10.0, 1e6, "kg");
+    pub(crate) const BODY_MASS: Domain = Domain::new(10.0, 1e6, "kg");
     /// Roll, pitch and yaw inertias: real ones are 50–500 000 kg m².
-    pub const INERTIA: Domain = Domain::new(0.1, 1e8, "kg m^2");
+    pub(crate) const INERTIA: Domain = Domain::new(0.1, 1e8, "kg m^2");
     /// CG to an axle, and the tracks: real ones are 0.5–10 m.
-    pub const LENGTH: Domain = Domain::new(0.01, 100.0, "m");
+    pub(crate) const LENGTH: Domain = Domain::new(0.01, 100.0, "m");
     /// Unsprung mass per wheel: real ones are 10–1 000 kg.
-    pub const UNSPRUNG_MASS: Domain = Domain::new(0.1, 1e5, "kg");
+    pub(crate) const UNSPRUNG_MASS: Domain = Domain::new(0.1, 1e5, "kg");
     /// Spring and tyre rates at the wheel: real ones are 1e4–1e7 N/m.
-    pub const STIFFNESS: Domain = Domain::new(1.0, 1e9, "N/m");
+    pub(crate) const STIFFNESS: Domain = Domain::new(1.0, 1e9, "N/m");
     /// Damper and tyre damping at the wheel: real ones are 0–50 000 N s/m; zero is allowed.
-    pub const DAMPING: Domain = Domain::new(0.0, 1e7, "N s/m");
+    pub(crate) const DAMPING: Domain = Domain::new(0.0, 1e7, "N s/m");
 }
 
 /// Road values.
@@ -131,20 +147,20 @@ pub mod road {
 
     /// A distance along the road (starts, lengths, lead-in and lead-out, wavelengths, spacings):
     /// ten thousand kilometres, where f64 still resolves 2 nm.
-    pub const DISTANCE: Domain = Domain::new(-1e7, 1e7, "m");
+    pub(crate) const DISTANCE: Domain = Domain::new(-1e7, 1e7, "m");
     /// A shape's height or amplitude: kerbs are 0.3 m, potholes 0.2 m; beyond 10 m no tyre is on a
     /// road any more.
-    pub const HEIGHT: Domain = Domain::new(-10.0, 10.0, "m");
+    pub(crate) const HEIGHT: Domain = Domain::new(-10.0, 10.0, "m");
     /// ISO 8608 Gd(n0): class H is 0.016 m³ at its upper bound.
-    pub const GD_N0: Domain = Domain::new(1e-12, 1.0, "m^3");
+    pub(crate) const GD_N0: Domain = Domain::new(1e-12, 1.0, "m^3");
     /// ISO 8608 waviness w: measured roads have 1.5–3.5.
-    pub const WAVINESS: Domain = Domain::new(0.1, 10.0, "");
+    pub(crate) const WAVINESS: Domain = Domain::new(0.1, 10.0, "");
 }
 
 /// The number of samples a count in floating point stands for, if it is within `limit`: callers
 /// compute the count from their own inputs (with their own rounding) and ask here before
 /// allocating, so that a tiny step or a huge length is refused rather than aborting the process.
-pub fn sample_count(count: f64, limit: usize) -> Result<usize, LimitError> {
+pub(crate) fn sample_count(count: f64, limit: usize) -> Result<usize, LimitError> {
     if count.is_finite() && count >= 0.0 && count <= limit as f64 {
         Ok(count as usize)
     } else {

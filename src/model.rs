@@ -10,35 +10,42 @@
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{SMatrix, SVector};
 
+/// Number of generalised coordinates q (body heave, roll, pitch, four wheel heaves).
 pub const NQ: usize = 7;
+/// A 7×7 matrix over q.
 pub type MatQ = SMatrix<f64, NQ, NQ>;
-pub type MatQW = SMatrix<f64, NQ, 4>;
+pub(crate) type MatQW = SMatrix<f64, NQ, 4>;
+/// A vector over q.
 pub type VecQ = SVector<f64, NQ>;
 
 /// State x = [q; q̇].
 pub const NX: usize = 2 * NQ;
-pub type MatX = SMatrix<f64, NX, NX>;
-pub type MatXW = SMatrix<f64, NX, 4>;
-pub type VecX = SVector<f64, NX>;
+pub(crate) type MatX = SMatrix<f64, NX, NX>;
+pub(crate) type MatXW = SMatrix<f64, NX, 4>;
+pub(crate) type VecX = SVector<f64, NX>;
 
 /// Index of a corner's wheel in q.
 pub fn wheel_dof(corner: Corner) -> usize {
     3 + corner.index()
 }
 
+/// The linear model's matrices in M q̈ + C q̇ + K q = K_w w + C_w ẇ + f_g.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
+    /// M, kg and kg·m² over q.
     pub mass: MatQ,
+    /// C, N·s/m and N·m·s/rad over q.
     pub damping: MatQ,
+    /// K, N/m and N·m/rad over q.
     pub stiffness: MatQ,
     /// Generalised force per unit road height under each wheel (tyre stiffness).
-    pub road_stiffness: MatQW,
+    pub(crate) road_stiffness: MatQW,
     /// Generalised force per unit road rate under each wheel (tyre damping).
-    pub road_damping: MatQW,
+    pub(crate) road_damping: MatQW,
     /// Gravity as generalised forces.
-    pub gravity_force: VecQ,
+    pub(crate) gravity_force: VecQ,
     /// rᵢ for each corner: the body's vertical displacement above corner i per unit [z, φ, θ].
-    pub corner_arm: [[f64; 3]; 4],
+    pub(crate) corner_arm: [[f64; 3]; 4],
 }
 
 impl Model {
@@ -93,14 +100,14 @@ impl Model {
 
     /// M⁻¹. M is diagonal with positive entries for a validated vehicle; the general inverse is
     /// kept so that a perturbed model (fault injection) needs no special case.
-    pub fn mass_inverse(&self) -> MatQ {
+    pub(crate) fn mass_inverse(&self) -> MatQ {
         self.mass
             .try_inverse()
             .expect("M is positive definite for positive masses and inertias")
     }
 
     /// Suspension compression at a corner for coordinates q.
-    pub fn suspension_compression(&self, q: &VecQ, corner: Corner) -> f64 {
+    pub(crate) fn suspension_compression(&self, q: &VecQ, corner: Corner) -> f64 {
         let r = self.corner_arm[corner.index()];
         q[wheel_dof(corner)] - (r[0] * q[0] + r[1] * q[1] + r[2] * q[2])
     }
@@ -127,21 +134,25 @@ impl Model {
 pub struct StaticState {
     /// Body heave, roll and pitch from the unloaded configuration over a zero road.
     pub heave: f64,
+    /// Body roll, rad (positive lifts the left side).
     pub roll: f64,
+    /// Body pitch, rad (positive lowers the nose).
     pub pitch: f64,
+    /// Per corner, FL, FR, RL, RR.
     pub corners: [StaticCorner; 4],
 }
 
+/// One corner of a [`StaticState`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StaticCorner {
     /// Wheel heave from the unloaded configuration, m.
     pub wheel: f64,
     /// Spring compression, m (positive: compressed).
-    pub spring_deflection: f64,
+    pub(crate) spring_deflection: f64,
     /// Spring force, N (positive: pushes body up).
     pub spring_load: f64,
     /// Tyre compression, m.
-    pub tyre_deflection: f64,
+    pub(crate) tyre_deflection: f64,
     /// Vertical tyre load, N.
     pub tyre_load: f64,
 }
@@ -175,6 +186,7 @@ impl StaticState {
         }
     }
 
+    /// Total tyre load per corner, N, FL FR RL RR.
     pub fn tyre_loads(&self) -> [f64; 4] {
         self.corners.map(|c| c.tyre_load)
     }

@@ -12,7 +12,7 @@ use nalgebra::{Complex, SMatrix, SVector, Schur, SymmetricEigen, SVD};
 use std::f64::consts::PI;
 
 /// The generalised coordinates a mode shape lists, in order, with their units.
-pub const COORDINATES: [&str; NQ] = [
+pub(crate) const COORDINATES: [&str; NQ] = [
     "heave (m)",
     "roll (rad)",
     "pitch (rad)",
@@ -50,8 +50,10 @@ fn pattern(name: usize) -> VecQ {
     p
 }
 
+/// One vibration mode of the linear 7-DOF model.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Mode {
+    /// The motion that dominates the mode: `heave`, `roll`, `pitch` or a wheel hop.
     pub name: &'static str,
     /// ω/2π of the undamped system.
     pub undamped_hz: f64,
@@ -115,7 +117,7 @@ pub fn eigenvalues(a: &MatX) -> Result<SVector<Complex<f64>, NX>, NotConverged> 
 
 /// The fastest rate of the linear model, max |λ|/2π over the state matrix's eigenvalues, Hz: a
 /// step must sample it above its Nyquist rate.
-pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
+pub(crate) fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
     Ok(eigenvalues(&StateSpace::new(model).a)?
         .iter()
         .map(|l| l.norm() / (2.0 * PI))
@@ -125,7 +127,7 @@ pub fn fastest_hz(model: &Model) -> Result<f64, NotConverged> {
 /// The rule a time step obeys for a car: the model's fastest mode ([`fastest_hz`]) must lie below
 /// the Nyquist frequency of the step, 1/(2·dt). Above it no build samples the motion, the explicit
 /// builds diverge and any comparison is of aliases.
-pub fn check_step(model: &Model, dt: f64) -> Result<(), StepError> {
+pub(crate) fn check_step(model: &Model, dt: f64) -> Result<(), StepError> {
     let nyquist = 0.5 / dt;
     let fastest = fastest_hz(model)?;
     if fastest >= nyquist {
@@ -141,7 +143,7 @@ pub fn check_step(model: &Model, dt: f64) -> Result<(), StepError> {
 /// A time step no build can take for a car.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum StepError {
+pub(crate) enum StepError {
     #[error(
         "the fastest mode is {fastest:.4e} Hz, at or above the Nyquist frequency of a {dt} s \
          step ({nyquist:.4e} Hz): use a smaller step or a softer car"
@@ -312,7 +314,7 @@ fn subsets(n: usize, k: usize) -> Vec<Vec<usize>> {
 
 /// Minimum-cost assignment of each row to a distinct column (rows ≤ columns), by the Hungarian
 /// method with potentials, O(n²m). Returns the column of each row.
-pub fn assign(cost: &[Vec<f64>]) -> Vec<usize> {
+pub(crate) fn assign(cost: &[Vec<f64>]) -> Vec<usize> {
     let n = cost.len();
     if n == 0 {
         return Vec::new();

@@ -31,7 +31,9 @@ struct RawScenario {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
 pub enum RoadRef {
+    /// A road file, resolved against the scenario's folder.
     File(PathBuf),
+    /// A `[road]` table written in the scenario.
     Inline(toml::Table),
 }
 
@@ -45,37 +47,51 @@ pub struct ConvergenceSpec {
     pub substeps: Option<Vec<u32>>,
 }
 
+/// One scenario: a vehicle driven over a road at a speed by two or more builds, and how their traces are judged.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The scenario file it was read from.
     pub file: PathBuf,
+    /// Name shown in reports (the file stem unless set).
     pub name: String,
+    /// One line on what the scenario exercises.
     pub description: String,
+    /// The vehicle file, resolved against the scenario's folder.
     pub vehicle: PathBuf,
+    /// The road the vehicle drives over.
     pub road: RoadRef,
     /// m/s.
     pub speed: f64,
+    /// Run length, s; `None` runs until the front axle reaches the road's end.
     pub duration: Option<f64>,
+    /// Output step, s: the common time grid of inputs and outputs.
     pub dt: f64,
+    /// Build names, the first the reference.
     pub builds: Vec<String>,
+    /// Channels compared, by name.
     pub channels: Vec<String>,
     /// Every build the scenario could name, with its settings (`[multibody]`, `[external.NAME]`,
     /// … as the build registry reads them).
     pub catalogue: Catalogue,
+    /// Tolerances the compared channels are judged by.
     pub tolerance: Tolerances,
+    /// Convergence requirement for `twincar converge`, if any.
     pub convergence: Option<ConvergenceSpec>,
 }
 
 /// Output step when a scenario names none: fine enough for wheel hop (12 Hz: 80 samples a cycle)
 /// and equal to the multibody default step, so no interpolation enters the comparison.
-pub const DEFAULT_DT: f64 = 1e-3;
+pub(crate) const DEFAULT_DT: f64 = 1e-3;
 
 impl Scenario {
+    /// Reads and checks the scenario file at `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, InputError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         Scenario::from_toml(&text, path)
     }
 
+    /// Reads and checks a scenario from its TOML `text`, with `path` naming it in errors and anchoring relative paths.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, InputError> {
         let toml = |e: toml::de::Error| toml_error(path, text, &e);
         // The builds' tables are read by each build's registry entry; the rest is the scenario's.
@@ -221,7 +237,7 @@ impl Scenario {
     }
 
     /// The scenario as run, for reports.
-    pub fn settings_json(&self) -> serde_json::Value {
+    pub(crate) fn settings_json(&self) -> serde_json::Value {
         let mut json = serde_json::json!({
             "file": self.file,
             "description": self.description,
@@ -267,7 +283,9 @@ fn folder_of(file: &Path) -> &Path {
 /// (`engine::external::consent`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Found {
+    /// The scenario file.
     pub path: PathBuf,
+    /// Whether the user named this file rather than a folder holding it.
     pub named: bool,
 }
 

@@ -5,15 +5,31 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SpeedError {
+    /// The text does not start with a number (the text given).
     #[error("`{0}` is not a speed: expected a number and a unit, e.g. `80 km/h` or `22.2 m/s`")]
     NotANumber(String),
+    /// A bare number, refused because km/h and m/s are both common.
     #[error("speed `{text}` has no unit: write `{value} km/h` or `{value} m/s`")]
-    NoUnit { text: String, value: f64 },
+    NoUnit {
+        /// The text given.
+        text: String,
+        /// The number read from it.
+        value: f64,
+    },
+    /// A unit other than km/h, m/s or mph.
     #[error("unknown speed unit `{unit}` in `{text}`: use km/h, m/s or mph")]
-    UnknownUnit { unit: String, text: String },
+    UnknownUnit {
+        /// The unit as written.
+        unit: String,
+        /// The text given.
+        text: String,
+    },
+    /// A speed outside the range a run accepts.
     #[error("speed `{text}` {rule}")]
     OutOfRange {
+        /// The text given.
         text: String,
+        /// The range broken, with the value in m/s.
         rule: crate::limits::LimitError,
     },
 }

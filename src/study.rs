@@ -143,7 +143,7 @@ fn run_build(
 /// A level is judged for the observed order only while its error exceeds this multiple of the
 /// Richardson residual (the error left once the first-order term is extrapolated away): nearer
 /// the floor, the floor bends the log-log line and the slope no longer measures the order.
-pub const FLOOR_MARGIN: f64 = 5.0;
+pub(crate) const FLOOR_MARGIN: f64 = 5.0;
 
 /// Observed order between successive levels: ln(e_k/e_{k+1}) / ln(h_k/h_{k+1}), which is
 /// log2(e_k/e_{k+1}) when the step halves.
@@ -209,7 +209,7 @@ pub struct ChannelOrder {
 
 impl ChannelOrder {
     /// The successive pairs among the judged levels whose own order lies outside `band`.
-    pub fn pairs_outside(&self, band: [f64; 2]) -> Vec<usize> {
+    pub(crate) fn pairs_outside(&self, band: [f64; 2]) -> Vec<usize> {
         (0..self.judged.saturating_sub(1))
             .filter(|&k| !(band[0]..=band[1]).contains(&self.pair_orders[k]))
             .collect()
@@ -241,7 +241,7 @@ impl Convergence {
 
 /// The substep counts a convergence study runs by default: the scenario's own list, else five
 /// levels doubling from the scenario's substeps.
-pub fn default_substeps(scenario: &Scenario) -> Vec<usize> {
+pub(crate) fn default_substeps(scenario: &Scenario) -> Vec<usize> {
     match scenario
         .convergence
         .as_ref()
@@ -365,7 +365,7 @@ pub const FAULTS: [Fault; 5] = [
 ];
 
 /// A short name of a fault for tables.
-pub fn fault_label(fault: Option<Fault>) -> String {
+pub(crate) fn fault_label(fault: Option<Fault>) -> String {
     match fault {
         None => "none (correct model)".into(),
         Some(Fault::FlippedDamper(c)) => format!("damper sign flipped {c:?}"),

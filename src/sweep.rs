@@ -129,7 +129,7 @@ pub struct Sweep {
 }
 
 /// The figures every point reports, in table order; the modes' columns follow.
-pub const FIGURES: [&str; 5] = [
+pub(crate) const FIGURES: [&str; 5] = [
     "rms_heave_acc",
     "rms_roll_acc",
     "rms_pitch_acc",
@@ -138,7 +138,7 @@ pub const FIGURES: [&str; 5] = [
 ];
 
 /// `hz_<mode>` and `zeta_<mode>` for the seven modes, with spaces as underscores.
-pub fn mode_columns() -> Vec<String> {
+pub(crate) fn mode_columns() -> Vec<String> {
     let names: Vec<String> = modes::NAMES.iter().map(|n| n.replace(' ', "_")).collect();
     names
         .iter()
@@ -338,7 +338,7 @@ impl Sweep {
     }
 
     /// What the sidecar of every table of this sweep says.
-    pub fn meta(&self, shard: Option<Shard>) -> Meta {
+    pub(crate) fn meta(&self, shard: Option<Shard>) -> Meta {
         Meta {
             sweep: self.name.clone(),
             mode: self.mode,
@@ -496,7 +496,7 @@ impl Shard {
 
 /// What a table's sidecar says of it (besides the table's own hash).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Meta {
+pub(crate) struct Meta {
     pub sweep: String,
     pub mode: Combine,
     pub points: usize,
@@ -524,7 +524,7 @@ struct Sidecar {
 /// One table: what its sidecar says, the header and one row per point, in point order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
-    pub meta: Meta,
+    pub(crate) meta: Meta,
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
 }
@@ -734,7 +734,7 @@ pub fn merge(shards: &[(PathBuf, Table)]) -> Result<Table, MergeError> {
 
 /// Runs the given points of the sweep, calling `progress` after each; rows come in point order.
 /// Points run in parallel on the current rayon pool.
-pub fn run_points(
+pub(crate) fn run_points(
     sweep: &Sweep,
     points: &[usize],
     progress: impl Fn() + Sync,
@@ -924,7 +924,7 @@ pub fn plot(table: &Table, varied: usize) -> Result<String, crate::report::plot:
 }
 
 /// Number of varied columns of a table: those between `point` and `verdict`.
-pub fn varied_columns(table: &Table) -> usize {
+pub(crate) fn varied_columns(table: &Table) -> usize {
     column_of(&table.header, "verdict").map_or(0, |i| i - 1)
 }
 

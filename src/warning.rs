@@ -49,7 +49,9 @@ impl WarningKind {
 /// One run's excursion on one channel: where it starts, how far it goes and for how long.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Warning {
+    /// What kind of excursion this is.
     pub kind: WarningKind,
+    /// The channel it happened on, by its name in [`crate::channels`].
     pub channel: String,
     /// The first sample outside, s.
     pub time: f64,
@@ -62,7 +64,7 @@ pub struct Warning {
 impl Warning {
     /// The warning of `kind` on `channel` if any sample of `values` (at `time`) is `outside`;
     /// the extreme is the outside value of largest magnitude.
-    pub fn scan(
+    pub(crate) fn scan(
         kind: WarningKind,
         channel: &str,
         time: &[f64],
@@ -79,7 +81,7 @@ impl Warning {
 
 /// [`Warning::scan`] one sample at a time, for a run streamed rather than held.
 #[derive(Debug, Clone)]
-pub struct Scanner {
+pub(crate) struct Scanner {
     kind: WarningKind,
     channel: String,
     found: Option<Warning>,
@@ -143,7 +145,9 @@ fn with_unit(value: f64, channel: &str) -> String {
 /// A warning of one named build.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BuildWarning {
+    /// The build that raised it, by its registry name.
     pub build: String,
+    /// The warning itself.
     #[serde(flatten)]
     pub warning: Warning,
 }
@@ -152,8 +156,11 @@ pub struct BuildWarning {
 /// of a table or page shows (with the kind's [`WarningKind::meaning`] given once beside it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Merged {
+    /// What kind of excursion these are.
     pub kind: WarningKind,
+    /// The builds that raised them, by registry name.
     pub builds: Vec<String>,
+    /// The channels they happened on.
     pub channels: Vec<String>,
     /// The earliest first time, s.
     pub time: f64,
@@ -233,7 +240,7 @@ pub fn merge(warnings: &[BuildWarning]) -> Vec<Merged> {
 }
 
 /// The kinds among `warnings`, each once, in their declared order.
-pub fn kinds(warnings: &[BuildWarning]) -> Vec<WarningKind> {
+pub(crate) fn kinds(warnings: &[BuildWarning]) -> Vec<WarningKind> {
     let mut kinds: Vec<WarningKind> = warnings.iter().map(|w| w.warning.kind).collect();
     kinds.sort();
     kinds.dedup();

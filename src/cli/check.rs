@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario files or folders to search for them.
     #[arg(default_value = "scenarios")]
     pub paths: Vec<PathBuf>,
@@ -29,11 +29,11 @@ pub struct Args {
     pub jobs: Option<usize>,
     /// No report folder, only the verdict table and the exit code.
     #[arg(long)]
-    pub no_report: bool,
+    pub(crate) no_report: bool,
     /// Also run the external commands of scenarios found by searching a folder (those of
     /// scenario files named on the command line always run).
     #[arg(long)]
-    pub allow_external: bool,
+    pub(crate) allow_external: bool,
     /// Keep each external build's work folder (inputs, traces, stderr.txt) under
     /// DIR/<scenario>/ instead of deleting it.
     #[arg(long, value_name = "DIR")]
@@ -42,7 +42,7 @@ pub struct Args {
 
 /// Loads every scenario first, so a bad file stops the run before any build is started; each
 /// with whether the user named its file.
-pub fn load_found(paths: &[PathBuf]) -> anyhow::Result<Vec<(Scenario, bool)>> {
+pub(crate) fn load_found(paths: &[PathBuf]) -> anyhow::Result<Vec<(Scenario, bool)>> {
     let files = scenario::discover(paths)?;
     anyhow::ensure!(!files.is_empty(), "no scenario files under {:?}", paths);
     let scenarios = files
@@ -53,13 +53,13 @@ pub fn load_found(paths: &[PathBuf]) -> anyhow::Result<Vec<(Scenario, bool)>> {
 }
 
 /// [`load_found`] for commands that run no external build.
-pub fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
+pub(crate) fn load_all(paths: &[PathBuf]) -> anyhow::Result<Vec<Scenario>> {
     Ok(load_found(paths)?.into_iter().map(|(s, _)| s).collect())
 }
 
 /// The consent rule applied before any build starts: refused commands stop the run (exit 2)
 /// naming each with its file; granted ones are printed before they run.
-pub fn consent_to_external<'a>(
+pub(crate) fn consent_to_external<'a>(
     scenarios: impl IntoIterator<Item = (&'a Scenario, bool)>,
     allow: bool,
 ) -> anyhow::Result<()> {
@@ -70,7 +70,7 @@ pub fn consent_to_external<'a>(
 }
 
 /// Runs the scenarios in parallel with a progress bar; outcomes keep the scenarios' order.
-pub fn run_all(
+pub(crate) fn run_all(
     scenarios: &[Scenario],
     overrides: &Overrides,
     jobs: Option<usize>,
@@ -125,7 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
 }
 
 /// 2 (an error) beats 1 (a disagreement) beats 0.
-pub fn exit_outcome(outcomes: &[harness::Outcome]) -> Outcome {
+pub(crate) fn exit_outcome(outcomes: &[harness::Outcome]) -> Outcome {
     let statuses: Vec<Status> = outcomes.iter().map(harness::Outcome::status).collect();
     if statuses.iter().any(|s| matches!(s, Status::Error(_))) {
         Outcome::Error
@@ -139,7 +139,7 @@ pub fn exit_outcome(outcomes: &[harness::Outcome]) -> Outcome {
 /// One line per compared pair: verdict, validity flags, the worst NRMSE and its channel, what
 /// failed; then the counts, and one line per warning (the same excursion seen by several builds
 /// and corners merged into one, `warning::merge`) with each flag's meaning once.
-pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
+pub(crate) fn verdict_table(outcomes: &[harness::Outcome]) -> String {
     let mut rows = vec![[
         "scenario".to_string(),
         "builds".to_string(),
@@ -224,7 +224,7 @@ pub fn verdict_table(outcomes: &[harness::Outcome]) -> String {
 }
 
 /// The report folder of these outcomes, written into `out` and put in place.
-pub fn write_reports(
+pub(crate) fn write_reports(
     out: crate::io::Output,
     outcomes: &[harness::Outcome],
     traces: report::TracesMode,

@@ -9,7 +9,7 @@ use anyhow::bail;
 use std::path::Path;
 
 #[derive(clap::Args)]
-pub struct ColumnArgs {
+pub(crate) struct ColumnArgs {
     /// CSV column holding the distance, by header name.
     #[arg(long, default_value = "distance")]
     distance: String,

@@ -10,7 +10,7 @@ use crate::study::{self, Convergence, BODY_CHANNELS, FLOOR_MARGIN};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario file.
     pub scenario: PathBuf,
     /// Substep counts to run, increasing (default: the scenario's `[convergence] substeps`, else

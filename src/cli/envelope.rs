@@ -12,7 +12,7 @@ use crate::study::{self, Crossing, Envelope};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario file.
     pub scenario: PathBuf,
     /// Peak road inputs to run, m, increasing: the road is scaled so that the largest departure

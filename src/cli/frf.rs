@@ -12,7 +12,7 @@ const HIGH_HZ: f64 = 30.0;
 const POINTS: usize = 150;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
     /// Directory for frf.csv and the plots frf_<output>_magnitude.svg, frf_<output>_phase.svg

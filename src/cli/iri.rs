@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// CSV with `distance,elevation` (one path) or `distance,left,right` (two), or the columns
     /// --distance/--left/--right name, streamed; or any format `twincar road` reads, loaded into
     /// memory (two paths unless both are the same).

@@ -27,6 +27,7 @@ use std::process::ExitCode;
     version,
     about = "Builds the same full car twice and checks that both builds agree"
 )]
+/// The `twincar` command line, as clap parses it.
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -67,7 +68,7 @@ enum Command {
 }
 
 /// What a command concluded when it ran to the end.
-pub enum Outcome {
+pub(crate) enum Outcome {
     Success,
     /// The builds (or a check against a baseline) disagree: exit 1.
     Disagreement,
@@ -89,6 +90,7 @@ fn end_quietly_on_closed_pipe() {
     }
 }
 
+/// Runs the `twincar` command line on the process arguments and returns its exit code.
 pub fn main() -> ExitCode {
     end_quietly_on_closed_pipe();
     let cli = Cli::parse();

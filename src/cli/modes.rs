@@ -6,7 +6,7 @@ use crate::vehicle::{Corner, Vehicle};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
     /// Print JSON instead of a table.

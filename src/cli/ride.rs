@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 
 /// The builds a stretch can be checked against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CheckBuild {
+pub(crate) enum CheckBuild {
     Multibody,
 }
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Measured lane: CSV with `distance,left,right` or `distance,elevation`, or the columns
     /// --distance/--left/--right name (streamed), or any format `twincar road` reads (ERD, whitespace columns, a road file), loaded into memory.
     profile: PathBuf,

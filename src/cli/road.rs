@@ -11,7 +11,7 @@ use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
-pub struct RoadArgs {
+pub(crate) struct RoadArgs {
     #[command(subcommand)]
     command: RoadCommand,
 }

@@ -8,7 +8,7 @@ use crate::study::{self, FaultResult, FAULTS};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario files or folders to search for them.
     #[arg(default_value = "scenarios")]
     pub paths: Vec<PathBuf>,

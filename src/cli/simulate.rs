@@ -14,7 +14,7 @@ use clap::builder::PossibleValuesParser;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Vehicle file (TOML).
     #[arg(long)]
     vehicle: PathBuf,

@@ -23,9 +23,9 @@ pub struct Metrics {
     pub rmse: f64,
     pub nrmse: f64,
     pub max_abs_error: f64,
-    pub max_abs_error_time: f64,
+    pub(crate) max_abs_error_time: f64,
     /// Reference value where |reference| is largest, and when.
-    pub reference_peak: f64,
+    pub(crate) reference_peak: f64,
     pub reference_peak_time: f64,
     /// Candidate − reference at the reference peak.
     pub peak_error: f64,

@@ -7,7 +7,7 @@ use super::{Limits, Metrics};
 
 /// The unit a metric is given in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Unit {
+pub(crate) enum Unit {
     /// A ratio or a fraction: no unit.
     Ratio,
     /// The channel's own unit.
@@ -54,7 +54,7 @@ impl Bound {
     }
 
     /// The limit as a table shows it.
-    pub fn limit_text(self, limit: f64) -> String {
+    pub(crate) fn limit_text(self, limit: f64) -> String {
         match self {
             Bound::AtMost => format!("≤ {}", format_value(limit)),
             Bound::AtLeast => format!("≥ {}", format_value(limit)),
@@ -64,7 +64,7 @@ impl Bound {
 
 /// When a metric is judged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Judged {
+pub(crate) enum Judged {
     /// Always, a zero channel included (an absolute error means something at any size).
     Always,
     /// Unless the channel is a zero channel; in the first pass, with the amplitude.
@@ -75,7 +75,7 @@ pub enum Judged {
 }
 
 /// One metric of a channel verdict.
-pub struct Metric {
+pub(crate) struct Metric {
     /// Its name in failures and in the tolerance table.
     pub name: &'static str,
     /// The [`Metrics`] field it shows, as in summary.json and the JUnit failure text.
@@ -92,7 +92,7 @@ pub struct Metric {
     pub bound: Bound,
     pub when: Judged,
     /// What a table shows after the value, such as the counts behind a fraction.
-    pub detail: fn(&Metrics) -> Option<String>,
+    pub(crate) detail: fn(&Metrics) -> Option<String>,
     /// Other failures that a table marks in this metric's column.
     pub related: &'static [&'static str],
 }
@@ -119,13 +119,13 @@ impl Metric {
     }
 
     /// Whether a failure of `failure` (a [`super::Failure::metric`]) belongs to this metric.
-    pub fn owns(&self, failure: &str) -> bool {
+    pub(crate) fn owns(&self, failure: &str) -> bool {
         failure == self.name || self.related.contains(&failure)
     }
 }
 
 /// Every metric, in the order the verdict table and the JUnit failure text show them.
-pub const METRICS: [Metric; 7] = [
+pub(crate) const METRICS: [Metric; 7] = [
     Metric {
         name: "nrmse",
         field: "nrmse",

@@ -11,7 +11,7 @@
 //! [`verdict`] and [`counts`].
 
 pub mod counts;
-pub mod judge;
+pub(crate) mod judge;
 pub mod measure;
 pub mod metric;
 pub mod signal;
@@ -21,12 +21,11 @@ pub mod verdict;
 pub use counts::Counts;
 pub use judge::Failure;
 pub use measure::{metrics, Metrics};
-pub use metric::{format_value, Bound, Metric, Unit, METRICS};
-pub use signal::{
-    compared_range, interpolate, median_step, resample, Aligned, Build, CompareError, Signal, Trace,
-};
+pub(crate) use metric::METRICS;
+pub use metric::{format_value, Bound};
+pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
+pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
     default_floor, error_budget, ChannelTolerances, Limits, ToleranceError, Tolerances,
-    EPSILON_BASE, OMEGA_MAX, ZETA_MIN,
 };
 pub use verdict::{compare_channel, compare_scenario, ChannelVerdict, ScenarioVerdict, Status};

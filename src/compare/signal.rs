@@ -57,7 +57,7 @@ pub enum CompareError {
 }
 /// Linear interpolation of a sampled signal at `t`, clamped to its end values outside its span.
 /// Returns the sample itself when `t` is a sample time.
-pub fn interpolate(time: &[f64], values: &[f64], t: f64) -> f64 {
+pub(crate) fn interpolate(time: &[f64], values: &[f64], t: f64) -> f64 {
     between(time, values, time.partition_point(|&ti| ti < t), t)
 }
 
@@ -94,7 +94,7 @@ fn between(time: &[f64], values: &[f64], upper: usize, t: f64) -> f64 {
 }
 
 /// Two signals on the reference's grid over the span both cover ([`compared_range`]).
-pub struct Aligned<'a> {
+pub(crate) struct Aligned<'a> {
     /// The reference sample times compared.
     pub grid: &'a [f64],
     /// Index range of `grid` in the reference.
@@ -133,7 +133,7 @@ impl Aligned<'_> {
 }
 
 /// The median step of a time grid with at least 2 samples.
-pub fn median_step(time: &[f64]) -> f64 {
+pub(crate) fn median_step(time: &[f64]) -> f64 {
     let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);
     steps[steps.len() / 2]
@@ -178,7 +178,7 @@ fn index_range(time: &[f64], lo: f64, hi: f64, eps: f64) -> std::ops::Range<usiz
 /// Indices of the `reference` samples inside the span both grids cover (both ascending). The
 /// span is widened by 1e-9 of its length so that grids meant to be equal but rounded differently
 /// keep their end samples; the candidate is then clamped, not extrapolated, by at most that much.
-pub fn compared_range(reference: &[f64], candidate: &[f64]) -> std::ops::Range<usize> {
+pub(crate) fn compared_range(reference: &[f64], candidate: &[f64]) -> std::ops::Range<usize> {
     let (Some(&r0), Some(&r1), Some(&c0), Some(&c1)) = (
         reference.first(),
         reference.last(),

@@ -6,11 +6,11 @@ use std::collections::BTreeMap;
 
 /// Relative amplitude error budget of the multibody build that is not due to its substep:
 /// linearisation of the analytic model, output interpolation, constraint softness.
-pub const EPSILON_BASE: f64 = 0.03;
+pub(crate) const EPSILON_BASE: f64 = 0.03;
 /// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
-pub const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
+pub(crate) const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
 /// Lightest modal damping ratio of a passenger car's body and wheel-hop modes.
-pub const ZETA_MIN: f64 = 0.25;
+pub(crate) const ZETA_MIN: f64 = 0.25;
 /// Default half-width of the cross-correlation lag search: half a wheel-hop period at 12 Hz, so
 /// the search cannot jump to a neighbouring wheel-hop cycle.
 const DEFAULT_LAG_WINDOW: f64 = 0.04;

@@ -63,6 +63,7 @@ pub struct Analytic {
 }
 
 impl Analytic {
+    /// The analytic build stepping with `integrator`, no fault.
     pub fn new(integrator: Integrator) -> Self {
         Analytic {
             integrator,
@@ -78,10 +79,12 @@ impl Analytic {
         }
     }
 
+    /// How the build steps its equations.
     pub fn integrator(&self) -> Integrator {
         self.integrator
     }
 
+    /// The modelling error injected, if any.
     pub fn fault(&self) -> Option<Fault> {
         self.fault
     }
@@ -139,7 +142,7 @@ impl Fault {
 
 /// The equations the analytic build steps for `vehicle`, with `fault` (if any) applied to the
 /// model first.
-pub fn linear_system(vehicle: &Vehicle, fault: Option<Fault>) -> LinearSystem {
+pub(crate) fn linear_system(vehicle: &Vehicle, fault: Option<Fault>) -> LinearSystem {
     match fault {
         Some(fault) => {
             let (vehicle, model) = fault.apply(vehicle);
@@ -165,7 +168,7 @@ fn state_name(j: usize) -> String {
 pub const NAME: &str = "analytic";
 
 /// The build's registration: `[analytic]` in scenario files.
-pub const ENTRY: Entry = Entry {
+pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::One,
     settings: registry::read::<AnalyticSettings>,
@@ -174,7 +177,7 @@ pub const ENTRY: Entry = Entry {
 /// How the analytic build steps in a scenario (`[analytic]`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct AnalyticSettings {
+pub(crate) struct AnalyticSettings {
     #[serde(default)]
     pub integrator: Integrator,
 }

@@ -26,6 +26,7 @@ use std::sync::atomic::{AtomicBool, AtomicI32, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+/// Settings of an external build: a `[external.NAME]` table of a scenario.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExternalSettings {
@@ -49,21 +50,21 @@ pub struct ExternalSettings {
 /// The variables an external command inherits from twincar (beyond `TWINCAR_*` and the
 /// scenario's own `env` list): what a program needs to find its interpreter, its home and its
 /// locale, and nothing else — no credentials or tokens of the shell twincar runs in.
-pub const INHERITED_ENV: [&str; 4] = ["PATH", "HOME", "LANG", "TMPDIR"];
+pub(crate) const INHERITED_ENV: [&str; 4] = ["PATH", "HOME", "LANG", "TMPDIR"];
 
 /// Longest timeout a scenario may set, s: a day. Also keeps `Duration::from_secs_f64` in range.
-pub const MAX_TIMEOUT: f64 = 86_400.0;
+pub(crate) const MAX_TIMEOUT: f64 = 86_400.0;
 
 /// Default timeout: a minute plus 10 ms per input sample. The shipped Python build takes 0.6 ms a
 /// sample on an idle core (3001 samples in 1.9 s), so this leaves it 15× for load and slower
 /// machines; 120 s flat was too short for a 20 s ISO-road run on a busy machine.
-pub fn default_timeout(samples: usize) -> f64 {
+pub(crate) fn default_timeout(samples: usize) -> f64 {
     60.0 + 0.01 * samples as f64
 }
 
 /// Bytes of standard error kept (in memory and in the work folder's `stderr.txt`): the end, where
 /// the error is. A program that writes gigabytes costs no more.
-pub const STDERR_KEPT: usize = 64 * 1024;
+pub(crate) const STDERR_KEPT: usize = 64 * 1024;
 
 /// Characters of standard error quoted in the build's error (the last lines, up to this many).
 const STDERR_QUOTED: usize = 600;
@@ -109,13 +110,13 @@ impl ExternalSettings {
     }
 
     /// The timeout of a run over `samples` input instants, s.
-    pub fn timeout_for(&self, samples: usize) -> f64 {
+    pub(crate) fn timeout_for(&self, samples: usize) -> f64 {
         self.timeout.unwrap_or_else(|| default_timeout(samples))
     }
 }
 
 /// The kind's registration: each `[external.NAME]` table of a scenario is the build `NAME`.
-pub const ENTRY: Entry = Entry {
+pub(crate) const ENTRY: Entry = Entry {
     name: "external",
     table: Table::Named,
     settings: registry::read::<ExternalSettings>,
@@ -149,8 +150,11 @@ impl BuildSettings for ExternalSettings {
 /// One external command a scenario asks twincar to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
+    /// The scenario file that names the command.
     pub file: PathBuf,
+    /// The build's name (`NAME` of its `[external.NAME]` table).
     pub build: String,
+    /// Program and arguments, as the scenario gives them.
     pub command: Vec<String>,
 }
 
@@ -217,7 +221,7 @@ static LIVE_GROUPS: [AtomicI32; 256] = [const { AtomicI32::new(0) }; 256];
 
 /// Kills every live external process group. Async-signal-safe (atomics and `killpg` only), so an
 /// interrupt handler may call it.
-pub fn kill_all_children() {
+pub(crate) fn kill_all_children() {
     for slot in &LIVE_GROUPS {
         let pgid = slot.load(Ordering::SeqCst);
         if pgid > 0 {
@@ -443,6 +447,7 @@ impl<R: Read> Read for Capped<R> {
 // ---------------------------------------------------------------------------------------------
 // The build
 
+/// A build run by a user's command under the external contract (docs/external.md).
 #[derive(Debug, Clone)]
 pub struct External {
     name: String,
@@ -452,6 +457,7 @@ pub struct External {
 }
 
 impl External {
+    /// The build `name` running `settings`, with relative program paths resolved against `base_dir`.
     pub fn new(name: &str, settings: ExternalSettings, base_dir: &Path) -> External {
         External {
             name: name.to_string(),

@@ -6,7 +6,7 @@ pub mod analytic;
 pub mod external;
 pub mod multibody;
 pub mod nonlinear;
-pub mod registry;
+pub(crate) mod registry;
 
 use crate::channels::{Sample, Traces};
 use crate::road::{RoadUnderWheels, WheelInputs};
@@ -14,7 +14,7 @@ use crate::vehicle::Vehicle;
 
 /// Every build, in the order messages list them: the one registration of each (see
 /// [`registry`]).
-pub const BUILDS: &[registry::Entry] = &[
+pub(crate) const BUILDS: &[registry::Entry] = &[
     analytic::ENTRY,
     multibody::ENTRY,
     nonlinear::ENTRY,
@@ -29,7 +29,9 @@ pub enum BuildError {
     /// The state went NaN/infinite, a joint drifted, or energy grew without input.
     #[error("{build} build failed at t = {time:.6} s: {body}: {quantity}")]
     Diverged {
+        /// The build's registry name.
         build: String,
+        /// When it went wrong, s.
         time: f64,
         /// The body, joint or channel concerned (`chassis`, `wheel_fl`, `tyre joint rl`, …).
         body: String,
@@ -38,7 +40,12 @@ pub enum BuildError {
     },
     /// The build cannot run these settings (bad step, unsupported option, external command failed).
     #[error("{build} build: {message}")]
-    Failed { build: String, message: String },
+    Failed {
+        /// The build's registry name.
+        build: String,
+        /// What it cannot do, with the cause.
+        message: String,
+    },
 }
 
 impl BuildError {
@@ -93,6 +100,7 @@ impl BuildError {
     }
 }
 
+/// A build of the car: one way of computing every channel from the same wheel inputs.
 pub trait Engine: Send + Sync {
     /// The build's name as used in scenarios, CSV column suffixes and reports.
     fn name(&self) -> &str;

@@ -19,10 +19,11 @@ use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The build's registry name.
 pub const NAME: &str = "multibody";
 
 /// The build's registration: `[multibody]` in scenario files.
-pub const ENTRY: Entry = Entry {
+pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::One,
     settings: registry::read::<MultibodySettings>,
@@ -55,7 +56,7 @@ pub enum JointFlavour {
 
 /// Solver substeps per physics step: 10 000 puts h_sub at 0.1 µs at the default step, a thousand
 /// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
-pub const MAX_SUBSTEPS: usize = 10_000;
+pub(crate) const MAX_SUBSTEPS: usize = 10_000;
 
 /// Physics step settings. In scenario files every key is optional (defaults below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,6 +67,7 @@ pub struct MultibodySettings {
     /// Solver substeps per physics step (rapier's `num_solver_iterations`): the springs are
     /// integrated at h_sub = dt / substeps, which is what decides accuracy.
     pub substeps: usize,
+    /// How each wheel is held to the chassis.
     pub joints: JointFlavour,
 }
 
@@ -85,7 +87,7 @@ impl MultibodySettings {
         self.dt / self.substeps as f64
     }
 
-    pub fn validate(&self) -> Result<(), BuildError> {
+    pub(crate) fn validate(&self) -> Result<(), BuildError> {
         self.check()
             .map_err(|(key, rule)| failed(format!("{key} {rule}")))
     }
@@ -195,18 +197,18 @@ fn diverged(time: f64, body: impl Into<String>, quantity: String) -> BuildError 
 /// the chassis within 3.4e-6 m of the origin in x/y and 2.7e-6 rad in yaw.
 pub mod bounds {
     /// A wheel centre's distance from its prismatic axis, m.
-    pub const AXIS_OFFSET: f64 = 1e-3;
+    pub(crate) const AXIS_OFFSET: f64 = 1e-3;
     /// Chassis CG travel in x or y, m: tyre forces are vertical, so nothing drives it.
-    pub const PLANAR_DRIFT: f64 = 1e-2;
+    pub(crate) const PLANAR_DRIFT: f64 = 1e-2;
     /// Chassis yaw, rad: vertical forces have no moment about z.
-    pub const YAW_DRIFT: f64 = 1e-2;
+    pub(crate) const YAW_DRIFT: f64 = 1e-2;
     /// Energy may rise over a stretch with the road standing still by this fraction of its value
     /// at the start of the stretch plus [`ENERGY_FLOOR`]. Loose on purpose: the step-end energy of
     /// a first-order integrator oscillates by ~ω·h_sub about its mean, while a diverging run
     /// grows without bound.
-    pub const ENERGY_GROWTH: f64 = 0.25;
+    pub(crate) const ENERGY_GROWTH: f64 = 0.25;
     /// J.
-    pub const ENERGY_FLOOR: f64 = 1e-3;
+    pub(crate) const ENERGY_FLOOR: f64 = 1e-3;
 }
 
 /// The build, configured once; [`Engine::run`] assembles a fresh world per run.
@@ -216,11 +218,13 @@ pub struct MultibodyEngine {
 }
 
 impl MultibodyEngine {
+    /// The build with `settings`, once they are checked.
     pub fn new(settings: MultibodySettings) -> Result<Self, BuildError> {
         settings.validate()?;
         Ok(MultibodyEngine { settings })
     }
 
+    /// The settings the build runs with.
     pub fn settings(&self) -> &MultibodySettings {
         &self.settings
     }
@@ -230,12 +234,13 @@ impl MultibodyEngine {
 /// coordinates q = [z, φ, θ, z_fl, z_fr, z_rl, z_rr] plus what the model does not have.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Configuration {
+    /// The linear model's coordinates q, deviations from static equilibrium (m, rad).
     pub q: VecQ,
     /// Suspension compression of each corner, along the chassis z axis.
     pub suspension: [f64; 4],
     /// Each wheel centre's x and y from its prismatic axis, chassis axes: zero for a perfect
     /// joint.
-    pub off_axis: [[f64; 2]; 4],
+    pub(crate) off_axis: [[f64; 2]; 4],
     /// Chassis CG travel in x and y, and yaw.
     pub planar: [f64; 3],
 }
@@ -245,9 +250,13 @@ const BODY_NAMES: [&str; 5] = ["chassis", "wheel_fl", "wheel_fr", "wheel_rl", "w
 
 /// The rapier world of one car, with the handles and references the build reads it through.
 pub struct Assembly {
+    /// The rapier world: bodies, joints and solver.
     pub world: PhysicsWorld,
+    /// Handle of the chassis body.
     pub chassis: RigidBodyHandle,
+    /// Handles of the wheel bodies, FL, FR, RL, RR.
     pub wheels: [RigidBodyHandle; 4],
+    /// Handles of the kinematic road bodies under the wheels, FL, FR, RL, RR.
     pub roads: [RigidBodyHandle; 4],
     /// Corner positions in chassis axes (the prismatic anchors).
     anchors: [Vector; 4],
@@ -360,6 +369,7 @@ impl Assembly {
         }
     }
 
+    /// The static equilibrium the world was assembled in.
     pub fn statics(&self) -> &StaticState {
         &self.statics
     }
@@ -374,6 +384,7 @@ impl Assembly {
         }
     }
 
+    /// Advances the world by one physics step.
     pub fn step(&mut self) {
         self.world.step();
     }
@@ -383,6 +394,7 @@ impl Assembly {
         self.roads.map(|h| self.world.bodies[h].translation().z)
     }
 
+    /// Where the assembly sits now, as deviations from static equilibrium.
     pub fn configuration(&self) -> Configuration {
         let c = &self.world.bodies[self.chassis];
         let pose = *c.position();

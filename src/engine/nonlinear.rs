@@ -22,7 +22,8 @@ use serde::Deserialize;
 use std::path::Path;
 
 /// Number of generalised coordinates.
-pub const NDOF: usize = 10;
+pub(crate) const NDOF: usize = 10;
+/// A vector over the nonlinear build's ten generalised coordinates.
 pub type VecN = SVector<f64, NDOF>;
 type MatN = SMatrix<f64, NDOF, NDOF>;
 /// A body-axes velocity (or acceleration) per unit generalised velocity.
@@ -30,12 +31,17 @@ type Jacobian = SMatrix<f64, 3, NDOF>;
 /// [q; q̇], what the integrator advances.
 type Phase = SVector<f64, { 2 * NDOF }>;
 
-/// Index of the body's CG position and Euler angles in q.
+/// Index of the CG's x (forward) position in q, m; the CG position and Euler angles lead q.
 pub const X: usize = 0;
+/// Index of the CG's y (left) position in q, m.
 pub const Y: usize = 1;
+/// Index of the CG's z (up) position in q, m.
 pub const Z: usize = 2;
+/// Index of the roll angle in q, rad.
 pub const ROLL: usize = 3;
+/// Index of the pitch angle in q, rad.
 pub const PITCH: usize = 4;
+/// Index of the yaw angle in q, rad.
 pub const YAW: usize = 5;
 
 /// Index of a corner's suspension compression in q.
@@ -46,7 +52,9 @@ pub fn wheel_dof(corner: Corner) -> usize {
 /// Generalised coordinates and their rates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
+    /// Generalised coordinates: CG position and Euler angles, then suspension compressions FL, FR, RL, RR.
     pub q: VecN,
+    /// Their rates, q̇.
     pub v: VecN,
 }
 
@@ -378,7 +386,7 @@ impl Default for Nonlinear {
 pub const NAME: &str = "nonlinear";
 
 /// The build's registration: it takes no settings in scenario files.
-pub const ENTRY: Entry = Entry {
+pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::None,
     settings: registry::read::<NonlinearSettings>,
@@ -387,7 +395,7 @@ pub const ENTRY: Entry = Entry {
 /// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`].
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct NonlinearSettings {}
+pub(crate) struct NonlinearSettings {}
 
 impl BuildSettings for NonlinearSettings {
     fn engine(&self, _: &str, _: &Path, _: &Overrides) -> Result<Box<dyn Engine>, BuildError> {

@@ -36,7 +36,7 @@ pub enum Table {
 
 /// One kind of build in the registry.
 #[derive(Debug)]
-pub struct Entry {
+pub(crate) struct Entry {
     /// The build's name ([`Table::None`], [`Table::One`]) or the table its builds are declared
     /// in ([`Table::Named`]).
     pub name: &'static str,
@@ -54,7 +54,7 @@ pub fn read<T: BuildSettings + DeserializeOwned>(
 }
 
 /// One build's settings, as its table gives them: what the registry asks of every build.
-pub trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
+pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
     /// The rules the types do not carry: the key at fault within the build's table and the rule.
     fn check(&self) -> Result<(), (&'static str, String)> {
         Ok(())
@@ -101,12 +101,12 @@ impl Clone for Box<dyn BuildSettings> {
 
 /// A build name no entry and no declared table gives.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub struct UnknownBuild {
+pub(crate) struct UnknownBuild {
     pub name: String,
     /// Every build that could be named, nearest to `name` first.
     pub known: Vec<String>,
     /// The tables a build of this name could be declared in.
-    pub declare: Vec<&'static str>,
+    pub(crate) declare: Vec<&'static str>,
 }
 
 impl std::fmt::Display for UnknownBuild {
@@ -126,7 +126,7 @@ impl std::fmt::Display for UnknownBuild {
 
 /// Why a scenario's build tables were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SettingsError {
+pub(crate) enum SettingsError {
     /// The table does not parse as the build's settings (toml's message and place).
     #[error(transparent)]
     Toml(#[from] toml::de::Error),
@@ -152,7 +152,7 @@ pub fn names() -> Vec<&'static str> {
 }
 
 /// The build `name` with its default settings.
-pub fn default_engine(name: &str) -> Result<Box<dyn Engine>, BuildError> {
+pub(crate) fn default_engine(name: &str) -> Result<Box<dyn Engine>, BuildError> {
     let fail = |message: String| BuildError::Failed {
         build: name.to_string(),
         message,
@@ -165,7 +165,10 @@ pub fn default_engine(name: &str) -> Result<Box<dyn Engine>, BuildError> {
 
 /// The settings of the build `name` from its table's keys, checked (`simulate` writes its flags
 /// as such a table). A key at fault is reported as it is named in `table`.
-pub fn configure(name: &str, table: &toml::Table) -> Result<Box<dyn BuildSettings>, SettingsError> {
+pub(crate) fn configure(
+    name: &str,
+    table: &toml::Table,
+) -> Result<Box<dyn BuildSettings>, SettingsError> {
     let text = toml::to_string(&toml::Value::Table(table.clone()))
         .map_err(|e| <toml::de::Error as serde::de::Error>::custom(e.to_string()))?;
     let entry = entry(name).ok_or_else(|| SettingsError::Rule {
@@ -207,7 +210,7 @@ pub struct Catalogue {
 impl Catalogue {
     /// Takes the tables of `entries` out of a scenario's top-level table `doc` and reads and
     /// checks them; what is left is the scenario's own keys.
-    pub fn read(
+    pub(crate) fn read(
         doc: &mut DeTable<'_>,
         entries: &'static [Entry],
     ) -> Result<Catalogue, SettingsError> {
@@ -263,7 +266,7 @@ impl Catalogue {
     }
 
     /// Every name in `builds` is a build of this catalogue, named once.
-    pub fn check_builds(&self, builds: &[String]) -> Result<(), String> {
+    pub(crate) fn check_builds(&self, builds: &[String]) -> Result<(), String> {
         for (i, b) in builds.iter().enumerate() {
             if self.get(b).is_none() {
                 return Err(self.unknown(b).to_string());
@@ -294,7 +297,7 @@ impl Catalogue {
     }
 
     /// The rules the scenario's output step `dt` must meet for `builds`.
-    pub fn check_step(&self, builds: &[String], dt: f64) -> Result<(), String> {
+    pub(crate) fn check_step(&self, builds: &[String], dt: f64) -> Result<(), String> {
         builds
             .iter()
             .filter_map(|b| self.get(b))
@@ -322,13 +325,13 @@ impl Catalogue {
     }
 
     /// The settings of the build `name` if they are of type `T`.
-    pub fn settings<T: BuildSettings>(&self, name: &str) -> Option<&T> {
+    pub(crate) fn settings<T: BuildSettings>(&self, name: &str) -> Option<&T> {
         let settings: &dyn Any = self.get(name)?.settings.as_ref();
         settings.downcast_ref()
     }
 
     /// Every build's settings of type `T`, to change them (`check --keep-work`).
-    pub fn settings_mut<T: BuildSettings>(&mut self) -> impl Iterator<Item = &mut T> {
+    pub(crate) fn settings_mut<T: BuildSettings>(&mut self) -> impl Iterator<Item = &mut T> {
         self.builds.iter_mut().filter_map(|b| {
             let settings: &mut dyn Any = b.settings.as_mut();
             settings.downcast_mut()

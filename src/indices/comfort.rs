@@ -71,11 +71,11 @@ pub struct WeightingParameters {
     pub f2: f64,
     pub f3: f64,
     pub f4: f64,
-    pub q4: f64,
+    pub(crate) q4: f64,
     pub f5: f64,
-    pub q5: f64,
+    pub(crate) q5: f64,
     pub f6: f64,
-    pub q6: f64,
+    pub(crate) q6: f64,
     pub k: f64,
 }
 
@@ -139,7 +139,7 @@ impl WeightingCurve {
 
     /// The digital filter needs a sample rate above this, Hz: twice the band-limiting frequency
     /// `f2` (the low pass cannot be placed otherwise).
-    pub fn rate_bound(self) -> f64 {
+    pub(crate) fn rate_bound(self) -> f64 {
         2.0 * self.parameters().f2
     }
 }
@@ -329,7 +329,6 @@ struct BiquadLanes {
 /// non-finite value it is given, raw or weighted).
 #[derive(Debug, Clone)]
 pub struct WeightingBank {
-    curves: [WeightingCurve; 4],
     gain: [f64; 4],
     sections: [BiquadLanes; MAX_SECTIONS],
 }
@@ -343,7 +342,6 @@ impl WeightingBank {
             state: [[0.0; 4]; 2],
         };
         let mut bank = WeightingBank {
-            curves,
             gain: [1.0; 4],
             sections: [identity; MAX_SECTIONS],
         };
@@ -360,10 +358,6 @@ impl WeightingBank {
             }
         }
         Ok(bank)
-    }
-
-    pub fn curves(&self) -> [WeightingCurve; 4] {
-        self.curves
     }
 
     /// Filters one sample of each channel (starting from rest) into one weighted sample each.

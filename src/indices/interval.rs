@@ -37,7 +37,7 @@ use thiserror::Error;
 
 /// Relative tolerance (in interval lengths) below a boundary within which a
 /// position counts as on the boundary.
-pub const BOUNDARY_TOLERANCE: f64 = 1e-9;
+pub(crate) const BOUNDARY_TOLERANCE: f64 = 1e-9;
 
 /// Bad input to an [`IntervalAccumulator`]; `sample` is the 0-based index of
 /// the offending push.
@@ -73,11 +73,11 @@ pub enum IntervalError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChannelStats {
     /// Duration-weighted mean of value².
-    pub mean_square: f64,
+    pub(crate) mean_square: f64,
     /// Square root of `mean_square`.
     pub rms: f64,
     /// Duration-weighted mean of |value|.
-    pub mean_abs: f64,
+    pub(crate) mean_abs: f64,
     /// Largest |value| of any sample.
     pub max_abs: f64,
 }
@@ -132,7 +132,7 @@ impl<const N: usize> Moments<N> {
     }
 
     /// Per-channel statistics; all zero if no sample was added.
-    pub fn stats(&self) -> [ChannelStats; N] {
+    pub(crate) fn stats(&self) -> [ChannelStats; N] {
         std::array::from_fn(|c| {
             let (mean_square, mean_abs) = if self.duration > 0.0 {
                 (
@@ -162,9 +162,9 @@ pub struct IntervalReport<const N: usize> {
     /// Nominal end `origin + (i+1)·L` (m), exclusive.
     pub end: f64,
     /// Position of the first sample in the interval (m).
-    pub first_position: f64,
+    pub(crate) first_position: f64,
     /// Position of the last sample in the interval (m).
-    pub last_position: f64,
+    pub(crate) last_position: f64,
     /// Whether the run covered the interval from start to end (module docs).
     pub complete: bool,
     /// Duration and sample count of the interval.

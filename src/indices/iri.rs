@@ -58,15 +58,15 @@ pub const SPEED: f64 = 80.0 / 3.6;
 /// Base length of the E1926 moving average (m).
 pub const BASE_LENGTH: f64 = 0.25;
 /// Length of profile whose slope initialises the quarter car (m).
-pub const STARTUP_LENGTH: f64 = 11.0;
+pub(crate) const STARTUP_LENGTH: f64 = 11.0;
 
 /// A station may sit this fraction of a spacing off the uniform grid (decimal
 /// rounding in files) before it counts as non-uniform spacing.
-pub const STATION_TOLERANCE: f64 = 0.01;
+pub(crate) const STATION_TOLERANCE: f64 = 0.01;
 
 /// The finest spacing the start-up buffer of [`STARTUP_LENGTH`] can hold within
 /// [`crate::limits::MAX_SAMPLES`].
-pub const MIN_SPACING: f64 = STARTUP_LENGTH / crate::limits::MAX_SAMPLES as f64;
+pub(crate) const MIN_SPACING: f64 = STARTUP_LENGTH / crate::limits::MAX_SAMPLES as f64;
 
 /// Bad input to the IRI computation; `sample` is the 0-based profile sample.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -205,7 +205,7 @@ impl IriStream {
     }
 
     /// Station of the next sample to push (m).
-    pub fn next_station(&self) -> f64 {
+    pub(crate) fn next_station(&self) -> f64 {
         self.origin + self.pushed as f64 * self.spacing
     }
 

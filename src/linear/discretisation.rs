@@ -17,10 +17,12 @@ pub(super) type Packed = [[f64; ROWS]; COLS];
 /// The exact first-order-hold recurrence for one time step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discretisation {
+    /// Time step, s.
     pub dt: f64,
+    /// State transition over one step, Φ = e^{A dt}.
     pub phi: MatX,
-    pub gamma0: MatXW,
-    pub gamma1: MatXW,
+    pub(crate) gamma0: MatXW,
+    pub(crate) gamma1: MatXW,
     pub(super) packed: Box<Packed>,
 }
 

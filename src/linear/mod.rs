@@ -24,6 +24,6 @@ mod system;
 pub use discretisation::Discretisation;
 pub use fused::FusedStepper;
 pub use outputs::{AccRows, OutputMap};
-pub use rk4::RungeKuttaStepper;
+pub(crate) use rk4::RungeKuttaStepper;
 pub use stepper::{Step, Stepper};
 pub use system::{LinearSystem, StateSpace};

@@ -19,6 +19,7 @@ pub struct OutputMap {
 }
 
 impl OutputMap {
+    /// The map from state and road input to every channel for `system` about `static_state`.
     pub fn new(system: &LinearSystem, static_state: &StaticState) -> OutputMap {
         let ss = &system.state_space;
         let mut state = SMatrix::<f64, N_CHANNELS, NX>::zeros();

@@ -10,7 +10,7 @@ use crate::model::{VecX, NX};
 const RK_OMEGA_H: f64 = 0.005;
 
 /// Classic RK4 of ẋ = A x + B_h d(t) + B_r ḋ with d linear between samples.
-pub struct RungeKuttaStepper {
+pub(crate) struct RungeKuttaStepper {
     ss: StateSpace,
     substeps: usize,
     h: f64,
@@ -37,16 +37,6 @@ impl RungeKuttaStepper {
             reference: heights,
             d: [0.0; 4],
         }
-    }
-
-    pub fn from_state(ss: &StateSpace, dt: f64, x: [f64; NX], heights: [f64; 4]) -> Self {
-        let mut s = RungeKuttaStepper::new(ss, dt, heights);
-        s.x = VecX::from(x);
-        s
-    }
-
-    pub fn substeps(&self) -> usize {
-        self.substeps
     }
 }
 

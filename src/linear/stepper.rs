@@ -39,6 +39,7 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The state after the last step: the deviation of [q; q̇] from static equilibrium.
     pub fn state(&self) -> &[f64; NX] {
         self.x.first_chunk().expect("ROWS ≥ NX")
     }

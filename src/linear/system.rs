@@ -8,6 +8,7 @@ use crate::vehicle::Vehicle;
 /// the car stands on at rest. Gravity is absent because static equilibrium absorbs it exactly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
+    /// State matrix: [[0, I]; [−M⁻¹K, −M⁻¹C]].
     pub a: MatX,
     /// Input matrix of the road heights: [0; M⁻¹K_w].
     pub b_height: MatXW,
@@ -16,6 +17,7 @@ pub struct StateSpace {
 }
 
 impl StateSpace {
+    /// The first-order form of `model`.
     pub fn new(model: &Model) -> StateSpace {
         let m_inv = model.mass_inverse();
         let mut a = MatX::zeros();
@@ -46,19 +48,23 @@ impl StateSpace {
 /// never sees it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearSystem {
+    /// The vehicle the equations were built from.
     pub vehicle: Vehicle,
+    /// Its second-order model (possibly perturbed by a self-test fault).
     pub model: Model,
+    /// The model's first-order form.
     pub state_space: StateSpace,
 }
 
 impl LinearSystem {
+    /// The equations of `vehicle`'s unperturbed model.
     pub fn new(vehicle: &Vehicle) -> LinearSystem {
         LinearSystem::from_model(vehicle.clone(), Model::new(vehicle))
     }
 
     /// The system of a model assembled (or altered) elsewhere; `vehicle` supplies the corner
     /// parameters the outputs and the static state read.
-    pub fn from_model(vehicle: Vehicle, model: Model) -> LinearSystem {
+    pub(crate) fn from_model(vehicle: Vehicle, model: Model) -> LinearSystem {
         let state_space = StateSpace::new(&model);
         LinearSystem {
             vehicle,

@@ -260,7 +260,7 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
 }
 
 /// index.html over scenarios: each row's verdict, channel counts and link (relative path).
-pub fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
+pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
     let mut body = String::from("<h1>twincar comparison</h1>\n");
     let counts = Counts::of(rows.iter().map(|(v, _)| *v));
     let _ = writeln!(body, "<p>{}.</p>", escape(&counts.to_string()));

@@ -51,13 +51,13 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
 }
 
 /// Writes `contents` to `path`, naming the path in any error.
-pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), ReportError> {
+pub(crate) fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), ReportError> {
     fs::write(path, contents).map_err(io_error(path))
 }
 
 /// A small table rendered as CSV in memory, to be written with the rest of a report; `path` is
 /// where it is going, for the error.
-pub fn csv_text(
+pub(crate) fn csv_text(
     path: &Path,
     header: &[String],
     records: impl IntoIterator<Item = Vec<String>>,
@@ -105,11 +105,11 @@ pub enum TracesMode {
 pub const COMPACT_ROWS: usize = 250;
 
 /// Names a report keeps for its own files, which no scenario's folder may take.
-pub const RESERVED_NAMES: [&str; 4] =
+pub(crate) const RESERVED_NAMES: [&str; 4] =
     ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
 
 /// The longest file name most file systems take, in bytes.
-pub const NAME_MAX: usize = 255;
+pub(crate) const NAME_MAX: usize = 255;
 
 /// The folder of one compared pair inside the report: `<scenario>/`, or with three builds or more
 /// `<scenario>/<reference>-vs-<candidate>/`.
@@ -126,7 +126,7 @@ pub fn report_folder(scenario: &str, pair: Option<(&str, &str)>) -> String {
 
 /// Whether `name` (a scenario's, or a pair's `<reference>-vs-<candidate>`) can be a folder of the
 /// report: not one of the report's own files, and short enough for a file name.
-pub fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
+pub(crate) fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
     let folder = folder_name(name);
     if RESERVED_NAMES.contains(&folder.as_str()) {
         return Err(FolderNameError::Reserved {
@@ -146,7 +146,7 @@ pub fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
 /// A name that cannot be a folder of the report.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
-pub enum FolderNameError {
+pub(crate) enum FolderNameError {
     #[error(
         "`{name}` would be the folder `{folder}` of the report, a name the report keeps for its \
          own file; choose another name"

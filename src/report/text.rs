@@ -3,7 +3,7 @@
 
 /// How a column's cells sit in its width.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Align {
+pub(crate) enum Align {
     Left,
     Right,
 }
@@ -16,7 +16,7 @@ pub fn table<R: AsRef<[String]>>(rows: &[R]) -> String {
 /// `rows` as lines: each prefixed by `indent`, every column padded to its widest cell (counted in
 /// characters) as `align` says (columns beyond it left-aligned), two spaces apart, trailing
 /// spaces trimmed. Rows may have fewer cells than others.
-pub fn aligned<R: AsRef<[String]>>(rows: &[R], indent: &str, align: &[Align]) -> String {
+pub(crate) fn aligned<R: AsRef<[String]>>(rows: &[R], indent: &str, align: &[Align]) -> String {
     let columns = rows.iter().map(|r| r.as_ref().len()).max().unwrap_or(0);
     let widths: Vec<usize> = (0..columns)
         .map(|i| {

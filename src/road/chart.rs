@@ -8,7 +8,7 @@ use crate::report::plot::{line_chart, Axes, PlotError, Series};
 use std::path::Path;
 
 /// The measured PSDs, their fits, and the class boundaries (w = 2) over the ISO band.
-pub fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> Result<String, PlotError> {
+pub(crate) fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> Result<String, PlotError> {
     let band: Vec<f64> = (0..=60)
         .map(|k| iso8608::BAND.0 * (iso8608::BAND.1 / iso8608::BAND.0).powf(k as f64 / 60.0))
         .collect();
@@ -82,7 +82,7 @@ pub fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> Result<String, 
 }
 
 /// Both wheel paths of a profile against distance.
-pub fn wheel_paths_chart(input: &Path, profile: &Profile) -> Result<String, PlotError> {
+pub(crate) fn wheel_paths_chart(input: &Path, profile: &Profile) -> Result<String, PlotError> {
     let title = format!("Wheel paths: {}", input.display());
     line_chart(
         &Axes {

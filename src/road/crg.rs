@@ -23,9 +23,9 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrgSurface {
     pub u_start: f64,
-    pub u_increment: f64,
-    pub v_right: f64,
-    pub v_increment: f64,
+    pub(crate) u_increment: f64,
+    pub(crate) v_right: f64,
+    pub(crate) v_increment: f64,
     pub nu: usize,
     pub nv: usize,
     /// z[i·nv + j] at u_start + i·du, v_right + j·dv, relative to z(u_start, 0), m.
@@ -316,14 +316,6 @@ impl CrgSurface {
         let reference = surface.z_at(u_start, 0.0);
         surface.z.iter_mut().for_each(|v| *v -= reference);
         Ok(surface)
-    }
-
-    pub fn u_end(&self) -> f64 {
-        self.u_start + (self.nu - 1) as f64 * self.u_increment
-    }
-
-    pub fn v_left(&self) -> f64 {
-        self.v_right + (self.nv - 1) as f64 * self.v_increment
     }
 
     /// Bilinear height at (u, v), u and v clamped to the grid.

@@ -28,7 +28,7 @@ pub struct Erd {
     pub names: Vec<String>,
     /// Per channel, when `UNITSNAM` is present.
     pub units: Option<Vec<String>>,
-    pub x_units: Option<String>,
+    pub(crate) x_units: Option<String>,
     /// Sample interval in `x_units`.
     pub interval: f64,
     pub channels: Vec<Vec<f64>>,

@@ -86,7 +86,7 @@ impl Butterworth {
     }
 
     /// Samples each end is extended by (scipy's default `padlen` for `sosfiltfilt`).
-    pub fn pad_length(&self) -> usize {
+    pub(crate) fn pad_length(&self) -> usize {
         let first_order = self.sections.iter().filter(|s| s.is_first_order()).count();
         3 * (2 * self.sections.len() + 1 - first_order)
     }

@@ -34,7 +34,7 @@ pub trait Road: Sync {
 /// The one rule of the rear-wheel delay: [`RoadUnderWheels::sample`] places the wheels on the
 /// road by it, and the streamed ride indices (`indices::ride::drive`) size their ring of front
 /// heights by it.
-pub fn behind_front_axle(vehicle: &Vehicle, corner: Corner) -> f64 {
+pub(crate) fn behind_front_axle(vehicle: &Vehicle, corner: Corner) -> f64 {
     if corner.is_front() {
         0.0
     } else {
@@ -94,7 +94,7 @@ impl WheelInputs {
         [0, 1, 2, 3].map(|i| self.height[i][k])
     }
 
-    pub fn rates_at(&self, k: usize) -> [f64; 4] {
+    pub(crate) fn rates_at(&self, k: usize) -> [f64; 4] {
         [0, 1, 2, 3].map(|i| self.rate[i][k])
     }
 }

@@ -10,7 +10,7 @@ use rustfft::{num_complex::Complex, FftPlanner};
 use std::f64::consts::PI;
 
 /// Reference spatial frequency, cycles/m.
-pub const N0: f64 = 0.1;
+pub(crate) const N0: f64 = 0.1;
 /// The band ISO 8608 classifies over, cycles/m.
 pub const BAND: (f64, f64) = (0.011, 2.83);
 
@@ -191,7 +191,7 @@ pub struct Fit {
 
 /// Welch segment length for classification: the largest power of two giving at least about
 /// eight half-overlapping segments.
-pub fn segment_for(samples: usize) -> usize {
+pub(crate) fn segment_for(samples: usize) -> usize {
     let mut m = 64;
     while m * 2 <= samples / 4 {
         m *= 2;

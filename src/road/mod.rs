@@ -2,7 +2,7 @@
 //! road files (layers of analytic shapes, ISO 8608 random roads and measured files), the readers for
 //! measured formats (CSV, whitespace columns, ERD, OpenCRG), profile filters and PSD classification.
 
-pub mod chart;
+pub(crate) mod chart;
 pub mod crg;
 pub mod erd;
 pub mod filter;
@@ -14,6 +14,7 @@ pub mod shapes;
 pub mod spec;
 pub mod table;
 
-pub use inputs::{behind_front_axle, Road, RoadUnderWheels, Side, WheelInputs};
+pub(crate) use inputs::behind_front_axle;
+pub use inputs::{Road, RoadUnderWheels, Side, WheelInputs};
 pub use profile::Profile;
 pub use spec::{load, RoadSpec};

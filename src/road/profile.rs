@@ -21,12 +21,12 @@ const UNIFORM_TOLERANCE: f64 = 1e-6;
 /// Fraction of a segment's length within which a distance counts as the segment's knot: far
 /// above the rounding of sampling arithmetic (1e-16 relative), far below any length that matters
 /// (1e-9 of a 25 mm spacing is 25 pm).
-pub const AT_KNOT: f64 = 1e-9;
+pub(crate) const AT_KNOT: f64 = 1e-9;
 
 /// Checks the header of a profile CSV: `distance,left,right` (true: two paths) or
 /// `distance,elevation` (false: one path under both wheels). The in-memory reader and the ride
 /// pipeline's streaming reader share it, so both accept and refuse the same files.
-pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> {
+pub(crate) fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> {
     match header {
         ["distance", "left", "right"] => Ok(true),
         ["distance", "elevation"] => Ok(false),
@@ -156,7 +156,7 @@ impl Profile {
         }
     }
 
-    pub fn path_mut(&mut self, side: Side) -> &mut Vec<f64> {
+    pub(crate) fn path_mut(&mut self, side: Side) -> &mut Vec<f64> {
         match side {
             Side::Left => &mut self.left,
             Side::Right => &mut self.right,

@@ -16,7 +16,7 @@ pub struct Spectrum {
 /// Welch estimate with Hann-windowed segments of `segment` samples overlapping by half, each
 /// detrended by its least-squares line first (a road's grade would otherwise leak into the low
 /// frequencies). Density scaling: the integral of the PSD over frequency is the variance.
-pub fn welch(z: &[f64], spacing: f64, segment: usize) -> Spectrum {
+pub(crate) fn welch(z: &[f64], spacing: f64, segment: usize) -> Spectrum {
     let m = segment.min(z.len());
     let step = (m / 2).max(1);
     let window: Vec<f64> = (0..m)

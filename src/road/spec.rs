@@ -387,7 +387,10 @@ impl RoadSpec {
     /// Parses and checks the inline `[road]` table of a scenario file's `text`, read in place so
     /// that errors name the scenario's own lines (a re-serialised copy of the table numbered
     /// its lines from 1).
-    pub fn from_scenario_toml(text: &str, file: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
+    pub(crate) fn from_scenario_toml(
+        text: &str,
+        file: impl AsRef<Path>,
+    ) -> Result<RoadSpec, InputError> {
         /// The scenario's other keys are the scenario's to check.
         #[derive(Deserialize)]
         struct WithRoad {
@@ -447,7 +450,7 @@ impl RoadSpec {
     /// The spacing to sample the road at: `given`, else the finest `spacing` a layer states (an
     /// ISO 8608 road's, or the resampling of a measured file), else [`DEFAULT_SPACING`], so that a
     /// road generated or shown from the file keeps the detail its layers have.
-    pub fn sampling_spacing(&self, given: Option<f64>) -> f64 {
+    pub(crate) fn sampling_spacing(&self, given: Option<f64>) -> f64 {
         let stated = self.layers.iter().filter_map(|l| match l {
             LayerSpec::Iso8608 { road, .. } => Some(road.spacing),
             LayerSpec::Measured(m) => m.spacing,
@@ -930,7 +933,7 @@ impl Measured {
 }
 
 /// Spacing a road of shapes alone is sampled at, m.
-pub const DEFAULT_SPACING: f64 = 0.05;
+pub(crate) const DEFAULT_SPACING: f64 = 0.05;
 
 /// A profile from either a road file (`.toml`, sampled at [`RoadSpec::sampling_spacing`]) or a
 /// measured file read with the defaults of [`Measured::plain`].

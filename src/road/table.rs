@@ -38,7 +38,7 @@ impl Scales {
 /// A cell or row of a profile file that breaks a rule of every profile reader.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum CellError {
+pub(crate) enum CellError {
     #[error(
         "height `{text}` ({metres:e} m) is beyond ±{MAX_HEIGHT} m, the most a road profile \
          can hold (check the file and its units)"
@@ -87,7 +87,7 @@ fn cell_text(cell: &[u8]) -> String {
 
 /// A height cell in metres (`cell` as the file has it, read only for the message), or the rule it
 /// breaks.
-pub fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
+pub(crate) fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
     if metres.abs() <= MAX_HEIGHT {
         Ok(metres)
     } else {
@@ -100,7 +100,7 @@ pub fn height_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
 
 /// A distance cell in metres (`cell` as the file has it, read only for the message), or the rule
 /// it breaks.
-pub fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
+pub(crate) fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
     if metres.abs() <= MAX_DISTANCE {
         Ok(metres)
     } else {
@@ -114,7 +114,11 @@ pub fn distance_in_domain(cell: &[u8], metres: f64) -> Result<f64, CellError> {
 /// The rules for the next distance of a profile after `previous` (m), given the profile's first
 /// step `first_step` once known: distances increase, and no step is a gap of more than
 /// [`MAX_GAP_STEPS`] first steps. Every profile reader calls it, so all refuse the same files.
-pub fn next_distance(previous: f64, x: f64, first_step: Option<f64>) -> Result<(), CellError> {
+pub(crate) fn next_distance(
+    previous: f64,
+    x: f64,
+    first_step: Option<f64>,
+) -> Result<(), CellError> {
     if x == previous {
         return Err(CellError::Repeated(x));
     }
@@ -140,7 +144,7 @@ pub struct Table {
 }
 
 /// Metres per unit for the length units that profile files use.
-pub fn metres_per(unit: &str) -> Option<f64> {
+pub(crate) fn metres_per(unit: &str) -> Option<f64> {
     Some(match unit.trim().to_ascii_lowercase().as_str() {
         "m" => 1.0,
         "mm" => 1e-3,
@@ -155,12 +159,16 @@ pub fn metres_per(unit: &str) -> Option<f64> {
 
 /// The text of a file without its UTF-8 byte-order mark, which editors on Windows write and which
 /// the CSV and TOML readers already skip: a text reader of ours must accept the same files.
-pub fn without_bom(text: &str) -> &str {
+pub(crate) fn without_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
 /// A unit named by a user (road-file key or file header), or the error naming where it was.
-pub fn unit_scale(file: &Path, location: impl Into<String>, unit: &str) -> Result<f64, InputError> {
+pub(crate) fn unit_scale(
+    file: &Path,
+    location: impl Into<String>,
+    unit: &str,
+) -> Result<f64, InputError> {
     metres_per(unit).ok_or_else(|| {
         InputError::new(
             file,
@@ -180,7 +188,7 @@ impl Table {
     }
 
     /// Index of a channel by name (exact) or by 1-based number among the height channels.
-    pub fn channel_index(&self, column: &Column) -> Option<usize> {
+    pub(crate) fn channel_index(&self, column: &Column) -> Option<usize> {
         match column {
             Column::Number(k) => (*k >= 1 && *k <= self.channels.len()).then(|| k - 1),
             Column::Name(name) => self.names.iter().position(|n| n == name),

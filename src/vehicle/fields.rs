@@ -60,7 +60,7 @@ pub enum Place {
 }
 
 /// Every numeric key of a vehicle file, in file order.
-pub const FIELDS: [Field; 14] = [
+pub(crate) const FIELDS: [Field; 14] = [
     top("gravity", limits::GRAVITY, |v| &mut v.gravity),
     body("mass", limits::BODY_MASS, |b| &mut b.mass),
     body("roll_inertia", limits::INERTIA, |b| &mut b.roll_inertia),
@@ -114,7 +114,7 @@ const fn corner(key: &'static str, domain: Domain, at: fn(&mut CornerParams) -> 
 impl Field {
     /// The unit as a CSV header writes it (`N*s/m`, as the channels do), the domain's unit with
     /// its spaces as `*`.
-    pub fn column_unit(&self) -> String {
+    pub(crate) fn column_unit(&self) -> String {
         self.domain.unit.replace(' ', "*")
     }
 
@@ -234,7 +234,10 @@ pub fn resolve(key: &str) -> Result<(&'static Field, Vec<Corner>), UnknownKey> {
 }
 
 /// The values a dotted key names in `vehicle`: one, or both corners of an axle.
-pub fn values_mut<'a>(vehicle: &'a mut Vehicle, key: &str) -> Result<Vec<&'a mut f64>, UnknownKey> {
+pub(crate) fn values_mut<'a>(
+    vehicle: &'a mut Vehicle,
+    key: &str,
+) -> Result<Vec<&'a mut f64>, UnknownKey> {
     let (field, corners) = resolve(key)?;
     Ok(match field.place {
         Place::Top(at) => vec![at(vehicle)],

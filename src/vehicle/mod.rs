@@ -59,7 +59,7 @@ pub struct Vehicle {
     pub corners: [CornerParams; 4],
 }
 
-pub const DEFAULT_GRAVITY: f64 = 9.81;
+pub(crate) const DEFAULT_GRAVITY: f64 = 9.81;
 
 impl Vehicle {
     /// Reads and validates a vehicle file.

@@ -142,7 +142,7 @@ pub fn run(stretch: &Stretch, pairs: &[Pair], settings: &Settings) -> anyhow::Re
 /// are ~1e-17 in both builds, whose relative difference then read 99.97 %; a real roll response
 /// is within a few decades of the heave one (m/s² and rad/s² compare directly here because a
 /// car's half-track and axle distances are of order 1 m).
-pub const ROUNDING: f64 = 1e-9;
+pub(crate) const ROUNDING: f64 = 1e-9;
 
 /// How an index compares over a stretch.
 #[derive(Debug, Clone, Copy, PartialEq)]

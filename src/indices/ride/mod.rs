@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use stream::Row;
 
 /// The four body accelerations the indices are built from, in column order.
-pub const SIGNALS: [&str; 4] = ["heave_acc", "roll_acc", "pitch_acc", "combined_acc"];
+pub(crate) const SIGNALS: [&str; 4] = ["heave_acc", "roll_acc", "pitch_acc", "combined_acc"];
 
 /// ISO 2631-1 weighting of each signal: Wk for vertical, We for rotations.
 const WEIGHTINGS: [WeightingCurve; 4] = [
@@ -68,7 +68,7 @@ impl Pair {
 
 /// Column names of the ride indices, in the order of [`RideInterval::values`] re-grouped by
 /// statistic: every signal's RMS, then every maximum, weighted RMS and VDV.
-pub fn index_names() -> Vec<String> {
+pub(crate) fn index_names() -> Vec<String> {
     STATISTICS
         .iter()
         .flat_map(|t| SIGNALS.iter().map(move |s| format!("{s}_{t}")))
@@ -76,7 +76,7 @@ pub fn index_names() -> Vec<String> {
 }
 
 /// Position in [`RideInterval::values`] of the `n`-th name of [`index_names`].
-pub fn value_of_name(n: usize) -> usize {
+pub(crate) fn value_of_name(n: usize) -> usize {
     let (t, s) = (n / SIGNALS.len(), n % SIGNALS.len());
     s * STATISTICS.len() + t
 }
@@ -134,7 +134,7 @@ pub enum RideError {
 }
 
 /// A resampling spacing, m: positive and finite when given.
-pub fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
+pub(crate) fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
     match spacing {
         Some(dx) if !(dx.is_finite() && dx > 0.0) => Err(RideError::Spacing(dx)),
         _ => Ok(()),
@@ -380,8 +380,8 @@ impl Source {
 pub struct RunSummary {
     pub intervals: usize,
     pub samples: u64,
-    pub first_distance: f64,
-    pub last_distance: f64,
+    pub(crate) first_distance: f64,
+    pub(crate) last_distance: f64,
 }
 
 /// One output row: the ride indices of every pair and the IRI of both paths, for one interval.
@@ -574,7 +574,7 @@ pub fn run(
 
 /// The SI unit of the `n`-th index of [`index_names`]: its signal's acceleration unit, or for the
 /// VDV (the fourth root of the time integral of a⁴) that unit times s^0.25.
-pub fn index_unit(n: usize) -> &'static str {
+pub(crate) fn index_unit(n: usize) -> &'static str {
     let (t, s) = (n / SIGNALS.len(), n % SIGNALS.len());
     let angular = SIGNALS[s] == "roll_acc" || SIGNALS[s] == "pitch_acc";
     match (STATISTICS[t] == "vdv", angular) {

@@ -9,7 +9,7 @@ use crate::report::plot::{line_chart, Axes, PlotError, Series};
 /// memory and its worst stretches stay visible.
 const PLOT_POINTS: usize = 2000;
 
-pub struct PlotData {
+pub(crate) struct PlotData {
     /// Interval start of each point.
     x: Vec<f64>,
     /// Per pair: heave and combined weighted RMS; then the mean IRI.
@@ -81,7 +81,7 @@ impl PlotData {
     }
 
     /// The SVG chart of the points: per pair heave and combined weighted RMS, and the mean IRI.
-    pub fn chart(&self, pairs: &[Pair]) -> Result<String, PlotError> {
+    pub(crate) fn chart(&self, pairs: &[Pair]) -> Result<String, PlotError> {
         let suffix = |p: &Pair| {
             if pairs.len() > 1 {
                 format!("@{}", p.label)

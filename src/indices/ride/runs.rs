@@ -29,7 +29,7 @@ struct RawRun {
 }
 
 /// Reads a runs file; vehicle paths are taken relative to its folder.
-pub fn load_runs(path: &Path) -> Result<Vec<Pair>, InputError> {
+pub(crate) fn load_runs(path: &Path) -> Result<Vec<Pair>, InputError> {
     let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
     let raw: RawRuns = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     let line = |span: std::ops::Range<usize>| {

@@ -94,7 +94,7 @@ impl CsvRows {
     }
 
     /// Whether the file has two wheel paths (different left and right columns).
-    pub fn two_paths(&self) -> bool {
+    pub(crate) fn two_paths(&self) -> bool {
         self.two_paths
     }
 
@@ -132,7 +132,7 @@ impl CsvRows {
     }
 
     /// The next row, or None at the end of the file.
-    pub fn next_row(&mut self) -> Result<Option<Row>, InputError> {
+    pub(crate) fn next_row(&mut self) -> Result<Option<Row>, InputError> {
         let more = self
             .reader
             .read_byte_record(&mut self.record)
@@ -169,7 +169,8 @@ impl CsvRows {
 }
 
 /// How a user picks other columns, for the messages about a header.
-pub const PICK: &str = "`iri` and `ride` take other columns with --distance, --left and --right, \
+pub(crate) const PICK: &str =
+    "`iri` and `ride` take other columns with --distance, --left and --right, \
                         and so does a road file's `measured` layer";
 
 /// The field indices and names of the distance, left and right columns of a CSV header.
@@ -240,7 +241,7 @@ fn select(
 
 /// Linear resampling of a row stream onto distances x₀ + k·spacing, so the exact discretisation
 /// can use one constant step. Rows already on the grid pass through unchanged.
-pub struct Uniform {
+pub(crate) struct Uniform {
     spacing: f64,
     origin: f64,
     next_k: u64,
