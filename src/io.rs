@@ -28,34 +28,66 @@ const MARKER_TEXT: &str = "written by twincar: this folder is replaced as a whol
 /// Name prefix of staging folders.
 const TEMP_PREFIX: &str = ".twincar-tmp-";
 
+/// Why an output file or folder could not be written; nothing of the user's is lost.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// An operation on `path` failed.
     // `error`, not `source`: the message carries it, and a source would print it twice.
     #[error("{}: {error}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The operating system's error.
         error: std::io::Error,
     },
+    /// The folder an output goes in does not take new files.
     #[error("cannot create files in {}: {error}", dir.display())]
-    CannotCreate { dir: PathBuf, error: std::io::Error },
+    CannotCreate {
+        /// The folder.
+        dir: PathBuf,
+        /// The operating system's error.
+        error: std::io::Error,
+    },
     #[error(
         "{}: refusing to replace this folder: it is not empty and twincar did not write it (it has \
          no {MARKER}); give --out a new or empty folder, or one an earlier run wrote",
         path.display()
     )]
-    Foreign { path: PathBuf },
+    /// A non-empty folder that twincar did not write.
+    Foreign {
+        /// The output asked for.
+        path: PathBuf,
+    },
     #[error(
         "{}: an output needs a name of its own, not `.`, `..` or a root; give --out a new folder or \
          file name",
         path.display()
     )]
-    NoName { path: PathBuf },
+    /// A path without a name of its own (`.`, `..`, a root).
+    NoName {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// A folder output where a file or other non-folder exists.
     #[error("{}: exists and is not a folder (a report folder cannot replace it)", path.display())]
-    NotAFolder { path: PathBuf },
+    NotAFolder {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// A file output where a folder exists.
     #[error("{}: is a folder, not a file (an output file cannot replace it)", path.display())]
-    IsAFolder { path: PathBuf },
+    IsAFolder {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// An output below something that is not a folder.
     #[error("{}: cannot be created: {} is not a folder", path.display(), ancestor.display())]
-    UnderAFile { path: PathBuf, ancestor: PathBuf },
+    UnderAFile {
+        /// The output asked for.
+        path: PathBuf,
+        /// The ancestor that is not a folder.
+        ancestor: PathBuf,
+    },
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -312,6 +344,7 @@ impl Output {
         Output::stage(&parent, Kind::Files(targets.to_vec()))
     }
 
+    /// Stages the one output file `target`, as [`Output::files`] does.
     pub fn file(target: &Path) -> Result<Output, OutputError> {
         Output::files(&[target.to_path_buf()])
     }

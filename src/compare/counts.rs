@@ -7,16 +7,22 @@ use std::fmt;
 /// the terminal, index.html, summary.json and junit.xml all give.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Counts {
+    /// Scenarios run (a scenario with three builds counts once).
     pub scenarios: usize,
+    /// Build pairs compared.
     pub comparisons: usize,
+    /// Comparisons whose builds agree.
     pub agree: usize,
+    /// Comparisons whose builds disagree.
     pub disagree: usize,
+    /// Comparisons that ended in an error (a build failed or diverged).
     pub errors: usize,
     /// Scenarios with at least one validity warning.
     pub warned: usize,
 }
 
 impl Counts {
+    /// The count of the verdicts of one run.
     pub fn of<'a>(verdicts: impl IntoIterator<Item = &'a ScenarioVerdict>) -> Counts {
         let mut counts = Counts::default();
         let mut groups: Vec<(&str, bool)> = Vec::new();

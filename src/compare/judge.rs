@@ -9,9 +9,13 @@ use serde::{Deserialize, Serialize};
 /// Which limits a channel broke, with a readable reason such as "nrmse 0.034 > 0.02".
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
+    /// The metric's name, as in the tolerance table (`nrmse`, `lag`, …).
     pub metric: String,
+    /// The measured value.
     pub value: f64,
+    /// The limit it broke.
     pub limit: f64,
+    /// Readable reason, such as "nrmse 0.034 > 0.02".
     pub reason: String,
 }
 

@@ -20,12 +20,16 @@ pub struct Metrics {
     pub reference_range: f64,
     /// max(reference_range, floor): divides the RMSE.
     pub normaliser: f64,
+    /// Root-mean-square error of the candidate against the reference, channel unit.
     pub rmse: f64,
+    /// RMSE over `normaliser`.
     pub nrmse: f64,
+    /// Largest |candidate − reference|, channel unit.
     pub max_abs_error: f64,
     pub(crate) max_abs_error_time: f64,
     /// Reference value where |reference| is largest, and when.
     pub(crate) reference_peak: f64,
+    /// When |reference| is largest, s.
     pub reference_peak_time: f64,
     /// Candidate − reference at the reference peak.
     pub peak_error: f64,
@@ -41,8 +45,11 @@ pub struct Metrics {
     pub lag_at_window_edge: bool,
     /// Tube half-height: tube_rel · reference_range + tube_abs.
     pub tube_half_height: f64,
+    /// Reference samples tested against the tube.
     pub tube_tested: usize,
+    /// Candidate samples outside the tube.
     pub tube_outside: usize,
+    /// `tube_outside` over `tube_tested`.
     pub tube_outside_fraction: f64,
 }
 

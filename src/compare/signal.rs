@@ -8,18 +8,23 @@ use std::cmp::Ordering;
 /// One channel of one build: `values[i]` sampled at `time[i]`.
 #[derive(Debug, Clone, Copy)]
 pub struct Signal<'a> {
+    /// Sample times, s, strictly increasing.
     pub time: &'a [f64],
+    /// Values in the channel's unit, one per time.
     pub values: &'a [f64],
 }
 
 /// One build's recorded output: its time grid and each channel's samples on it.
 #[derive(Debug, Clone)]
 pub struct Trace<'a> {
+    /// Sample times, s, strictly increasing.
     pub time: &'a [f64],
+    /// Each channel by name, its values on `time`.
     pub channels: Vec<(&'a str, &'a [f64])>,
 }
 
 impl<'a> Trace<'a> {
+    /// The channel `channel` of this trace, if it has it.
     pub fn signal(&self, channel: &str) -> Option<Signal<'a>> {
         self.channels
             .iter()
@@ -35,23 +40,42 @@ impl<'a> Trace<'a> {
 /// build failed to assemble, its solver diverged, ...).
 #[derive(Debug, Clone)]
 pub struct Build<'a> {
+    /// The build's registry name.
     pub name: &'a str,
+    /// Its trace, or why it has none.
     pub outcome: Result<Trace<'a>, BuildError>,
 }
 
 /// Why a channel could not be compared at all.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompareError {
+    /// Time and values of different lengths.
     #[error("{build}: {len_t} time samples but {len_v} values")]
     LengthMismatch {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
         build: &'static str,
+        /// Time samples.
         len_t: usize,
+        /// Values.
         len_v: usize,
     },
+    /// Fewer than two samples.
     #[error("{build}: needs at least 2 samples, has {len}")]
-    TooShort { build: &'static str, len: usize },
+    TooShort {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
+        build: &'static str,
+        /// Samples it has.
+        len: usize,
+    },
+    /// A time that is not finite or does not increase.
     #[error("{build}: time is not finite and strictly increasing at sample {index}")]
-    BadTime { build: &'static str, index: usize },
+    BadTime {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
+        build: &'static str,
+        /// The first bad sample.
+        index: usize,
+    },
+    /// The two builds share fewer than two reference samples of time.
     #[error("the builds' time spans do not overlap in at least 2 reference samples")]
     NoOverlap,
 }

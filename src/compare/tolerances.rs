@@ -117,8 +117,10 @@ impl Rule {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Tolerances {
+    /// Fields for every channel (`[all]`).
     #[serde(default)]
     pub all: ChannelTolerances,
+    /// Per-channel fields by channel name (`[channels.NAME]`), each winning over `all`.
     #[serde(default)]
     pub channels: BTreeMap<String, ChannelTolerances>,
 }
@@ -126,12 +128,17 @@ pub struct Tolerances {
 /// A tolerance that cannot be used, named by its path in the tolerance table.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ToleranceError {
+    /// A value that breaks its field's rule.
     #[error("tolerances.{field}: {rule}, got {value}")]
     Invalid {
+        /// The field's path under `tolerances.` (`all.nrmse`, `channels.roll.lag`, …).
         field: String,
+        /// The rule broken (`must be finite and >= 0`, …).
         rule: &'static str,
+        /// The value given.
         value: f64,
     },
+    /// A `[channels.NAME]` table for a channel the comparison does not have (the name given).
     #[error("tolerances.channels.{0}: no such channel in this comparison")]
     UnknownChannel(String),
 }
@@ -225,16 +232,28 @@ pub fn default_floor(channel: &str) -> f64 {
 /// The resolved limits of one channel; `None` is a check that is not made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
+    /// Absolute floor in channel units for the normalisers and the tube.
     pub floor: f64,
+    /// Largest NRMSE.
     pub nrmse: Option<f64>,
+    /// Largest absolute error, channel units.
     pub max_abs_error: Option<f64>,
+    /// Largest error at the reference peak, relative to the peak.
     pub peak_error: Option<f64>,
+    /// Largest |peak time shift|, s.
     pub peak_time_shift: Option<f64>,
+    /// Smallest Pearson correlation.
     pub correlation: Option<f64>,
+    /// Largest |cross-correlation lag|, s.
     pub lag: Option<f64>,
+    /// Half-width of the lag search, s.
     pub lag_window: f64,
+    /// Tube half-height relative to the reference range.
     pub tube_rel: f64,
+    /// Tube half-height added in channel units.
     pub tube_abs: f64,
+    /// Tube widening in time, s each side.
     pub tube_slack: f64,
+    /// Largest fraction of candidate samples outside the tube.
     pub tube_max_outside: Option<f64>,
 }

@@ -13,16 +13,20 @@ use std::fmt;
 /// The compared span may be this much shorter than a build's span before a warning is raised.
 const SPAN_WARNING_FRACTION: f64 = 0.99;
 
+/// How a comparison (of a channel or of a whole pair of builds) ended.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "status", content = "message", rename_all = "snake_case")]
 pub enum Status {
+    /// Within every limit: the builds agree.
     Pass,
+    /// Outside at least one limit: the builds disagree.
     Fail,
     /// The comparison could not be made; the message says why.
     Error(String),
 }
 
 impl Status {
+    /// The short name shown in tables and JSON: pass, fail, error.
     pub fn label(&self) -> &'static str {
         match self {
             Status::Pass => "pass",
@@ -41,18 +45,25 @@ impl Status {
     }
 }
 
+/// The judgement of one channel of one pair of builds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChannelVerdict {
+    /// The channel's name.
     pub channel: String,
+    /// How the channel's comparison ended.
     #[serde(flatten)]
     pub status: Status,
+    /// The metrics measured; `None` when the comparison could not be made.
     pub metrics: Option<Metrics>,
+    /// The limits the metrics were judged against.
     pub limits: Limits,
+    /// Every limit broken (empty on a pass).
     pub failures: Vec<Failure>,
     /// Checks that were skipped and why.
     pub notes: Vec<String>,
 }
 
+/// The judgement of one pair of builds over one scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioVerdict {
     /// The comparison's name: the scenario's, with the pair when the scenario has three or more
@@ -60,11 +71,16 @@ pub struct ScenarioVerdict {
     pub scenario: String,
     /// The scenario the comparison belongs to: the unit that [`Counts`] calls a scenario.
     pub group: String,
+    /// The reference build (the scenario's first).
     pub reference: String,
+    /// The candidate build.
     pub candidate: String,
+    /// The multibody substep h_sub, s, the default limits were sized for (0 without multibody).
     pub h_sub: f64,
+    /// Fail if any channel fails, error if the comparison could not be made.
     #[serde(flatten)]
     pub status: Status,
+    /// One verdict per compared channel, in the scenario's order.
     pub channels: Vec<ChannelVerdict>,
     /// Warnings of the comparison itself (a compared span shorter than a build's).
     pub warnings: Vec<String>,

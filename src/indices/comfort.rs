@@ -41,15 +41,31 @@ pub enum ComfortError {
     #[error(
         "sample rate {sample_rate} Hz is too low for weighting {curve:?}: it must exceed {minimum} Hz (twice its band-limiting frequency f2)"
     )]
+    /// A sample rate at or below twice the weighting's band-limiting frequency f2.
     SampleRateTooLow {
+        /// The weighting asked for.
         curve: WeightingCurve,
+        /// The rate given, Hz.
         sample_rate: f64,
+        /// The rate it must exceed, Hz.
         minimum: f64,
     },
+    /// A NaN or infinite input sample.
     #[error("input sample {sample} is not finite ({value})")]
-    NonFiniteInput { sample: usize, value: f64 },
+    NonFiniteInput {
+        /// Its index, from 0.
+        sample: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A time step that is not positive and finite.
     #[error("sample {sample}: time step {dt} s must be positive and finite")]
-    InvalidTimeStep { sample: usize, dt: f64 },
+    InvalidTimeStep {
+        /// The sample's index, from 0.
+        sample: usize,
+        /// The step given, s.
+        dt: f64,
+    },
 }
 
 /// The frequency weightings of ISO 2631-1:1997 provided here.
@@ -67,15 +83,22 @@ pub enum WeightingCurve {
 /// `f64::INFINITY` marks an absent term.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WeightingParameters {
+    /// High-pass band-limiting corner, Hz.
     pub f1: f64,
+    /// Low-pass band-limiting corner, Hz.
     pub f2: f64,
+    /// Acceleration-velocity transition, zero, Hz.
     pub f3: f64,
+    /// Acceleration-velocity transition, pole (quality factor q4), Hz.
     pub f4: f64,
     pub(crate) q4: f64,
+    /// Upward step, zero (quality factor q5), Hz.
     pub f5: f64,
     pub(crate) q5: f64,
+    /// Upward step, pole (quality factor q6), Hz.
     pub f6: f64,
     pub(crate) q6: f64,
+    /// Gain.
     pub k: f64,
 }
 
@@ -269,10 +292,12 @@ impl Weighting {
         })
     }
 
+    /// The weighting the filter applies.
     pub fn curve(&self) -> WeightingCurve {
         self.curve
     }
 
+    /// The sample rate the filter was designed for, Hz.
     pub fn sample_rate(&self) -> f64 {
         self.sample_rate
     }
@@ -388,6 +413,7 @@ pub struct Exposure {
 }
 
 impl Exposure {
+    /// An accumulator that has seen no sample.
     pub fn new() -> Self {
         Self::default()
     }

@@ -43,30 +43,64 @@ pub(crate) const BOUNDARY_TOLERANCE: f64 = 1e-9;
 /// the offending push.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntervalError {
+    /// An interval length that is not positive and finite.
     #[error("reporting interval length must be positive and finite, got {length} m")]
-    InvalidLength { length: f64 },
+    InvalidLength {
+        /// The length given, m.
+        length: f64,
+    },
+    /// An interval origin that is not finite.
     #[error("interval origin must be finite, got {origin} m")]
-    InvalidOrigin { origin: f64 },
+    InvalidOrigin {
+        /// The origin given, m.
+        origin: f64,
+    },
+    /// A NaN or infinite position.
     #[error("sample {sample}: position {position} m is not finite")]
-    NonFinitePosition { sample: usize, position: f64 },
+    NonFinitePosition {
+        /// The push's index, from 0.
+        sample: usize,
+        /// The position given, m.
+        position: f64,
+    },
     #[error(
         "sample {sample}: position {position} m is behind the previous one ({previous} m); positions must not decrease"
     )]
+    /// A position behind the previous one.
     PositionDecreased {
+        /// The push's index, from 0.
         sample: usize,
+        /// The position given, m.
         position: f64,
+        /// The previous push's position, m.
         previous: f64,
     },
+    /// A time step that is not positive and finite.
     #[error("sample {sample}: time step {dt} s must be positive and finite")]
-    InvalidTimeStep { sample: usize, dt: f64 },
+    InvalidTimeStep {
+        /// The push's index, from 0.
+        sample: usize,
+        /// The step given, s.
+        dt: f64,
+    },
+    /// A NaN or infinite channel value.
     #[error("sample {sample}: value of channel {channel} is not finite ({value})")]
     NonFiniteValue {
+        /// The push's index, from 0.
         sample: usize,
+        /// The channel's index, from 0.
         channel: usize,
+        /// The value given.
         value: f64,
     },
+    /// A run end before the last pushed position.
     #[error("end position {end} m is before the last sample position {last} m")]
-    EndBeforeLastSample { end: f64, last: f64 },
+    EndBeforeLastSample {
+        /// The end given, m.
+        end: f64,
+        /// The last pushed position, m.
+        last: f64,
+    },
 }
 
 /// Statistics of one channel over an interval (or a whole run).

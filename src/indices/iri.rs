@@ -74,32 +74,56 @@ pub enum IriError {
     #[error(
         "profile spacing must be at least {MIN_SPACING:e} m and at most {STARTUP_LENGTH} m, got {spacing} m"
     )]
-    InvalidSpacing { spacing: f64 },
+    /// A spacing outside the range the IRI filter accepts.
+    InvalidSpacing {
+        /// The spacing given, m.
+        spacing: f64,
+    },
+    /// A NaN or infinite elevation.
     #[error("sample {sample} at station {station} m: elevation {elevation} is not finite")]
     NonFiniteElevation {
+        /// The profile sample's index, from 0.
         sample: usize,
+        /// Its station, m.
         station: f64,
+        /// The elevation given, m.
         elevation: f64,
     },
     #[error(
         "sample {sample}: station {station} m is off the uniform {spacing} m grid (expected {expected} m)"
     )]
+    /// A station off the uniform grid origin + k·spacing.
     NonUniformSpacing {
+        /// The profile sample's index, from 0.
         sample: usize,
+        /// Its station, m.
         station: f64,
+        /// Where the grid puts it, m.
         expected: f64,
+        /// The grid's spacing, m.
         spacing: f64,
     },
     #[error(
         "profile is {length} m long ({samples} samples); the IRI start-up needs the first {required} m"
     )]
+    /// A profile no longer than the IRI start-up length.
     ProfileTooShort {
+        /// Samples in the profile.
         samples: usize,
+        /// Its length, m.
         length: f64,
+        /// The start-up length it needs, m.
         required: f64,
     },
+    /// Station and elevation lists of different lengths.
     #[error("{stations} stations but {elevations} elevations")]
-    LengthMismatch { stations: usize, elevations: usize },
+    LengthMismatch {
+        /// Stations given.
+        stations: usize,
+        /// Elevations given.
+        elevations: usize,
+    },
+    /// Bad input to the reporting intervals.
     #[error(transparent)]
     Interval(#[from] IntervalError),
 }
@@ -342,7 +366,9 @@ fn to_iri(report: &IntervalReport<1>, spacing: f64) -> IriInterval {
 /// IRI per interval and overall for a whole profile in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IriProfile {
+    /// IRI of each reporting interval, in order along the profile.
     pub intervals: Vec<IriInterval>,
+    /// IRI over the whole profile.
     pub overall: IriInterval,
 }
 

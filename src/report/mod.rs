@@ -26,19 +26,37 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// Reading or writing a report file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// A CSV file of the report could not be written.
     #[error("{path}: {source}")]
-    Csv { path: PathBuf, source: csv::Error },
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The CSV writer's error.
+        source: csv::Error,
+    },
+    /// A value could not be turned into JSON.
     #[error("serialising {what}: {message}")]
-    Serialise { what: &'static str, message: String },
+    Serialise {
+        /// What was being serialised.
+        what: &'static str,
+        /// The serialiser's message.
+        message: String,
+    },
+    /// Two scenarios (by name) whose report folders would have the same name (the third).
     #[error("scenarios {0:?} and {1:?} would share the report folder {2:?}")]
     FolderCollision(String, String, String),
+    /// The report folder could not be staged or put in place.
     #[error(transparent)]
     Output(#[from] crate::io::OutputError),
 }
@@ -77,8 +95,11 @@ pub(crate) fn csv_text(
 
 /// Everything the report of one scenario shows.
 pub struct ScenarioReport<'a> {
+    /// The comparison's verdict.
     pub verdict: &'a ScenarioVerdict,
+    /// The reference build's outcome.
     pub reference: &'a Build<'a>,
+    /// The candidate build's outcome.
     pub candidate: &'a Build<'a>,
     /// The scenario's settings as run (any serialisable struct through `serde_json::to_value`);
     /// shown as a flat table of dotted keys.

@@ -20,13 +20,17 @@ use crate::error::InputError;
 use crate::limits;
 use std::path::Path;
 
+/// An OpenCRG road surface: heights on a regular (u, v) grid, u along the reference line and v to its left.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrgSurface {
+    /// First u of the grid, m.
     pub u_start: f64,
     pub(crate) u_increment: f64,
     pub(crate) v_right: f64,
     pub(crate) v_increment: f64,
+    /// Grid points along u.
     pub nu: usize,
+    /// Grid points across v.
     pub nv: usize,
     /// z[i·nv + j] at u_start + i·du, v_right + j·dv, relative to z(u_start, 0), m.
     z: Vec<f64>,
@@ -53,11 +57,13 @@ enum Channel {
 }
 
 impl CrgSurface {
+    /// Reads and parses the OpenCRG file at `path`.
     pub fn read(path: &Path) -> Result<CrgSurface, InputError> {
         let bytes = std::fs::read(path).map_err(|e| InputError::io(path, &e))?;
         CrgSurface::parse(&bytes, path)
     }
 
+    /// Parses OpenCRG `bytes`, with `path` naming the file in errors.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<CrgSurface, InputError> {
         let at = |line: usize, rule: String| InputError::new(path, format!("line {line}"), rule);
         let mut pos = 0;

@@ -24,24 +24,29 @@ use std::path::Path;
 /// An ERD file's channels in their stated units, with the header fields a profile needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Erd {
+    /// The `TITLE` header field, when present.
     pub title: Option<String>,
+    /// Channel names (`SHORTNAM`), one per channel.
     pub names: Vec<String>,
     /// Per channel, when `UNITSNAM` is present.
     pub units: Option<Vec<String>>,
     pub(crate) x_units: Option<String>,
     /// Sample interval in `x_units`.
     pub interval: f64,
+    /// Samples per channel, in the channel's stated unit.
     pub channels: Vec<Vec<f64>>,
     /// The file line of each sample, for errors found once the units are known.
     pub lines: Vec<usize>,
 }
 
 impl Erd {
+    /// Reads and parses the ERD file at `path`.
     pub fn read(path: &Path) -> Result<Erd, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         Erd::parse(&text, path)
     }
 
+    /// Parses ERD `text`, with `path` naming the file in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Erd, InputError> {
         let mut lines = without_bom(text)
             .lines()

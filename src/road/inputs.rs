@@ -3,13 +3,17 @@
 
 use crate::vehicle::{Corner, Vehicle};
 
+/// A wheel path: the left or the right side of the car.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
+    /// The left wheels (FL, RL), +y.
     Left,
+    /// The right wheels (FR, RR), −y.
     Right,
 }
 
 impl Side {
+    /// The side a corner's wheel runs on.
     pub fn of(corner: Corner) -> Side {
         if corner.is_left() {
             Side::Left
@@ -46,9 +50,11 @@ pub(crate) fn behind_front_axle(vehicle: &Vehicle, corner: Corner) -> f64 {
 /// [`Corner::index`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelInputs {
+    /// Time step between samples, s.
     pub dt: f64,
     /// Vehicle speed, m/s (kept for reports and external builds).
     pub speed: f64,
+    /// Road height under each wheel, m.
     pub height: [Vec<f64>; 4],
     /// dz/dt of the road under each wheel (speed times slope).
     pub rate: [Vec<f64>; 4],
@@ -77,14 +83,17 @@ impl WheelInputs {
         }
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.height[0].len()
     }
 
+    /// Whether there is no sample.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
+    /// The time of sample `k`, s.
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.dt
     }
@@ -111,6 +120,7 @@ pub struct RoadUnderWheels<'a> {
 }
 
 impl<'a> RoadUnderWheels<'a> {
+    /// The road under `vehicle`'s wheels at `speed` m/s, sampled every `dt` s, its front axle starting at the road's first distance.
     pub fn new(road: &'a dyn Road, vehicle: &Vehicle, speed: f64, dt: f64) -> Self {
         RoadUnderWheels {
             road,
@@ -121,6 +131,7 @@ impl<'a> RoadUnderWheels<'a> {
         }
     }
 
+    /// Time step between samples, s.
     pub fn dt(&self) -> f64 {
         self.dt
     }

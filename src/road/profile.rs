@@ -7,10 +7,14 @@ use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
 
+/// A road as two wheel paths sampled at common distances: heights in m, from the road's start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
+    /// Distance of each sample along the road, m, increasing.
     pub distance: Vec<f64>,
+    /// Left wheel path height at each distance, m.
     pub left: Vec<f64>,
+    /// Right wheel path height at each distance, m.
     pub right: Vec<f64>,
 }
 
@@ -46,8 +50,11 @@ pub(crate) fn profile_header(path: &Path, header: &[&str]) -> Result<bool, Input
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{length} m at a spacing of {spacing} m {rule}")]
 pub struct TooManySamples {
+    /// Length of the stretch, m.
     pub length: f64,
+    /// Spacing asked for, m.
     pub spacing: f64,
+    /// The sample-count limit broken.
     pub rule: crate::limits::LimitError,
 }
 
@@ -119,10 +126,12 @@ impl Profile {
         })
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.distance.len()
     }
 
+    /// Whether the profile has no sample.
     pub fn is_empty(&self) -> bool {
         self.distance.is_empty()
     }
@@ -149,6 +158,7 @@ impl Profile {
         Profile::sample(self, x0, x1, dx)
     }
 
+    /// The heights of one wheel path, m.
     pub fn path(&self, side: Side) -> &[f64] {
         match side {
             Side::Left => &self.left,

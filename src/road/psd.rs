@@ -5,7 +5,9 @@ use rustfft::{num_complex::Complex, FftPlanner};
 /// One-sided PSD: `psd[k]` (m³ = m²/(cycles/m)) at spatial frequency `frequency[k]` (cycles/m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Spectrum {
+    /// Spatial frequencies, cycles/m.
     pub frequency: Vec<f64>,
+    /// PSD at each frequency, m³.
     pub psd: Vec<f64>,
     /// Samples per segment.
     pub segment: usize,

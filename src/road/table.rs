@@ -23,7 +23,9 @@ pub const MAX_GAP_STEPS: f64 = 100.0;
 /// Metres per file unit of the distance column and of the height columns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scales {
+    /// Metres per unit of the distance column.
     pub distance: f64,
+    /// Metres per unit of the height columns.
     pub height: f64,
 }
 
@@ -138,8 +140,11 @@ pub(crate) fn next_distance(
 /// A measured file: strictly increasing distances (m) and channels of heights (m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// Distance of each row, m, strictly increasing.
     pub distance: Vec<f64>,
+    /// Header name of each height channel.
     pub names: Vec<String>,
+    /// Height channels, m, each as long as `distance`.
     pub channels: Vec<Vec<f64>>,
 }
 
@@ -179,10 +184,12 @@ pub(crate) fn unit_scale(
 }
 
 impl Table {
+    /// Number of rows.
     pub fn len(&self) -> usize {
         self.distance.len()
     }
 
+    /// Whether the table has no row.
     pub fn is_empty(&self) -> bool {
         self.distance.is_empty()
     }
@@ -275,7 +282,9 @@ impl Table {
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(untagged)]
 pub enum Column {
+    /// The channel with this 1-based number among the height channels.
     Number(usize),
+    /// The channel with this header name.
     Name(String),
 }
 

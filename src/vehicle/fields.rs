@@ -13,15 +13,21 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
+    /// Sprung mass, kg.
     pub mass: f64,
+    /// Roll inertia about the CG, kg·m².
     pub roll_inertia: f64,
+    /// Pitch inertia about the CG, kg·m².
     pub pitch_inertia: f64,
+    /// Yaw inertia about the CG, kg·m².
     pub yaw_inertia: f64,
     /// a: CG to front axle, m.
     pub cg_to_front_axle: f64,
     /// b: CG to rear axle, m.
     pub cg_to_rear_axle: f64,
+    /// Front track, m.
     pub track_front: f64,
+    /// Rear track, m.
     pub track_rear: f64,
 }
 
@@ -30,10 +36,15 @@ pub struct Body {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CornerParams {
+    /// Unsprung mass, kg.
     pub unsprung_mass: f64,
+    /// Suspension spring rate at the wheel, N/m.
     pub spring_stiffness: f64,
+    /// Suspension damping at the wheel, N·s/m.
     pub damping: f64,
+    /// Tyre vertical stiffness, N/m.
     pub tyre_stiffness: f64,
+    /// Tyre vertical damping, N·s/m.
     pub tyre_damping: f64,
 }
 
@@ -44,6 +55,7 @@ pub struct Field {
     pub key: &'static str,
     /// The values allowed, with the unit.
     pub domain: Domain,
+    /// Where the key is written and where its value lives.
     pub place: Place,
 }
 
@@ -183,6 +195,7 @@ pub(super) fn check(
     keys(|p| matches!(p, Place::Corner(_))).join(", ")
 )]
 pub struct UnknownKey {
+    /// The key as written.
     pub key: String,
 }
 

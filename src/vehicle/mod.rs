@@ -13,13 +13,18 @@ pub use fields::{Body, CornerParams};
 /// The four corners in the project's fixed order FL, FR, RL, RR.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Corner {
+    /// Front left.
     FrontLeft,
+    /// Front right.
     FrontRight,
+    /// Rear left.
     RearLeft,
+    /// Rear right.
     RearRight,
 }
 
 impl Corner {
+    /// The four corners in order FL, FR, RL, RR.
     pub const ALL: [Corner; 4] = [
         Corner::FrontLeft,
         Corner::FrontRight,
@@ -27,6 +32,7 @@ impl Corner {
         Corner::RearRight,
     ];
 
+    /// The corner's position in the order FL, FR, RL, RR: 0 … 3.
     pub fn index(self) -> usize {
         self as usize
     }
@@ -41,19 +47,25 @@ impl Corner {
         ["front_left", "front_right", "rear_left", "rear_right"][self.index()]
     }
 
+    /// Whether the corner is on the front axle.
     pub fn is_front(self) -> bool {
         matches!(self, Corner::FrontLeft | Corner::FrontRight)
     }
 
+    /// Whether the corner is on the left side (+y).
     pub fn is_left(self) -> bool {
         matches!(self, Corner::FrontLeft | Corner::RearLeft)
     }
 }
 
+/// A full car: the sprung body and its four corners, as read from a vehicle file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
+    /// Name shown in reports.
     pub name: String,
+    /// Gravitational acceleration, m/s² (9.81 unless the file sets it).
     pub gravity: f64,
+    /// The sprung body.
     pub body: Body,
     /// Indexed by [`Corner::index`].
     pub corners: [CornerParams; 4],
@@ -99,14 +111,17 @@ impl Vehicle {
         }
     }
 
+    /// The parameters of one corner.
     pub fn corner(&self, corner: Corner) -> &CornerParams {
         &self.corners[corner.index()]
     }
 
+    /// Front to rear axle, m.
     pub fn wheelbase(&self) -> f64 {
         self.body.cg_to_front_axle + self.body.cg_to_rear_axle
     }
 
+    /// Sprung plus the four unsprung masses, kg.
     pub fn total_mass(&self) -> f64 {
         self.body.mass + self.corners.iter().map(|c| c.unsprung_mass).sum::<f64>()
     }
