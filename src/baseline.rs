@@ -49,25 +49,42 @@ pub const TOLERANCE: f64 = 1e-6;
 /// any ride purpose, and relative changes of a ratio near zero would be noise.
 const ZETA_FLOOR: f64 = 1e-3;
 
+/// Why a baseline could not be computed, saved or checked.
 #[derive(Debug, thiserror::Error)]
 pub enum BaselineError {
+    /// Bad scenario, vehicle, road or stored baseline file.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The baseline folder could not be written.
     #[error(transparent)]
     Output(#[from] crate::io::OutputError),
+    /// The analytic build failed.
     #[error("{scenario}: {source}")]
     Build {
+        /// The scenario's name.
         scenario: String,
+        /// How the build failed.
         source: BuildError,
     },
+    /// A scenario without the analytic build, which baselines record.
     #[error("{}: scenario {scenario:?} has no analytic build, so it has no baseline", file.display())]
-    NoAnalytic { scenario: String, file: PathBuf },
+    NoAnalytic {
+        /// The scenario's name.
+        scenario: String,
+        /// The scenario file.
+        file: PathBuf,
+    },
     #[error("no baseline of scenario {scenario:?} in {}: create it with `twincar baseline save {}{}`",
         dir.display(), file.display(), dir_hint)]
+    /// No stored baseline for the scenario.
     Missing {
+        /// The scenario's name.
         scenario: String,
+        /// The scenario file.
         file: PathBuf,
+        /// The baseline folder searched.
         dir: PathBuf,
+        /// The `--dir` argument to repeat in the hint (empty for the default folder).
         dir_hint: String,
     },
 }
@@ -76,19 +93,27 @@ pub enum BaselineError {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelFigures {
+    /// The channel's name.
     pub name: String,
+    /// Root mean square over the record, channel unit.
     pub rms: f64,
+    /// Largest value, channel unit.
     pub max: f64,
+    /// Smallest value, channel unit.
     pub min: f64,
     /// First instant at which the channel takes its maximum, s.
     pub time_of_max: f64,
 }
 
+/// One vibration mode of the vehicle, as the baseline records it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModeFigures {
+    /// The motion that dominates the mode.
     pub name: String,
+    /// Natural frequency |λ|/2π, Hz.
     pub natural_hz: f64,
+    /// Damping ratio ζ.
     pub damping_ratio: f64,
 }
 
@@ -96,28 +121,38 @@ pub struct ModeFigures {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Figures {
+    /// The scenario's name.
     pub scenario: String,
+    /// The build recorded (the analytic one).
     pub build: String,
+    /// Samples in the record.
     pub samples: usize,
+    /// Output step, s.
     pub dt: f64,
     /// Total tyre loads at rest on the road's first heights, N, FL FR RL RR.
     pub static_tyre_load: [f64; 4],
+    /// The vehicle's modes.
     pub mode: Vec<ModeFigures>,
+    /// One per channel, in [`NAMES`] order.
     pub channel: Vec<ChannelFigures>,
 }
 
 /// The stored baseline: figures and the decimated traces.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Baseline {
+    /// The figures (`figures.toml`).
     pub figures: Figures,
-    /// The instants kept and, per channel in [`NAMES`] order, the values there.
+    /// The instants kept, s.
     pub time: Vec<f64>,
+    /// Per channel in [`NAMES`] order, the values at `time`.
     pub columns: Vec<Vec<f64>>,
 }
 
 /// A run of the analytic build: its baseline and the full traces it came from.
 pub struct Run {
+    /// What would be stored.
     pub baseline: Baseline,
+    /// Every sample of the run.
     pub traces: Traces,
 }
 
@@ -365,7 +400,9 @@ fn csv_error(path: &Path, e: csv::Error) -> InputError {
 pub struct Change {
     /// What moved: `channel heave_acc rms`, `mode bounce damping_ratio`, `trace roll at t = 1.2 s` …
     pub what: String,
+    /// The stored value.
     pub old: f64,
+    /// The value now.
     pub new: f64,
     /// What the change is measured against: a channel figure or trace value against the
     /// channel's peak magnitude (at least its noise floor, [`default_floor`]), a time against the

@@ -20,17 +20,24 @@ use rayon::prelude::*;
 /// The first six of [`channels::NAMES`].
 pub const BODY_CHANNELS: &[&str] = channels::NAMES.split_at(6).0;
 
+/// Why a study could not run to the end.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
+    /// Bad scenario, vehicle or road input.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// A build failed or diverged in one of the study's runs.
     #[error(transparent)]
     Build(#[from] BuildError),
+    /// A channel could not be compared.
     #[error("{channel}: {source}")]
     Compare {
+        /// The channel's name.
         channel: String,
+        /// Why it could not be compared.
         source: CompareError,
     },
+    /// Study settings that cannot be used (the rule broken).
     #[error("{0}")]
     Settings(String),
 }
@@ -48,6 +55,7 @@ pub struct Agreement {
 }
 
 impl Agreement {
+    /// The NRMSE of `channel`, if it was compared.
     pub fn nrmse(&self, channel: &str) -> Option<f64> {
         self.channels
             .iter()
@@ -185,9 +193,12 @@ pub fn judged_levels(errors: &[f64], residual: f64) -> usize {
         .count()
 }
 
+/// One substep count of a convergence study.
 #[derive(Debug, Clone)]
 pub struct Level {
+    /// Multibody solver substeps per physics step.
     pub substeps: usize,
+    /// The spring substep they give, s.
     pub h_sub: f64,
     /// The multibody build at this substep against the analytic build.
     pub agreement: Agreement,
@@ -196,6 +207,7 @@ pub struct Level {
 /// The order of one channel's error, judged on the levels above its own floor.
 #[derive(Debug, Clone)]
 pub struct ChannelOrder {
+    /// The channel's name.
     pub channel: String,
     /// NRMSE of the Richardson trace: this channel's floor.
     pub residual: f64,
@@ -216,8 +228,10 @@ impl ChannelOrder {
     }
 }
 
+/// How the multibody build's error against the analytic build falls as its substep shrinks.
 #[derive(Debug, Clone)]
 pub struct Convergence {
+    /// One per substep count, coarsest first.
     pub levels: Vec<Level>,
     /// Observed order of the aggregate error between level k and k+1.
     pub pair_orders: Vec<f64>,
@@ -401,6 +415,7 @@ pub fn selftest_scenarios(scenarios: Vec<Scenario>) -> (Vec<Scenario>, Vec<Strin
 /// How one scenario judged one version of the analytic build.
 #[derive(Debug, Clone)]
 pub struct Judgement {
+    /// The scenario's (or comparison's) name.
     pub scenario: String,
     /// Every pair's verdict status was pass.
     pub passed: bool,
@@ -408,10 +423,12 @@ pub struct Judgement {
     pub failed: Vec<String>,
 }
 
+/// How every scenario judged one version of the analytic build.
 #[derive(Debug, Clone)]
 pub struct FaultResult {
     /// `None` is the correct model.
     pub fault: Option<Fault>,
+    /// One per scenario.
     pub judgements: Vec<Judgement>,
 }
 
@@ -427,9 +444,12 @@ impl FaultResult {
     }
 }
 
+/// The mutation self-test: the correct analytic build, then each injected fault.
 #[derive(Debug, Clone)]
 pub struct Selftest {
+    /// The correct model, which every scenario should pass.
     pub correct: FaultResult,
+    /// One per fault, each of which some scenario should catch.
     pub faults: Vec<FaultResult>,
 }
 
@@ -556,7 +576,9 @@ pub fn selftest(
 /// A road with every height and slope multiplied by `factor`: the same shape at another
 /// amplitude.
 pub struct Scaled<'a> {
+    /// The road scaled.
     pub road: &'a dyn Road,
+    /// The amplitude factor.
     pub factor: f64,
 }
 
@@ -582,19 +604,25 @@ pub fn input_amplitude(inputs: &WheelInputs) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The builds' agreement at one road amplitude of a linearity envelope.
 #[derive(Debug, Clone)]
 pub struct EnvelopePoint {
     /// Peak road input, m.
     pub amplitude: f64,
+    /// The analytic build against the multibody build.
     pub analytic: Agreement,
+    /// The nonlinear build against the multibody build.
     pub nonlinear: Agreement,
 }
 
+/// How the linear builds' agreement with the multibody build changes with road amplitude.
 #[derive(Debug, Clone)]
 pub struct Envelope {
     /// The scenario road's own amplitude, m (the factor 1).
     pub native_amplitude: f64,
+    /// The multibody substep the runs used, s.
     pub h_sub: f64,
+    /// One per amplitude, smallest first.
     pub points: Vec<EnvelopePoint>,
     /// The amplitude at which the analytic-vs-multibody aggregate error reaches the tolerance.
     pub limit: Crossing,

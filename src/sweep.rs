@@ -94,9 +94,12 @@ pub enum Level {
     Scale(f64),
 }
 
+/// One `[[vary]]` entry: a vehicle key and the levels it takes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vary {
+    /// The dotted vehicle key (`front.damping`, `body.mass`, …).
     pub key: String,
+    /// The levels, in the order the points take them.
     pub levels: Vec<Level>,
 }
 
@@ -114,15 +117,22 @@ impl Vary {
     }
 }
 
+/// A sweep file, checked: one scenario run over many vehicles.
 #[derive(Debug, Clone)]
 pub struct Sweep {
+    /// The sweep file.
     pub file: PathBuf,
+    /// Name of the sweep (and of its outputs).
     pub name: String,
+    /// One line on what it varies.
     pub description: String,
     /// The scenario with the sweep's builds in place of its own.
     pub scenario: Scenario,
+    /// How the entries' levels combine into points.
     pub mode: Combine,
+    /// The `[[vary]]` entries, in file order.
     pub vary: Vec<Vary>,
+    /// The figure plotted against the first varied key.
     pub plot: String,
     /// SHA-256 of the twincar version and of the sweep, scenario, vehicle and road files, as hex.
     pub hash: String,
@@ -173,12 +183,15 @@ fn figure_headers() -> Vec<String> {
 }
 
 impl Sweep {
+    /// Reads and checks the sweep file at `path` and the scenario it names.
     pub fn load(path: impl AsRef<Path>) -> Result<Sweep, InputError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
         Sweep::from_toml(&text, path)
     }
 
+    /// Reads and checks a sweep from its TOML `text`, with `path` naming it in errors and
+    /// anchoring relative paths.
     pub fn from_toml(text: &str, path: &Path) -> Result<Sweep, InputError> {
         let raw: RawSweep = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -292,6 +305,7 @@ impl Sweep {
         }
     }
 
+    /// Whether the sweep has no point.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -355,26 +369,43 @@ impl Sweep {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum VaryError {
+    /// A key that names no vehicle parameter.
     #[error(transparent)]
     UnknownKey(#[from] UnknownKey),
+    /// A level that puts a vehicle value outside its domain.
     #[error("{} gives an invalid vehicle: {rule}", described(.key, *.level))]
     InvalidVehicle {
+        /// The dotted key.
         key: String,
+        /// The level applied.
         level: Level,
+        /// The rule the vehicle breaks.
         rule: String,
     },
+    /// None or several of the level forms given.
     #[error("give exactly one of `values`, `range`, `factors`, `scale`")]
     LevelForms,
+    /// A `range` or `scale` (the form named) with a non-finite end.
     #[error("`{0}` needs finite `from` and `to`")]
     InfiniteSpan(&'static str),
+    /// More steps than a sweep may have points.
     #[error("`{form}.steps` = {steps} is more than the {max} points a sweep may have", max = MAX_SWEEP_POINTS)]
-    TooManySteps { form: &'static str, steps: usize },
+    TooManySteps {
+        /// `range` or `scale`.
+        form: &'static str,
+        /// The steps given.
+        steps: usize,
+    },
+    /// Zero steps (in the form named).
     #[error("`{0}.steps` must be at least 1")]
     NoSteps(&'static str),
+    /// One step over a span with different ends (in the form named).
     #[error("`{0}` with one step needs `from` = `to`")]
     OneStepSpan(&'static str),
+    /// An empty list of levels.
     #[error("needs at least one level")]
     NoLevels,
+    /// A NaN or infinite level (the value given).
     #[error("levels must be finite, got {0}")]
     InfiniteLevel(f64),
 }
@@ -468,7 +499,9 @@ pub fn apply(vehicle: &Vehicle, key: &str, level: Level) -> Result<Vehicle, Vary
 /// points from the whole grid and the work evens out even when cost varies along it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// This shard's index, from 0.
     pub index: usize,
+    /// Number of shards.
     pub count: usize,
 }
 
@@ -489,6 +522,7 @@ impl std::str::FromStr for Shard {
 }
 
 impl Shard {
+    /// The indices of the points this shard runs, out of `total`.
     pub fn points(&self, total: usize) -> Vec<usize> {
         (self.index..total).step_by(self.count).collect()
     }
@@ -525,7 +559,9 @@ struct Sidecar {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     pub(crate) meta: Meta,
+    /// Column headers, with units.
     pub header: Vec<String>,
+    /// One row of cells per point.
     pub rows: Vec<Vec<String>>,
 }
 
@@ -641,33 +677,52 @@ fn column_of(header: &[String], name: &str) -> Option<usize> {
 /// What went wrong joining shards; every message names the files.
 #[derive(Debug, thiserror::Error)]
 pub enum MergeError {
+    /// A shard table or sidecar that cannot be read.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// Two shards from different sweeps or inputs.
     #[error("{} and {} come from different sweeps ({}) — rerun every shard from the same sweep file and inputs", first.display(), other.display(), what)]
     Mismatch {
+        /// The first shard's table.
         first: PathBuf,
+        /// The shard that differs.
         other: PathBuf,
+        /// What differs.
         what: String,
     },
+    /// A point present in two shards.
     #[error("point {point} is in both {} and {}", first.display(), other.display())]
     Duplicate {
+        /// The point's index.
         point: usize,
+        /// The first shard holding it.
         first: PathBuf,
+        /// The second shard holding it.
         other: PathBuf,
     },
+    /// A row whose point index is not a point of the sweep.
     #[error("{}: row {row}: bad point index `{value}` (the sweep has {points} points)", file.display())]
     BadPoint {
+        /// The shard's table.
         file: PathBuf,
+        /// The row, from 1.
         row: usize,
+        /// The index cell as written.
         value: String,
+        /// Points in the sweep.
         points: usize,
     },
+    /// Points no shard holds.
     #[error("{missing} of {points} points missing from the shards, first {first:?}")]
     Missing {
+        /// How many are missing.
         missing: usize,
+        /// Points in the sweep.
         points: usize,
+        /// The first missing indices.
         first: Vec<usize>,
     },
+    /// No shard given.
     #[error("no shard files given")]
     Empty,
 }

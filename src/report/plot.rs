@@ -12,10 +12,14 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::cmp::Ordering;
 
+/// One line of a chart: `y[i]` at `x[i]`.
 #[derive(Debug, Clone, Copy)]
 pub struct Series<'a> {
+    /// Name in the legend.
     pub label: &'a str,
+    /// Abscissae.
     pub x: &'a [f64],
+    /// Ordinates, one per abscissa.
     pub y: &'a [f64],
 }
 
@@ -28,30 +32,60 @@ impl<'a> Series<'a> {
     }
 }
 
+/// A chart's title, axis labels (with units) and scales.
 #[derive(Debug, Clone, Copy)]
 pub struct Axes<'a> {
+    /// Shown above the chart.
     pub title: &'a str,
+    /// Label of the x axis.
     pub x_label: &'a str,
+    /// Label of the y axis.
     pub y_label: &'a str,
+    /// Logarithmic x axis.
     pub log_x: bool,
+    /// Logarithmic y axis.
     pub log_y: bool,
 }
 
+/// Why a chart could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlotError {
+    /// No series given.
     #[error("no series to plot")]
     NoSeries,
+    /// A series whose x and y differ in length.
     #[error("series {label}: {x} x values but {y} y values")]
-    LengthMismatch { label: String, x: usize, y: usize },
+    LengthMismatch {
+        /// The series' label.
+        label: String,
+        /// Number of x values.
+        x: usize,
+        /// Number of y values.
+        y: usize,
+    },
+    /// A series with no finite point (or none positive on a log axis).
     #[error("series {label}: no point with finite coordinates{}", if *.log { " (positive on the log axes)" } else { "" })]
-    NoFiniteData { label: String, log: bool },
+    NoFiniteData {
+        /// The series' label.
+        label: String,
+        /// Whether a log axis was asked for.
+        log: bool,
+    },
+    /// A series whose x does not increase, so it cannot be differenced.
     #[error("series {label}: x must be strictly increasing to take differences")]
-    UnsortedX { label: String },
+    UnsortedX {
+        /// The series' label.
+        label: String,
+    },
+    /// Two series with no common x span to difference over.
     #[error("series {reference} and {candidate} share no span to take differences over")]
     NoOverlap {
+        /// The reference series' label.
         reference: String,
+        /// The candidate series' label.
         candidate: String,
     },
+    /// The plotting backend failed (its message).
     #[error("drawing failed: {0}")]
     Drawing(String),
 }

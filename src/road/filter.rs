@@ -15,7 +15,9 @@ use std::f64::consts::PI;
 /// One second-order section, y = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²) x.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Section {
+    /// Numerator [b0, b1, b2].
     pub b: [f64; 3],
+    /// Denominator [1, a1, a2].
     pub a: [f64; 3],
 }
 
@@ -37,15 +39,19 @@ impl Section {
     }
 }
 
+/// Which band a Butterworth filter passes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pass {
+    /// Wavelengths longer than the cutoff.
     Low,
+    /// Wavelengths shorter than the cutoff.
     High,
 }
 
 /// A digital Butterworth filter as second-order sections, for forward–backward use.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Butterworth {
+    /// The cascade, applied in order.
     pub sections: Vec<Section>,
 }
 
@@ -131,23 +137,33 @@ impl Butterworth {
 /// A profile filter as road files state it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Filter {
+    /// Passes wavelengths shorter than `wavelength`.
     HighPass {
+        /// Cutoff wavelength, m.
         wavelength: f64,
+        /// Butterworth order, 1 to 8.
         order: usize,
     },
+    /// Passes wavelengths longer than `wavelength`.
     LowPass {
+        /// Cutoff wavelength, m.
         wavelength: f64,
+        /// Butterworth order, 1 to 8.
         order: usize,
     },
     /// Passes wavelengths between `short` and `long`: a high-pass at `long` then a low-pass at
     /// `short`, each of `order`.
     BandPass {
+        /// Longest wavelength passed, m.
         long: f64,
+        /// Shortest wavelength passed, m.
         short: f64,
+        /// Butterworth order of each filter, 1 to 8.
         order: usize,
     },
     /// Mean of the profile (linear between samples) over a centred window of `length` m.
     MovingAverage {
+        /// Window length, m.
         length: f64,
     },
 }
@@ -156,20 +172,35 @@ pub enum Filter {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FilterError {
+    /// A cutoff at or below the Nyquist wavelength of the profile.
     #[error("cutoff wavelength {wavelength} m must exceed twice the spacing ({twice_spacing} m)")]
-    CutoffTooShort { wavelength: f64, twice_spacing: f64 },
+    CutoffTooShort {
+        /// The cutoff given, m.
+        wavelength: f64,
+        /// Twice the profile's spacing, m.
+        twice_spacing: f64,
+    },
+    /// A profile shorter than the filter's edge padding.
     #[error("the profile is too short for this filter's edge padding")]
     TooShort,
+    /// A Butterworth order outside 1 to 8.
     #[error("{0}")]
     Order(#[from] OrderError),
+    /// A band-pass whose short wavelength is not shorter than its long one.
     #[error("must be shorter than long_wavelength")]
     BandInverted,
     /// A number of the `--prefilter` text form.
     #[error("`{number}` in `{text}` is not a positive number")]
-    NotPositive { number: String, text: String },
+    NotPositive {
+        /// The number as written.
+        number: String,
+        /// The whole filter text.
+        text: String,
+    },
     /// An order of the `--prefilter` text form.
     #[error("filter order {0}")]
     TextOrder(OrderError),
+    /// Text that is not one of the `--prefilter` forms (the text given).
     #[error(
         "`{0}` is not a filter: use high-pass:λ[:order], low-pass:λ[:order], \
          band-pass:λlong:λshort[:order] or moving-average:length"

@@ -17,9 +17,13 @@ pub const BAND: (f64, f64) = (0.011, 2.83);
 /// A roughness class: Gd(n0) in [lower, upper) m³, geometric mean `mean`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Class {
+    /// 'A' (smoothest) to 'H'.
     pub letter: char,
+    /// Lower bound of Gd(n0), m³.
     pub lower: f64,
+    /// Upper bound of Gd(n0), m³.
     pub upper: f64,
+    /// Gd(n0) as ISO 8608 tabulates it, m³: the geometric mean of the bounds above class A.
     pub mean: f64,
 }
 
@@ -43,6 +47,7 @@ pub fn classes() -> [Class; 8] {
     out
 }
 
+/// The class of `letter` (`"c"` or `"C"`), if it is one of A–H.
 pub fn class_named(letter: &str) -> Option<Class> {
     let mut chars = letter.trim().chars();
     let c = chars.next()?.to_ascii_uppercase();
@@ -52,6 +57,7 @@ pub fn class_named(letter: &str) -> Option<Class> {
     classes().into_iter().find(|k| k.letter == c)
 }
 
+/// The class whose range holds `gd_n0` (m³); H for anything above.
 pub fn class_of(gd_n0: f64) -> Class {
     let all = classes();
     *all.iter().find(|c| gd_n0 < c.upper).unwrap_or(&all[7])
@@ -70,26 +76,35 @@ pub fn psd_integral(gd_n0: f64, waviness: f64, n1: f64, n2: f64) -> f64 {
 /// How the right path relates to the left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PathRelation {
+    /// The right path equals the left.
     Identical,
+    /// The right path is generated independently with the same PSD.
     Independent,
     /// Same PSD on both paths with the coherence γ(n) between them (the real ratio of the
     /// cross-spectrum to the PSD): the right path's harmonic is γ·left + √(1 − γ²)·independent.
     Coherent {
+        /// Distance between the paths, m.
         track: f64,
+        /// The coherence function.
         model: Coherence,
     },
 }
 
+/// The coherence γ(n) between two wheel paths of a road.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Coherence {
     /// Two parallel tracks `track` apart on an isotropic surface whose track PSD is ∝ n^−w:
     /// γ = x^ν·K_ν(x)/(2^(ν−1)·Γ(ν)), x = 2π·n·track, ν = w/2 (for w = 2, γ = x·K₁(x)).
     Isotropic,
     /// γ = exp(−decay·n·track).
-    Exponential { decay: f64 },
+    Exponential {
+        /// Decay rate, dimensionless.
+        decay: f64,
+    },
 }
 
 impl Coherence {
+    /// γ at spatial frequency `n` (cycles/m) for paths `track` m apart on a road of waviness w.
     pub fn at(&self, n: f64, track: f64, waviness: f64) -> f64 {
         match *self {
             Coherence::Exponential { decay } => (-decay * n * track).exp(),
@@ -108,13 +123,19 @@ impl Coherence {
 /// A generated ISO 8608 road.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Iso8608 {
+    /// Gd(n0), displacement PSD at n0 = 0.1 cycles/m, m³.
     pub gd_n0: f64,
+    /// w, the PSD's slope exponent (2 for the standard's classes).
     pub waviness: f64,
+    /// Road length, m.
     pub length: f64,
+    /// Sample spacing, m.
     pub spacing: f64,
+    /// Random seed: the same seed gives the same road.
     pub seed: u64,
     /// Frequencies carrying power, cycles/m.
     pub band: (f64, f64),
+    /// How the right path relates to the left.
     pub paths: PathRelation,
 }
 
@@ -180,8 +201,11 @@ impl Iso8608 {
 /// Gd(n0), w and class fitted to a spectrum.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fit {
+    /// Fitted Gd(n0), m³.
     pub gd_n0: f64,
+    /// Fitted waviness w.
     pub waviness: f64,
+    /// The class of the fitted Gd(n0).
     pub class: Class,
     /// The frequency range fitted, cycles/m.
     pub band: (f64, f64),
@@ -203,10 +227,13 @@ pub(crate) fn segment_for(samples: usize) -> usize {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ClassifyError {
+    /// Fewer than 256 samples (the count given).
     #[error("{0} samples are too few for a PSD fit (need at least 256)")]
     TooFewSamples(usize),
+    /// A supported band (lowest, highest frequency, cycles/m) narrower than an octave.
     #[error("the profile supports only {0:.3}–{1:.3} cycles/m, less than an octave")]
     BandTooNarrow(f64, f64),
+    /// Fewer than three third-octave bands inside the supported band.
     #[error("fewer than three third-octave bands to fit")]
     TooFewBands,
 }

@@ -9,12 +9,16 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WheelPaths {
+    /// The left wheel path only.
     Left,
+    /// The right wheel path only.
     Right,
+    /// Both wheel paths.
     Both,
 }
 
 impl WheelPaths {
+    /// Whether the shape lies under the wheel path of `side`.
     pub fn covers(self, side: Side) -> bool {
         matches!(
             (self, side),
@@ -25,6 +29,7 @@ impl WheelPaths {
     }
 }
 
+/// The profile of a [`Bump`] along the road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BumpShape {
@@ -39,10 +44,15 @@ pub enum BumpShape {
 /// One bump of length L starting at `start` (u = x − start ∈ [0, L)), zero elsewhere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bump {
+    /// Its profile along the road.
     pub shape: BumpShape,
+    /// Peak height, m (negative for a dip).
     pub height: f64,
+    /// L, m.
     pub length: f64,
+    /// Distance where it starts, m.
     pub start: f64,
+    /// Which wheel paths it lies under.
     pub paths: WheelPaths,
 }
 
@@ -94,11 +104,24 @@ impl Road for Bump {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Sweep {
     /// One wavelength, m.
-    Fixed { wavelength: f64 },
+    Fixed {
+        /// Wavelength, m.
+        wavelength: f64,
+    },
     /// Spatial frequency n(u) = n1·(n2/n1)^(u/L), cycles/m: equal distance per octave.
-    Log { n1: f64, n2: f64 },
+    Log {
+        /// Spatial frequency at the start, cycles/m.
+        n1: f64,
+        /// Spatial frequency at the end, cycles/m.
+        n2: f64,
+    },
     /// n(u) = n1 + (n2 − n1)·u/L.
-    Linear { n1: f64, n2: f64 },
+    Linear {
+        /// Spatial frequency at the start, cycles/m.
+        n1: f64,
+        /// Spatial frequency at the end, cycles/m.
+        n2: f64,
+    },
 }
 
 /// A sine (or swept sine) of displacement amplitude A over [start, start + length): the left path
@@ -108,13 +131,19 @@ pub enum Sweep {
 /// and the car is not kicked by a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sine {
+    /// A, m.
     pub amplitude: f64,
+    /// How the spatial frequency runs along the sine.
     pub sweep: Sweep,
     /// φ, radians.
     pub phase: f64,
+    /// Distance where it starts, m.
     pub start: f64,
+    /// Its length, m.
     pub length: f64,
+    /// F, the length of the fade-in, m.
     pub fade_in: f64,
+    /// The length of the fade-out, m.
     pub fade_out: f64,
 }
 

@@ -143,7 +143,9 @@ pub enum Format {
     Csv,
     /// Whitespace-separated `distance height…` rows without a header.
     Columns,
+    /// An ERD file (RPC/nCode), channels as profiles.
     Erd,
+    /// An OpenCRG road surface, wheel paths cut across it.
     Crg,
 }
 
@@ -227,42 +229,69 @@ fn quarter_metre() -> f64 {
 /// A measured layer, checked, with its file resolved against the road file's folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
+    /// The measured file.
     pub file: PathBuf,
+    /// Its format, as given or by extension.
     pub format: Format,
+    /// Unit of the heights; `None` is m (or the ERD file's `UNITSNAM`).
     pub units: Option<String>,
+    /// Unit of the distances; `None` is m (or the ERD file's `XUNITS`).
     pub distance_units: Option<String>,
+    /// Channels averaged into the left path; `None` takes the file's default.
     pub left: Option<Vec<Column>>,
+    /// Channels averaged into the right path; `None` takes the file's default.
     pub right: Option<Vec<Column>>,
+    /// OpenCRG only: distance between the wheel paths, m.
     pub track: Option<f64>,
+    /// OpenCRG only: lateral offset of the paths' centre line, m (positive to the left).
     pub offset: f64,
+    /// Where the heights' zero is.
     pub datum: Datum,
+    /// Uniform spacing to resample to, m; `None` keeps the file's samples.
     pub spacing: Option<f64>,
+    /// Filters applied in order to both paths.
     pub filters: Vec<Filter>,
+    /// Distance at which the first sample is laid, m.
     pub start: f64,
 }
 
 /// One layer of a road file, checked.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LayerSpec {
+    /// A bump.
     Bump(Bump),
+    /// A sine or swept sine.
     Sine(Sine),
-    Iso8608 { road: Iso8608, start: f64 },
+    /// A generated ISO 8608 road.
+    Iso8608 {
+        /// What to generate.
+        road: Iso8608,
+        /// Distance at which its first sample is laid, m.
+        start: f64,
+    },
+    /// A measured file.
     Measured(Measured),
 }
 
 /// A road file, checked; [`RoadSpec::build`] reads its files and makes the road.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadSpec {
+    /// The road file.
     pub file: PathBuf,
+    /// Name shown in reports.
     pub name: String,
+    /// Flat road before the layers' start, m.
     pub lead_in: f64,
+    /// Flat road after the layers' end, m.
     pub lead_out: f64,
+    /// The layers, summed.
     pub layers: Vec<LayerSpec>,
 }
 
 /// The sum of a road file's layers, with flat lead-in and lead-out: each layer keeps its own
 /// rule outside its extent (shapes are 0, sampled roads hold their end heights).
 pub struct Layered {
+    /// Name shown in reports.
     pub name: String,
     layers: Vec<Box<dyn Road>>,
     extent: (f64, f64),
@@ -370,6 +399,7 @@ impl Check<'_> {
 }
 
 impl RoadSpec {
+    /// Reads and checks the road file at `path` without reading the files it names.
     pub fn load(path: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;

@@ -19,6 +19,7 @@ pub struct Stretch {
 }
 
 impl Stretch {
+    /// The rows of `rows` over [`from`, `to`) m.
     pub fn new(rows: &[Row], from: f64, to: f64) -> anyhow::Result<Stretch> {
         ensure!(
             from.is_finite() && to.is_finite() && from < to,
@@ -52,13 +53,18 @@ impl Stretch {
 /// Both builds' indices of one pair over the stretch.
 #[derive(Debug, Clone)]
 pub struct PairCheck {
+    /// The pair's label.
     pub label: String,
+    /// The analytic build's indices, interval by interval.
     pub analytic: Vec<RideInterval>,
+    /// The multibody build's indices over the same intervals.
     pub multibody: Vec<RideInterval>,
 }
 
+/// Both builds' RIDE indices over one stretch of a profile, pair by pair.
 #[derive(Debug, Clone)]
 pub struct CheckReport {
+    /// One per pair, in the order given.
     pub pairs: Vec<PairCheck>,
 }
 

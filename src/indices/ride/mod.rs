@@ -49,6 +49,7 @@ pub const N_INDICES: usize = SIGNALS.len() * STATISTICS.len();
 pub struct Pair {
     /// Suffix of the pair's columns when a run drives several (`heave_acc_rms@sedan_80kmh`).
     pub label: String,
+    /// The vehicle driven.
     pub vehicle: Vehicle,
     /// m/s.
     pub speed: f64,
@@ -119,18 +120,29 @@ fn filter_rate_bound() -> f64 {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RideError {
+    /// A profile or vehicle that cannot be read.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// A `--min-rate` outside its domain.
     #[error("--min-rate {0}")]
     MinRate(crate::limits::LimitError),
+    /// An `--interval` (m) that is not positive and finite.
     #[error("--interval must be positive and finite, got {0}")]
     Interval(f64),
+    /// A `--spacing` (m) that is not positive and finite.
     #[error("--spacing must be positive and finite, got {0}")]
     Spacing(f64),
+    /// A profile file with fewer than two rows.
     #[error("{}: the profile needs at least two rows", .0.display())]
     TooFewRows(PathBuf),
+    /// A `--prefilter` the profile file cannot take.
     #[error("{}: --prefilter: {rule}", file.display())]
-    Prefilter { file: PathBuf, rule: FilterError },
+    Prefilter {
+        /// The profile file.
+        file: PathBuf,
+        /// Why the filter cannot be applied.
+        rule: FilterError,
+    },
 }
 
 /// A resampling spacing, m: positive and finite when given.
@@ -167,9 +179,13 @@ impl Settings {
 /// The indices of one pair over one interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RideInterval {
+    /// The interval's number, counted from the run's origin.
     pub index: i64,
+    /// Where it starts, m along the profile.
     pub start: f64,
+    /// Where it ends, m along the profile.
     pub end: f64,
+    /// Whether the run covered its whole length.
     pub complete: bool,
     /// Time the CG spent in the interval, s: the weight of its mean squares in a longer average.
     pub duration: f64,
@@ -194,6 +210,8 @@ pub struct Indexer {
 }
 
 impl Indexer {
+    /// An indexer of `settings` for samples at `sample_rate` Hz, its intervals counted from
+    /// `origin` m.
     pub fn new(settings: &Settings, origin: f64, sample_rate: f64) -> anyhow::Result<Indexer> {
         Ok(Indexer {
             point: settings.point,
@@ -378,7 +396,9 @@ impl Source {
 /// The whole run's figures, for the command's summary line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
+    /// Rows written.
     pub intervals: usize,
+    /// Profile samples read.
     pub samples: u64,
     pub(crate) first_distance: f64,
     pub(crate) last_distance: f64,
@@ -387,10 +407,15 @@ pub struct RunSummary {
 /// One output row: the ride indices of every pair and the IRI of both paths, for one interval.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideRow {
+    /// Where the interval starts, m along the profile.
     pub start: f64,
+    /// Where it ends, m along the profile.
     pub end: f64,
+    /// Whether the profile covered its whole length.
     pub complete: bool,
+    /// Each pair's indices, in the run's order; `None` where a pair has none for the interval.
     pub pairs: Vec<Option<RideInterval>>,
+    /// IRI of the left and right paths, m/km; `None` when not computed for the interval.
     pub iri: [Option<f64>; 2],
 }
 

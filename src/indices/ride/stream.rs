@@ -11,8 +11,11 @@ use std::path::{Path, PathBuf};
 /// One row of a two-path profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row {
+    /// Distance along the profile, m.
     pub distance: f64,
+    /// Left path height, m.
     pub left: f64,
+    /// Right path height, m.
     pub right: f64,
 }
 
@@ -22,11 +25,13 @@ pub struct Row {
 /// `measured` layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
+    /// Header of the distance column.
     pub distance: String,
     /// The left path's column; None: the header decides (`left,right` or `elevation`).
     pub left: Option<Column>,
     /// The right path's column; None: the left one (one path under both wheels).
     pub right: Option<Column>,
+    /// Metres per file unit of the distances and of the heights.
     pub scales: Scales,
 }
 
@@ -58,6 +63,7 @@ pub struct CsvRows {
 }
 
 impl CsvRows {
+    /// Opens the profile CSV at `path`, checking its header against `columns`.
     pub fn open(path: impl AsRef<Path>, columns: &Columns) -> Result<CsvRows, InputError> {
         let path = path.as_ref().to_path_buf();
         let file = std::fs::File::open(&path).map_err(|e| InputError::io(&path, &e))?;
@@ -89,6 +95,7 @@ impl CsvRows {
         })
     }
 
+    /// The file being read.
     pub fn path(&self) -> &Path {
         &self.path
     }
