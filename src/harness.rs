@@ -69,7 +69,7 @@ pub fn load_inputs(scenario: &Scenario) -> Result<(Vehicle, Box<dyn Road>), Inpu
 
 /// The per-wheel inputs every build of the scenario consumes, once the run is known to fit: its
 /// sample count within [`limits::MAX_SAMPLES`] and the car's fastest mode sampled by the step
-/// (see [`check_vehicle`]).
+/// (see `check_vehicle`).
 pub fn wheel_inputs(
     scenario: &Scenario,
     vehicle: &Vehicle,
@@ -110,11 +110,9 @@ pub(crate) fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<()
 }
 
 /// The coarsest numerical step among the scenario's builds (0 when none declares one): the
-/// tolerances scale with it. Each build says its own ([`BuildSettings::step`]): the multibody
+/// tolerances scale with it. Each build says its own (`BuildSettings::step`): the multibody
 /// build's substep, an external build's declared `step`; the analytic and nonlinear builds add
 /// no step error worth a budget.
-///
-/// [`BuildSettings::step`]: crate::engine::registry::BuildSettings::step
 pub fn h_sub(scenario: &Scenario, overrides: &Overrides) -> f64 {
     scenario
         .builds

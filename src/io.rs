@@ -333,7 +333,7 @@ impl Output {
         Output::stage(&parent_of(target), Kind::Folder(target.to_path_buf()))
     }
 
-    /// Files to put in place together, all in one folder: write each at [`Output::staged`].
+    /// Files to put in place together, all in one folder: write each at `Output::staged`.
     pub fn files(targets: &[PathBuf]) -> Result<Output, OutputError> {
         let first = targets.first().expect("at least one output file");
         let parent = parent_of(first);

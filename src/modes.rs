@@ -63,7 +63,7 @@ pub struct Mode {
     pub damped_hz: f64,
     /// −Re λ/|λ| (for an overdamped pair −(λ₁+λ₂)/(2√(λ₁λ₂)), above one).
     pub damping_ratio: f64,
-    /// Undamped shape in [`COORDINATES`], scaled so that the coordinate holding the largest share
+    /// Undamped shape in `COORDINATES`, scaled so that the coordinate holding the largest share
     /// of the mode's kinetic energy is +1.
     pub shape: [f64; NQ],
 }

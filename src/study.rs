@@ -185,7 +185,7 @@ pub fn richardson(coarse: &[f64], fine: &[f64], ratio: f64, order: f64) -> Vec<f
 }
 
 /// The levels judged for the order: those (a leading run, since errors fall with h) whose
-/// aggregate error exceeds [`FLOOR_MARGIN`] × `residual`.
+/// aggregate error exceeds `FLOOR_MARGIN` × `residual`.
 pub fn judged_levels(errors: &[f64], residual: f64) -> usize {
     errors
         .iter()
@@ -211,7 +211,7 @@ pub struct ChannelOrder {
     pub channel: String,
     /// NRMSE of the Richardson trace: this channel's floor.
     pub residual: f64,
-    /// The first `judged` levels lie above [`FLOOR_MARGIN`] × `residual`.
+    /// The first `judged` levels lie above `FLOOR_MARGIN` × `residual`.
     pub judged: usize,
     /// Order between successive levels over all levels.
     pub pair_orders: Vec<f64>,

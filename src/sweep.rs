@@ -885,7 +885,7 @@ fn agreement(outcome: &Outcome) -> (String, Option<(f64, String)>) {
     (outcome.status().label().to_string(), worst)
 }
 
-/// [`FIGURES`] of the reference build's traces.
+/// `FIGURES` of the reference build's traces.
 pub fn figures(t: &Traces) -> [f64; 5] {
     let rms = |c: usize| {
         let col = &t.columns[c];

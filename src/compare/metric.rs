@@ -1,6 +1,6 @@
 //! The metrics a channel is judged by, as one list: each metric's name, unit, value, limit, how
 //! it is held to the limit and how it is shown. The judging, the HTML verdict table and the JUnit
-//! failure text all read [`METRICS`]; adding a metric is a descriptor here, its computation in
+//! failure text all read `METRICS`; adding a metric is a descriptor here, its computation in
 //! `measure.rs` and its tolerance in `tolerances.rs`.
 
 use super::{Limits, Metrics};

@@ -7,7 +7,7 @@
 //!
 //! By concern: [`signal`] (signals and the common grid, which the plots use too), [`tolerances`]
 //! (what a scenario sets and the limits it resolves to), [`measure`] (computing the metrics),
-//! [`metric`] (the one list of metrics that judging and every report read), [`judge`],
+//! [`metric`] (the one list of metrics that judging and every report read), `judge`,
 //! [`verdict`] and [`counts`].
 
 pub mod counts;

@@ -35,7 +35,7 @@ impl Status {
         }
     }
 
-    /// The comparison's ending in the words of [`Counts`]: agree, disagree, error.
+    /// The comparison's ending in the words of `Counts`: agree, disagree, error.
     pub fn word(&self) -> &'static str {
         match self {
             Status::Pass => "agree",
@@ -69,7 +69,7 @@ pub struct ScenarioVerdict {
     /// The comparison's name: the scenario's, with the pair when the scenario has three or more
     /// builds (`harness::verdict_name`).
     pub scenario: String,
-    /// The scenario the comparison belongs to: the unit that [`Counts`] calls a scenario.
+    /// The scenario the comparison belongs to: the unit that `Counts` calls a scenario.
     pub group: String,
     /// The reference build (the scenario's first).
     pub reference: String,

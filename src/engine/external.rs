@@ -34,9 +34,9 @@ pub struct ExternalSettings {
     /// the scenario file's folder; a bare name is looked up on `PATH`; arguments pass unchanged.
     pub command: Vec<String>,
     /// Seconds before the command's process group is killed and the build fails; default
-    /// [`default_timeout`] of the run's samples.
+    /// `default_timeout` of the run's samples.
     pub timeout: Option<f64>,
-    /// Environment variables the command inherits beyond [`INHERITED_ENV`] and `TWINCAR_*`.
+    /// Environment variables the command inherits beyond `INHERITED_ENV` and `TWINCAR_*`.
     #[serde(default)]
     pub env: Vec<String>,
     /// The build's own integration step, s: it enters the tolerances as the multibody substep

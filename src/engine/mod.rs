@@ -1,6 +1,6 @@
 //! The builds of the car behind one trait. Every build consumes the same [`WheelInputs`] and
 //! writes the same [`Traces`] on the inputs' time grid, so the harness can compare any two.
-//! Each build is one file here and one line in [`BUILDS`].
+//! Each build is one file here and one line in `BUILDS`.
 
 pub mod analytic;
 pub mod external;

@@ -94,8 +94,8 @@ impl MultibodySettings {
     }
 
     /// The rules of the settings, as the key and the rule broken: scenario files report them at
-    /// their key, the build as its failure. The physics step is a [`limits::TIME_STEP`]; the
-    /// substeps at most [`MAX_SUBSTEPS`].
+    /// their key, the build as its failure. The physics step is a `limits::TIME_STEP`; the
+    /// substeps at most `MAX_SUBSTEPS`.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         limits::TIME_STEP
             .check(self.dt)
@@ -320,7 +320,7 @@ impl Assembly {
     }
 
     /// [`Assembly::new`] carrying `parts`. The bars are joints between the two wheels of an axle
-    /// (see [`anti_roll_joint`]); the damper curves, stops and unilateral tyres are the
+    /// (see `anti_roll_joint`); the damper curves, stops and unilateral tyres are the
     /// suspension and tyre motors, set to the pieces that hold before every step.
     pub fn with_parts(
         vehicle: &Vehicle,
@@ -899,7 +899,7 @@ impl Engine for MultibodyEngine {
     /// instants, which are physics instants, so none is interpolated.
     ///
     /// Accelerations and the wheel velocities in the tyre damping force are fourth-order central
-    /// differences of the output positions centred on t_k ([`second_difference`]): no lag, and an
+    /// differences of the output positions centred on t_k (`second_difference`): no lag, and an
     /// amplitude error of (ωΔ)⁴/90 (2.6e-6 at 20 Hz with Δ = 1 ms) where the three-point quotient
     /// had (ωΔ)²/12 (1.3e-3), which was the larger part of what separated rapier from the exact
     /// builds over the bump. The car is at rest before t = 0, so x_{−2} = x_{−1} = x_0.

@@ -268,7 +268,7 @@ pub struct Weighting {
 
 impl Weighting {
     /// Filter for `curve` at `sample_rate` Hz; the rate must exceed
-    /// [`WeightingCurve::rate_bound`].
+    /// `WeightingCurve::rate_bound`.
     pub fn new(curve: WeightingCurve, sample_rate: f64) -> Result<Self, ComfortError> {
         let p = curve.parameters();
         let minimum = curve.rate_bound();

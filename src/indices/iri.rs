@@ -264,7 +264,7 @@ impl IriStream {
     }
 
     /// Like [`push`](Self::push), checking that `station` (m) is the next point
-    /// of the uniform grid to within [`STATION_TOLERANCE`] of a spacing.
+    /// of the uniform grid to within `STATION_TOLERANCE` of a spacing.
     pub fn push_at<F: FnMut(IriInterval)>(
         &mut self,
         station: f64,

@@ -17,7 +17,7 @@ const FUSED_ROWS: usize = 20;
 /// are affine in x_k, d_k and the step's rate (d_{k+1} − d_k)/Δt, so one pass per step gives the
 /// state at t_{k+1} and the outputs at t_k.
 ///
-/// The pass runs in the modal coordinates of A ([`Modal`]), which costs a fraction of the dense
+/// The pass runs in the modal coordinates of A (`Modal`), which costs a fraction of the dense
 /// product; when A has no well-conditioned real eigenbasis (a defective or nearly defective A)
 /// it multiplies the dense [Γ₀ | Γ₁ | Φ] with the output rows appended instead. Both are the same
 /// exact recurrence and agree to rounding.

@@ -7,7 +7,7 @@
 //! measured from those the car stands on at t = 0. Φ, Γ₀ and Γ₁ come from one matrix exponential of
 //! the system augmented with the input and its per-step increment (see `docs/model.md`). A classic
 //! RK4 integration of the continuous equations with the same piecewise-linear input is the
-//! independent check ([`RungeKuttaStepper`]).
+//! independent check (`RungeKuttaStepper`).
 //!
 //! The state recurrence ([`Stepper`], [`FusedStepper`]) is separate from the channel evaluation
 //! ([`OutputMap`]) so a caller that needs three channels does not pay for eighteen.

@@ -965,7 +965,7 @@ impl Measured {
 /// Spacing a road of shapes alone is sampled at, m.
 pub(crate) const DEFAULT_SPACING: f64 = 0.05;
 
-/// A profile from either a road file (`.toml`, sampled at [`RoadSpec::sampling_spacing`]) or a
+/// A profile from either a road file (`.toml`, sampled at `RoadSpec::sampling_spacing`) or a
 /// measured file read with the defaults of [`Measured::plain`].
 pub fn profile_of(path: &Path, spacing: Option<f64>) -> Result<Profile, InputError> {
     let is_toml = path.extension().and_then(|e| e.to_str()) == Some("toml");

@@ -1,5 +1,5 @@
 //! The vehicle's parameters as one table. The structs hold the values (serde reads and writes
-//! their keys); [`FIELDS`] gives every key its domain and where its value lives. Validation, the
+//! their keys); `FIELDS` gives every key its domain and where its value lives. Validation, the
 //! per-corner overrides, sweeps (keys and units) and the file written for external builds all
 //! read these, so a new parameter is one struct field and one row here, plus its physics.
 

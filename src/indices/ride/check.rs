@@ -181,7 +181,7 @@ impl PairCheck {
 }
 
 impl CheckReport {
-    /// Per pair and index (in the order of [`index_names`]): how the builds compare.
+    /// Per pair and index (in the order of `index_names`): how the builds compare.
     pub fn worst(&self) -> Vec<(String, Vec<Agreement>)> {
         self.pairs
             .iter()

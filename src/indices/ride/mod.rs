@@ -154,7 +154,7 @@ pub(crate) fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
 }
 
 impl Settings {
-    /// The step rate within [`crate::limits::STEP_RATE`], the interval positive and finite.
+    /// The step rate within `crate::limits::STEP_RATE`, the interval positive and finite.
     pub fn check(&self) -> Result<(), RideError> {
         crate::limits::STEP_RATE
             .check(self.min_rate)
@@ -716,7 +716,7 @@ fn rows(rx: std::sync::mpsc::Receiver<Block>) -> impl Iterator<Item = Row> {
 ///
 /// The car takes [`Settings::steps_per_sample`] steps per sample. The rear
 /// wheels see the front wheels' heights (a+b)/v later (the delay rule of
-/// [`crate::road::inputs::behind_front_axle`], in its streaming form): a ring of the front heights at every
+/// `crate::road::inputs::behind_front_axle`, in its streaming form): a ring of the front heights at every
 /// step, interpolated linearly between the two steps the delay falls between, which is exact
 /// because profile samples lie on the step grid. Before the profile starts they see its first
 /// height (the road's rule in `road::Profile`).
