@@ -28,34 +28,66 @@ const MARKER_TEXT: &str = "written by twincar: this folder is replaced as a whol
 /// Name prefix of staging folders.
 const TEMP_PREFIX: &str = ".twincar-tmp-";
 
+/// Why an output file or folder could not be written; nothing of the user's is lost.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// An operation on `path` failed.
     // `error`, not `source`: the message carries it, and a source would print it twice.
     #[error("{}: {error}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The operating system's error.
         error: std::io::Error,
     },
+    /// The folder an output goes in does not take new files.
     #[error("cannot create files in {}: {error}", dir.display())]
-    CannotCreate { dir: PathBuf, error: std::io::Error },
+    CannotCreate {
+        /// The folder.
+        dir: PathBuf,
+        /// The operating system's error.
+        error: std::io::Error,
+    },
     #[error(
         "{}: refusing to replace this folder: it is not empty and twincar did not write it (it has \
          no {MARKER}); give --out a new or empty folder, or one an earlier run wrote",
         path.display()
     )]
-    Foreign { path: PathBuf },
+    /// A non-empty folder that twincar did not write.
+    Foreign {
+        /// The output asked for.
+        path: PathBuf,
+    },
     #[error(
         "{}: an output needs a name of its own, not `.`, `..` or a root; give --out a new folder or \
          file name",
         path.display()
     )]
-    NoName { path: PathBuf },
+    /// A path without a name of its own (`.`, `..`, a root).
+    NoName {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// A folder output where a file or other non-folder exists.
     #[error("{}: exists and is not a folder (a report folder cannot replace it)", path.display())]
-    NotAFolder { path: PathBuf },
+    NotAFolder {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// A file output where a folder exists.
     #[error("{}: is a folder, not a file (an output file cannot replace it)", path.display())]
-    IsAFolder { path: PathBuf },
+    IsAFolder {
+        /// The output asked for.
+        path: PathBuf,
+    },
+    /// An output below something that is not a folder.
     #[error("{}: cannot be created: {} is not a folder", path.display(), ancestor.display())]
-    UnderAFile { path: PathBuf, ancestor: PathBuf },
+    UnderAFile {
+        /// The output asked for.
+        path: PathBuf,
+        /// The ancestor that is not a folder.
+        ancestor: PathBuf,
+    },
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -74,7 +106,7 @@ fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 
 /// On SIGINT or SIGTERM, removes every staging folder of this process and exits with 128 + the
 /// signal's number (130, 143), as a shell does. Called once, by the command line.
-pub fn clean_up_on_signals() -> std::io::Result<()> {
+pub(crate) fn clean_up_on_signals() -> std::io::Result<()> {
     use signal_hook::consts::{SIGINT, SIGTERM};
     let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])?;
     std::thread::spawn(move || {
@@ -301,7 +333,7 @@ impl Output {
         Output::stage(&parent_of(target), Kind::Folder(target.to_path_buf()))
     }
 
-    /// Files to put in place together, all in one folder: write each at [`Output::staged`].
+    /// Files to put in place together, all in one folder: write each at `Output::staged`.
     pub fn files(targets: &[PathBuf]) -> Result<Output, OutputError> {
         let first = targets.first().expect("at least one output file");
         let parent = parent_of(first);
@@ -312,6 +344,7 @@ impl Output {
         Output::stage(&parent, Kind::Files(targets.to_vec()))
     }
 
+    /// Stages the one output file `target`, as [`Output::files`] does.
     pub fn file(target: &Path) -> Result<Output, OutputError> {
         Output::files(&[target.to_path_buf()])
     }
@@ -338,7 +371,7 @@ impl Output {
     }
 
     /// Where the output file `target` is written until the commit.
-    pub fn staged(&self, target: &Path) -> PathBuf {
+    pub(crate) fn staged(&self, target: &Path) -> PathBuf {
         let name = target.file_name().expect("checked to have a name");
         self.staging.path.join(name)
     }
@@ -469,7 +502,7 @@ where
 }
 
 /// Writes the file `target` whole through `fill`.
-pub fn write_file_with(
+pub(crate) fn write_file_with(
     target: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
@@ -479,6 +512,6 @@ pub fn write_file_with(
 }
 
 /// Writes `contents` to the file `target`, whole.
-pub fn write_file(target: &Path, contents: impl AsRef<[u8]>) -> Result<(), OutputError> {
+pub(crate) fn write_file(target: &Path, contents: impl AsRef<[u8]>) -> Result<(), OutputError> {
     write_file_with(target, |f| std::io::Write::write_all(f, contents.as_ref()))
 }

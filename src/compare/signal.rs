@@ -8,18 +8,23 @@ use std::cmp::Ordering;
 /// One channel of one build: `values[i]` sampled at `time[i]`.
 #[derive(Debug, Clone, Copy)]
 pub struct Signal<'a> {
+    /// Sample times, s, strictly increasing.
     pub time: &'a [f64],
+    /// Values in the channel's unit, one per time.
     pub values: &'a [f64],
 }
 
 /// One build's recorded output: its time grid and each channel's samples on it.
 #[derive(Debug, Clone)]
 pub struct Trace<'a> {
+    /// Sample times, s, strictly increasing.
     pub time: &'a [f64],
+    /// Each channel by name, its values on `time`.
     pub channels: Vec<(&'a str, &'a [f64])>,
 }
 
 impl<'a> Trace<'a> {
+    /// The channel `channel` of this trace, if it has it.
     pub fn signal(&self, channel: &str) -> Option<Signal<'a>> {
         self.channels
             .iter()
@@ -35,29 +40,48 @@ impl<'a> Trace<'a> {
 /// build failed to assemble, its solver diverged, ...).
 #[derive(Debug, Clone)]
 pub struct Build<'a> {
+    /// The build's registry name.
     pub name: &'a str,
+    /// Its trace, or why it has none.
     pub outcome: Result<Trace<'a>, BuildError>,
 }
 
 /// Why a channel could not be compared at all.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompareError {
+    /// Time and values of different lengths.
     #[error("{build}: {len_t} time samples but {len_v} values")]
     LengthMismatch {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
         build: &'static str,
+        /// Time samples.
         len_t: usize,
+        /// Values.
         len_v: usize,
     },
+    /// Fewer than two samples.
     #[error("{build}: needs at least 2 samples, has {len}")]
-    TooShort { build: &'static str, len: usize },
+    TooShort {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
+        build: &'static str,
+        /// Samples it has.
+        len: usize,
+    },
+    /// A time that is not finite or does not increase.
     #[error("{build}: time is not finite and strictly increasing at sample {index}")]
-    BadTime { build: &'static str, index: usize },
+    BadTime {
+        /// The series at fault: `reference`, `candidate` or a build's `time`.
+        build: &'static str,
+        /// The first bad sample.
+        index: usize,
+    },
+    /// The two builds share fewer than two reference samples of time.
     #[error("the builds' time spans do not overlap in at least 2 reference samples")]
     NoOverlap,
 }
 /// Linear interpolation of a sampled signal at `t`, clamped to its end values outside its span.
 /// Returns the sample itself when `t` is a sample time.
-pub fn interpolate(time: &[f64], values: &[f64], t: f64) -> f64 {
+pub(crate) fn interpolate(time: &[f64], values: &[f64], t: f64) -> f64 {
     between(time, values, time.partition_point(|&ti| ti < t), t)
 }
 
@@ -94,7 +118,7 @@ fn between(time: &[f64], values: &[f64], upper: usize, t: f64) -> f64 {
 }
 
 /// Two signals on the reference's grid over the span both cover ([`compared_range`]).
-pub struct Aligned<'a> {
+pub(crate) struct Aligned<'a> {
     /// The reference sample times compared.
     pub grid: &'a [f64],
     /// Index range of `grid` in the reference.
@@ -133,7 +157,7 @@ impl Aligned<'_> {
 }
 
 /// The median step of a time grid with at least 2 samples.
-pub fn median_step(time: &[f64]) -> f64 {
+pub(crate) fn median_step(time: &[f64]) -> f64 {
     let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);
     steps[steps.len() / 2]
@@ -178,7 +202,7 @@ fn index_range(time: &[f64], lo: f64, hi: f64, eps: f64) -> std::ops::Range<usiz
 /// Indices of the `reference` samples inside the span both grids cover (both ascending). The
 /// span is widened by 1e-9 of its length so that grids meant to be equal but rounded differently
 /// keep their end samples; the candidate is then clamped, not extrapolated, by at most that much.
-pub fn compared_range(reference: &[f64], candidate: &[f64]) -> std::ops::Range<usize> {
+pub(crate) fn compared_range(reference: &[f64], candidate: &[f64]) -> std::ops::Range<usize> {
     let (Some(&r0), Some(&r1), Some(&c0), Some(&c1)) = (
         reference.first(),
         reference.last(),

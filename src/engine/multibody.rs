@@ -20,10 +20,11 @@ use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The build's registry name.
 pub const NAME: &str = "multibody";
 
 /// The build's registration: `[multibody]` in scenario files.
-pub const ENTRY: Entry = Entry {
+pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::One,
     settings: registry::read::<MultibodySettings>,
@@ -56,7 +57,7 @@ pub enum JointFlavour {
 
 /// Solver substeps per physics step: 10 000 puts h_sub at 0.1 µs at the default step, a thousand
 /// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
-pub const MAX_SUBSTEPS: usize = 10_000;
+pub(crate) const MAX_SUBSTEPS: usize = 10_000;
 
 /// Physics step settings. In scenario files every key is optional (defaults below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,6 +68,7 @@ pub struct MultibodySettings {
     /// Solver substeps per physics step (rapier's `num_solver_iterations`): the springs are
     /// integrated at h_sub = dt / substeps, which is what decides accuracy.
     pub substeps: usize,
+    /// How each wheel is held to the chassis.
     pub joints: JointFlavour,
 }
 
@@ -86,14 +88,14 @@ impl MultibodySettings {
         self.dt / self.substeps as f64
     }
 
-    pub fn validate(&self) -> Result<(), BuildError> {
+    pub(crate) fn validate(&self) -> Result<(), BuildError> {
         self.check()
             .map_err(|(key, rule)| failed(format!("{key} {rule}")))
     }
 
     /// The rules of the settings, as the key and the rule broken: scenario files report them at
-    /// their key, the build as its failure. The physics step is a [`limits::TIME_STEP`]; the
-    /// substeps at most [`MAX_SUBSTEPS`].
+    /// their key, the build as its failure. The physics step is a `limits::TIME_STEP`; the
+    /// substeps at most `MAX_SUBSTEPS`.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         limits::TIME_STEP
             .check(self.dt)
@@ -197,18 +199,18 @@ fn diverged(time: f64, body: impl Into<String>, quantity: String) -> BuildError 
 /// the chassis within 3.4e-6 m of the origin in x/y and 2.7e-6 rad in yaw.
 pub mod bounds {
     /// A wheel centre's distance from its prismatic axis, m.
-    pub const AXIS_OFFSET: f64 = 1e-3;
+    pub(crate) const AXIS_OFFSET: f64 = 1e-3;
     /// Chassis CG travel in x or y, m: tyre forces are vertical, so nothing drives it.
-    pub const PLANAR_DRIFT: f64 = 1e-2;
+    pub(crate) const PLANAR_DRIFT: f64 = 1e-2;
     /// Chassis yaw, rad: vertical forces have no moment about z.
-    pub const YAW_DRIFT: f64 = 1e-2;
+    pub(crate) const YAW_DRIFT: f64 = 1e-2;
     /// Energy may rise over a stretch with the road standing still by this fraction of its value
     /// at the start of the stretch plus [`ENERGY_FLOOR`]. Loose on purpose: the step-end energy of
     /// a first-order integrator oscillates by ~ω·h_sub about its mean, while a diverging run
     /// grows without bound.
-    pub const ENERGY_GROWTH: f64 = 0.25;
+    pub(crate) const ENERGY_GROWTH: f64 = 0.25;
     /// J.
-    pub const ENERGY_FLOOR: f64 = 1e-3;
+    pub(crate) const ENERGY_FLOOR: f64 = 1e-3;
 }
 
 /// The build, configured once; [`Engine::run`] assembles a fresh world per run.
@@ -220,6 +222,7 @@ pub struct MultibodyEngine {
 }
 
 impl MultibodyEngine {
+    /// The build with `settings`, once they are checked.
     pub fn new(settings: MultibodySettings) -> Result<Self, BuildError> {
         settings.validate()?;
         Ok(MultibodyEngine {
@@ -236,6 +239,7 @@ impl MultibodyEngine {
         }
     }
 
+    /// The settings the build runs with.
     pub fn settings(&self) -> &MultibodySettings {
         &self.settings
     }
@@ -245,12 +249,13 @@ impl MultibodyEngine {
 /// coordinates q = [z, φ, θ, z_fl, z_fr, z_rl, z_rr] plus what the model does not have.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Configuration {
+    /// The linear model's coordinates q, deviations from static equilibrium (m, rad).
     pub q: VecQ,
     /// Suspension compression of each corner, along the chassis z axis.
     pub suspension: [f64; 4],
     /// Each wheel centre's x and y from its prismatic axis, chassis axes: zero for a perfect
     /// joint.
-    pub off_axis: [[f64; 2]; 4],
+    pub(crate) off_axis: [[f64; 2]; 4],
     /// Chassis CG travel in x and y, and yaw.
     pub planar: [f64; 3],
 }
@@ -260,9 +265,13 @@ const BODY_NAMES: [&str; 5] = ["chassis", "wheel_fl", "wheel_fr", "wheel_rl", "w
 
 /// The rapier world of one car, with the handles and references the build reads it through.
 pub struct Assembly {
+    /// The rapier world: bodies, joints and solver.
     pub world: PhysicsWorld,
+    /// Handle of the chassis body.
     pub chassis: RigidBodyHandle,
+    /// Handles of the wheel bodies, FL, FR, RL, RR.
     pub wheels: [RigidBodyHandle; 4],
+    /// Handles of the kinematic road bodies under the wheels, FL, FR, RL, RR.
     pub roads: [RigidBodyHandle; 4],
     /// Corner positions in chassis axes (the prismatic anchors).
     anchors: [Vector; 4],
@@ -312,7 +321,7 @@ impl Assembly {
     }
 
     /// [`Assembly::new`] carrying `parts`. The bars are joints between the two wheels of an axle
-    /// (see [`anti_roll_joint`]); the damper curves, stops and unilateral tyres are the
+    /// (see `anti_roll_joint`); the damper curves, stops and unilateral tyres are the
     /// suspension and tyre motors, set to the pieces that hold before every step.
     pub fn with_parts(
         vehicle: &Vehicle,
@@ -543,6 +552,7 @@ impl Assembly {
         }
     }
 
+    /// The static equilibrium the world was assembled in.
     pub fn statics(&self) -> &StaticState {
         &self.statics
     }
@@ -557,6 +567,7 @@ impl Assembly {
         }
     }
 
+    /// Advances the world by one physics step.
     pub fn step(&mut self) {
         self.hold_laws(false);
         self.world.step();
@@ -634,6 +645,7 @@ impl Assembly {
         self.roads.map(|h| self.world.bodies[h].translation().z)
     }
 
+    /// Where the assembly sits now, as deviations from static equilibrium.
     pub fn configuration(&self) -> Configuration {
         let c = &self.world.bodies[self.chassis];
         let pose = *c.position();
@@ -888,7 +900,7 @@ impl Engine for MultibodyEngine {
     /// instants, which are physics instants, so none is interpolated.
     ///
     /// Accelerations and the wheel velocities in the tyre damping force are fourth-order central
-    /// differences of the output positions centred on t_k ([`second_difference`]): no lag, and an
+    /// differences of the output positions centred on t_k (`second_difference`): no lag, and an
     /// amplitude error of (ωΔ)⁴/90 (2.6e-6 at 20 Hz with Δ = 1 ms) where the three-point quotient
     /// had (ωΔ)²/12 (1.3e-3), which was the larger part of what separated rapier from the exact
     /// builds over the bump. The car is at rest before t = 0, so x_{−2} = x_{−1} = x_0.

@@ -41,15 +41,31 @@ pub enum ComfortError {
     #[error(
         "sample rate {sample_rate} Hz is too low for weighting {curve:?}: it must exceed {minimum} Hz (twice its band-limiting frequency f2)"
     )]
+    /// A sample rate at or below twice the weighting's band-limiting frequency f2.
     SampleRateTooLow {
+        /// The weighting asked for.
         curve: WeightingCurve,
+        /// The rate given, Hz.
         sample_rate: f64,
+        /// The rate it must exceed, Hz.
         minimum: f64,
     },
+    /// A NaN or infinite input sample.
     #[error("input sample {sample} is not finite ({value})")]
-    NonFiniteInput { sample: usize, value: f64 },
+    NonFiniteInput {
+        /// Its index, from 0.
+        sample: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A time step that is not positive and finite.
     #[error("sample {sample}: time step {dt} s must be positive and finite")]
-    InvalidTimeStep { sample: usize, dt: f64 },
+    InvalidTimeStep {
+        /// The sample's index, from 0.
+        sample: usize,
+        /// The step given, s.
+        dt: f64,
+    },
 }
 
 /// The frequency weightings of ISO 2631-1:1997 provided here.
@@ -67,15 +83,22 @@ pub enum WeightingCurve {
 /// `f64::INFINITY` marks an absent term.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WeightingParameters {
+    /// High-pass band-limiting corner, Hz.
     pub f1: f64,
+    /// Low-pass band-limiting corner, Hz.
     pub f2: f64,
+    /// Acceleration-velocity transition, zero, Hz.
     pub f3: f64,
+    /// Acceleration-velocity transition, pole (quality factor q4), Hz.
     pub f4: f64,
-    pub q4: f64,
+    pub(crate) q4: f64,
+    /// Upward step, zero (quality factor q5), Hz.
     pub f5: f64,
-    pub q5: f64,
+    pub(crate) q5: f64,
+    /// Upward step, pole (quality factor q6), Hz.
     pub f6: f64,
-    pub q6: f64,
+    pub(crate) q6: f64,
+    /// Gain.
     pub k: f64,
 }
 
@@ -139,7 +162,7 @@ impl WeightingCurve {
 
     /// The digital filter needs a sample rate above this, Hz: twice the band-limiting frequency
     /// `f2` (the low pass cannot be placed otherwise).
-    pub fn rate_bound(self) -> f64 {
+    pub(crate) fn rate_bound(self) -> f64 {
         2.0 * self.parameters().f2
     }
 }
@@ -245,7 +268,7 @@ pub struct Weighting {
 
 impl Weighting {
     /// Filter for `curve` at `sample_rate` Hz; the rate must exceed
-    /// [`WeightingCurve::rate_bound`].
+    /// `WeightingCurve::rate_bound`.
     pub fn new(curve: WeightingCurve, sample_rate: f64) -> Result<Self, ComfortError> {
         let p = curve.parameters();
         let minimum = curve.rate_bound();
@@ -269,10 +292,12 @@ impl Weighting {
         })
     }
 
+    /// The weighting the filter applies.
     pub fn curve(&self) -> WeightingCurve {
         self.curve
     }
 
+    /// The sample rate the filter was designed for, Hz.
     pub fn sample_rate(&self) -> f64 {
         self.sample_rate
     }
@@ -329,7 +354,6 @@ struct BiquadLanes {
 /// non-finite value it is given, raw or weighted).
 #[derive(Debug, Clone)]
 pub struct WeightingBank {
-    curves: [WeightingCurve; 4],
     gain: [f64; 4],
     sections: [BiquadLanes; MAX_SECTIONS],
 }
@@ -343,7 +367,6 @@ impl WeightingBank {
             state: [[0.0; 4]; 2],
         };
         let mut bank = WeightingBank {
-            curves,
             gain: [1.0; 4],
             sections: [identity; MAX_SECTIONS],
         };
@@ -360,10 +383,6 @@ impl WeightingBank {
             }
         }
         Ok(bank)
-    }
-
-    pub fn curves(&self) -> [WeightingCurve; 4] {
-        self.curves
     }
 
     /// Filters one sample of each channel (starting from rest) into one weighted sample each.
@@ -394,6 +413,7 @@ pub struct Exposure {
 }
 
 impl Exposure {
+    /// An accumulator that has seen no sample.
     pub fn new() -> Self {
         Self::default()
     }

@@ -37,47 +37,81 @@ use thiserror::Error;
 
 /// Relative tolerance (in interval lengths) below a boundary within which a
 /// position counts as on the boundary.
-pub const BOUNDARY_TOLERANCE: f64 = 1e-9;
+pub(crate) const BOUNDARY_TOLERANCE: f64 = 1e-9;
 
 /// Bad input to an [`IntervalAccumulator`]; `sample` is the 0-based index of
 /// the offending push.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntervalError {
+    /// An interval length that is not positive and finite.
     #[error("reporting interval length must be positive and finite, got {length} m")]
-    InvalidLength { length: f64 },
+    InvalidLength {
+        /// The length given, m.
+        length: f64,
+    },
+    /// An interval origin that is not finite.
     #[error("interval origin must be finite, got {origin} m")]
-    InvalidOrigin { origin: f64 },
+    InvalidOrigin {
+        /// The origin given, m.
+        origin: f64,
+    },
+    /// A NaN or infinite position.
     #[error("sample {sample}: position {position} m is not finite")]
-    NonFinitePosition { sample: usize, position: f64 },
+    NonFinitePosition {
+        /// The push's index, from 0.
+        sample: usize,
+        /// The position given, m.
+        position: f64,
+    },
     #[error(
         "sample {sample}: position {position} m is behind the previous one ({previous} m); positions must not decrease"
     )]
+    /// A position behind the previous one.
     PositionDecreased {
+        /// The push's index, from 0.
         sample: usize,
+        /// The position given, m.
         position: f64,
+        /// The previous push's position, m.
         previous: f64,
     },
+    /// A time step that is not positive and finite.
     #[error("sample {sample}: time step {dt} s must be positive and finite")]
-    InvalidTimeStep { sample: usize, dt: f64 },
+    InvalidTimeStep {
+        /// The push's index, from 0.
+        sample: usize,
+        /// The step given, s.
+        dt: f64,
+    },
+    /// A NaN or infinite channel value.
     #[error("sample {sample}: value of channel {channel} is not finite ({value})")]
     NonFiniteValue {
+        /// The push's index, from 0.
         sample: usize,
+        /// The channel's index, from 0.
         channel: usize,
+        /// The value given.
         value: f64,
     },
+    /// A run end before the last pushed position.
     #[error("end position {end} m is before the last sample position {last} m")]
-    EndBeforeLastSample { end: f64, last: f64 },
+    EndBeforeLastSample {
+        /// The end given, m.
+        end: f64,
+        /// The last pushed position, m.
+        last: f64,
+    },
 }
 
 /// Statistics of one channel over an interval (or a whole run).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChannelStats {
     /// Duration-weighted mean of value².
-    pub mean_square: f64,
+    pub(crate) mean_square: f64,
     /// Square root of `mean_square`.
     pub rms: f64,
     /// Duration-weighted mean of |value|.
-    pub mean_abs: f64,
+    pub(crate) mean_abs: f64,
     /// Largest |value| of any sample.
     pub max_abs: f64,
 }
@@ -132,7 +166,7 @@ impl<const N: usize> Moments<N> {
     }
 
     /// Per-channel statistics; all zero if no sample was added.
-    pub fn stats(&self) -> [ChannelStats; N] {
+    pub(crate) fn stats(&self) -> [ChannelStats; N] {
         std::array::from_fn(|c| {
             let (mean_square, mean_abs) = if self.duration > 0.0 {
                 (
@@ -162,9 +196,9 @@ pub struct IntervalReport<const N: usize> {
     /// Nominal end `origin + (i+1)·L` (m), exclusive.
     pub end: f64,
     /// Position of the first sample in the interval (m).
-    pub first_position: f64,
+    pub(crate) first_position: f64,
     /// Position of the last sample in the interval (m).
-    pub last_position: f64,
+    pub(crate) last_position: f64,
     /// Whether the run covered the interval from start to end (module docs).
     pub complete: bool,
     /// Duration and sample count of the interval.

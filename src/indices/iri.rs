@@ -58,15 +58,15 @@ pub const SPEED: f64 = 80.0 / 3.6;
 /// Base length of the E1926 moving average (m).
 pub const BASE_LENGTH: f64 = 0.25;
 /// Length of profile whose slope initialises the quarter car (m).
-pub const STARTUP_LENGTH: f64 = 11.0;
+pub(crate) const STARTUP_LENGTH: f64 = 11.0;
 
 /// A station may sit this fraction of a spacing off the uniform grid (decimal
 /// rounding in files) before it counts as non-uniform spacing.
-pub const STATION_TOLERANCE: f64 = 0.01;
+pub(crate) const STATION_TOLERANCE: f64 = 0.01;
 
 /// The finest spacing the start-up buffer of [`STARTUP_LENGTH`] can hold within
 /// [`crate::limits::MAX_SAMPLES`].
-pub const MIN_SPACING: f64 = STARTUP_LENGTH / crate::limits::MAX_SAMPLES as f64;
+pub(crate) const MIN_SPACING: f64 = STARTUP_LENGTH / crate::limits::MAX_SAMPLES as f64;
 
 /// Bad input to the IRI computation; `sample` is the 0-based profile sample.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -74,32 +74,56 @@ pub enum IriError {
     #[error(
         "profile spacing must be at least {MIN_SPACING:e} m and at most {STARTUP_LENGTH} m, got {spacing} m"
     )]
-    InvalidSpacing { spacing: f64 },
+    /// A spacing outside the range the IRI filter accepts.
+    InvalidSpacing {
+        /// The spacing given, m.
+        spacing: f64,
+    },
+    /// A NaN or infinite elevation.
     #[error("sample {sample} at station {station} m: elevation {elevation} is not finite")]
     NonFiniteElevation {
+        /// The profile sample's index, from 0.
         sample: usize,
+        /// Its station, m.
         station: f64,
+        /// The elevation given, m.
         elevation: f64,
     },
     #[error(
         "sample {sample}: station {station} m is off the uniform {spacing} m grid (expected {expected} m)"
     )]
+    /// A station off the uniform grid origin + k·spacing.
     NonUniformSpacing {
+        /// The profile sample's index, from 0.
         sample: usize,
+        /// Its station, m.
         station: f64,
+        /// Where the grid puts it, m.
         expected: f64,
+        /// The grid's spacing, m.
         spacing: f64,
     },
     #[error(
         "profile is {length} m long ({samples} samples); the IRI start-up needs the first {required} m"
     )]
+    /// A profile no longer than the IRI start-up length.
     ProfileTooShort {
+        /// Samples in the profile.
         samples: usize,
+        /// Its length, m.
         length: f64,
+        /// The start-up length it needs, m.
         required: f64,
     },
+    /// Station and elevation lists of different lengths.
     #[error("{stations} stations but {elevations} elevations")]
-    LengthMismatch { stations: usize, elevations: usize },
+    LengthMismatch {
+        /// Stations given.
+        stations: usize,
+        /// Elevations given.
+        elevations: usize,
+    },
+    /// Bad input to the reporting intervals.
     #[error(transparent)]
     Interval(#[from] IntervalError),
 }
@@ -205,7 +229,7 @@ impl IriStream {
     }
 
     /// Station of the next sample to push (m).
-    pub fn next_station(&self) -> f64 {
+    pub(crate) fn next_station(&self) -> f64 {
         self.origin + self.pushed as f64 * self.spacing
     }
 
@@ -240,7 +264,7 @@ impl IriStream {
     }
 
     /// Like [`push`](Self::push), checking that `station` (m) is the next point
-    /// of the uniform grid to within [`STATION_TOLERANCE`] of a spacing.
+    /// of the uniform grid to within `STATION_TOLERANCE` of a spacing.
     pub fn push_at<F: FnMut(IriInterval)>(
         &mut self,
         station: f64,
@@ -342,7 +366,9 @@ fn to_iri(report: &IntervalReport<1>, spacing: f64) -> IriInterval {
 /// IRI per interval and overall for a whole profile in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IriProfile {
+    /// IRI of each reporting interval, in order along the profile.
     pub intervals: Vec<IriInterval>,
+    /// IRI over the whole profile.
     pub overall: IriInterval,
 }
 

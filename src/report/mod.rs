@@ -26,19 +26,37 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// Reading or writing a report file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// A CSV file of the report could not be written.
     #[error("{path}: {source}")]
-    Csv { path: PathBuf, source: csv::Error },
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The CSV writer's error.
+        source: csv::Error,
+    },
+    /// A value could not be turned into JSON.
     #[error("serialising {what}: {message}")]
-    Serialise { what: &'static str, message: String },
+    Serialise {
+        /// What was being serialised.
+        what: &'static str,
+        /// The serialiser's message.
+        message: String,
+    },
+    /// Two scenarios (by name) whose report folders would have the same name (the third).
     #[error("scenarios {0:?} and {1:?} would share the report folder {2:?}")]
     FolderCollision(String, String, String),
+    /// The report folder could not be staged or put in place.
     #[error(transparent)]
     Output(#[from] crate::io::OutputError),
 }
@@ -51,13 +69,13 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
 }
 
 /// Writes `contents` to `path`, naming the path in any error.
-pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), ReportError> {
+pub(crate) fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), ReportError> {
     fs::write(path, contents).map_err(io_error(path))
 }
 
 /// A small table rendered as CSV in memory, to be written with the rest of a report; `path` is
 /// where it is going, for the error.
-pub fn csv_text(
+pub(crate) fn csv_text(
     path: &Path,
     header: &[String],
     records: impl IntoIterator<Item = Vec<String>>,
@@ -77,8 +95,11 @@ pub fn csv_text(
 
 /// Everything the report of one scenario shows.
 pub struct ScenarioReport<'a> {
+    /// The comparison's verdict.
     pub verdict: &'a ScenarioVerdict,
+    /// The reference build's outcome.
     pub reference: &'a Build<'a>,
+    /// The candidate build's outcome.
     pub candidate: &'a Build<'a>,
     /// The scenario's settings as run (any serialisable struct through `serde_json::to_value`);
     /// shown as a flat table of dotted keys.
@@ -105,11 +126,11 @@ pub enum TracesMode {
 pub const COMPACT_ROWS: usize = 250;
 
 /// Names a report keeps for its own files, which no scenario's folder may take.
-pub const RESERVED_NAMES: [&str; 4] =
+pub(crate) const RESERVED_NAMES: [&str; 4] =
     ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
 
 /// The longest file name most file systems take, in bytes.
-pub const NAME_MAX: usize = 255;
+pub(crate) const NAME_MAX: usize = 255;
 
 /// The folder of one compared pair inside the report: `<scenario>/`, or with three builds or more
 /// `<scenario>/<reference>-vs-<candidate>/`.
@@ -126,7 +147,7 @@ pub fn report_folder(scenario: &str, pair: Option<(&str, &str)>) -> String {
 
 /// Whether `name` (a scenario's, or a pair's `<reference>-vs-<candidate>`) can be a folder of the
 /// report: not one of the report's own files, and short enough for a file name.
-pub fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
+pub(crate) fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
     let folder = folder_name(name);
     if RESERVED_NAMES.contains(&folder.as_str()) {
         return Err(FolderNameError::Reserved {
@@ -146,7 +167,7 @@ pub fn check_folder_name(name: &str) -> Result<(), FolderNameError> {
 /// A name that cannot be a folder of the report.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
-pub enum FolderNameError {
+pub(crate) enum FolderNameError {
     #[error(
         "`{name}` would be the folder `{folder}` of the report, a name the report keeps for its \
          own file; choose another name"

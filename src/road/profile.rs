@@ -7,10 +7,14 @@ use crate::error::InputError;
 use std::io::Write;
 use std::path::Path;
 
+/// A road as two wheel paths sampled at common distances: heights in m, from the road's start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
+    /// Distance of each sample along the road, m, increasing.
     pub distance: Vec<f64>,
+    /// Left wheel path height at each distance, m.
     pub left: Vec<f64>,
+    /// Right wheel path height at each distance, m.
     pub right: Vec<f64>,
 }
 
@@ -21,12 +25,12 @@ const UNIFORM_TOLERANCE: f64 = 1e-6;
 /// Fraction of a segment's length within which a distance counts as the segment's knot: far
 /// above the rounding of sampling arithmetic (1e-16 relative), far below any length that matters
 /// (1e-9 of a 25 mm spacing is 25 pm).
-pub const AT_KNOT: f64 = 1e-9;
+pub(crate) const AT_KNOT: f64 = 1e-9;
 
 /// Checks the header of a profile CSV: `distance,left,right` (true: two paths) or
 /// `distance,elevation` (false: one path under both wheels). The in-memory reader and the ride
 /// pipeline's streaming reader share it, so both accept and refuse the same files.
-pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> {
+pub(crate) fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> {
     match header {
         ["distance", "left", "right"] => Ok(true),
         ["distance", "elevation"] => Ok(false),
@@ -46,8 +50,11 @@ pub fn profile_header(path: &Path, header: &[&str]) -> Result<bool, InputError> 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{length} m at a spacing of {spacing} m {rule}")]
 pub struct TooManySamples {
+    /// Length of the stretch, m.
     pub length: f64,
+    /// Spacing asked for, m.
     pub spacing: f64,
+    /// The sample-count limit broken.
     pub rule: crate::limits::LimitError,
 }
 
@@ -112,10 +119,12 @@ impl Profile {
         })
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.distance.len()
     }
 
+    /// Whether the profile has no sample.
     pub fn is_empty(&self) -> bool {
         self.distance.is_empty()
     }
@@ -142,6 +151,7 @@ impl Profile {
         Profile::sample(self, x0, x1, dx)
     }
 
+    /// The heights of one wheel path, m.
     pub fn path(&self, side: Side) -> &[f64] {
         match side {
             Side::Left => &self.left,
@@ -149,7 +159,7 @@ impl Profile {
         }
     }
 
-    pub fn path_mut(&mut self, side: Side) -> &mut Vec<f64> {
+    pub(crate) fn path_mut(&mut self, side: Side) -> &mut Vec<f64> {
         match side {
             Side::Left => &mut self.left,
             Side::Right => &mut self.right,

@@ -5,7 +5,9 @@ use rustfft::{num_complex::Complex, FftPlanner};
 /// One-sided PSD: `psd[k]` (m³ = m²/(cycles/m)) at spatial frequency `frequency[k]` (cycles/m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Spectrum {
+    /// Spatial frequencies, cycles/m.
     pub frequency: Vec<f64>,
+    /// PSD at each frequency, m³.
     pub psd: Vec<f64>,
     /// Samples per segment.
     pub segment: usize,
@@ -16,7 +18,7 @@ pub struct Spectrum {
 /// Welch estimate with Hann-windowed segments of `segment` samples overlapping by half, each
 /// detrended by its least-squares line first (a road's grade would otherwise leak into the low
 /// frequencies). Density scaling: the integral of the PSD over frequency is the variance.
-pub fn welch(z: &[f64], spacing: f64, segment: usize) -> Spectrum {
+pub(crate) fn welch(z: &[f64], spacing: f64, segment: usize) -> Spectrum {
     let m = segment.min(z.len());
     let step = (m / 2).max(1);
     let window: Vec<f64> = (0..m)

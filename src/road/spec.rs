@@ -143,7 +143,9 @@ pub enum Format {
     Csv,
     /// Whitespace-separated `distance height…` rows without a header.
     Columns,
+    /// An ERD file (RPC/nCode), channels as profiles.
     Erd,
+    /// An OpenCRG road surface, wheel paths cut across it.
     Crg,
 }
 
@@ -227,42 +229,69 @@ fn quarter_metre() -> f64 {
 /// A measured layer, checked, with its file resolved against the road file's folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
+    /// The measured file.
     pub file: PathBuf,
+    /// Its format, as given or by extension.
     pub format: Format,
+    /// Unit of the heights; `None` is m (or the ERD file's `UNITSNAM`).
     pub units: Option<String>,
+    /// Unit of the distances; `None` is m (or the ERD file's `XUNITS`).
     pub distance_units: Option<String>,
+    /// Channels averaged into the left path; `None` takes the file's default.
     pub left: Option<Vec<Column>>,
+    /// Channels averaged into the right path; `None` takes the file's default.
     pub right: Option<Vec<Column>>,
+    /// OpenCRG only: distance between the wheel paths, m.
     pub track: Option<f64>,
+    /// OpenCRG only: lateral offset of the paths' centre line, m (positive to the left).
     pub offset: f64,
+    /// Where the heights' zero is.
     pub datum: Datum,
+    /// Uniform spacing to resample to, m; `None` keeps the file's samples.
     pub spacing: Option<f64>,
+    /// Filters applied in order to both paths.
     pub filters: Vec<Filter>,
+    /// Distance at which the first sample is laid, m.
     pub start: f64,
 }
 
 /// One layer of a road file, checked.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LayerSpec {
+    /// A bump.
     Bump(Bump),
+    /// A sine or swept sine.
     Sine(Sine),
-    Iso8608 { road: Iso8608, start: f64 },
+    /// A generated ISO 8608 road.
+    Iso8608 {
+        /// What to generate.
+        road: Iso8608,
+        /// Distance at which its first sample is laid, m.
+        start: f64,
+    },
+    /// A measured file.
     Measured(Measured),
 }
 
 /// A road file, checked; [`RoadSpec::build`] reads its files and makes the road.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadSpec {
+    /// The road file.
     pub file: PathBuf,
+    /// Name shown in reports.
     pub name: String,
+    /// Flat road before the layers' start, m.
     pub lead_in: f64,
+    /// Flat road after the layers' end, m.
     pub lead_out: f64,
+    /// The layers, summed.
     pub layers: Vec<LayerSpec>,
 }
 
 /// The sum of a road file's layers, with flat lead-in and lead-out: each layer keeps its own
 /// rule outside its extent (shapes are 0, sampled roads hold their end heights).
 pub struct Layered {
+    /// Name shown in reports.
     pub name: String,
     layers: Vec<Box<dyn Road>>,
     extent: (f64, f64),
@@ -370,6 +399,7 @@ impl Check<'_> {
 }
 
 impl RoadSpec {
+    /// Reads and checks the road file at `path` without reading the files it names.
     pub fn load(path: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path, &e))?;
@@ -387,7 +417,10 @@ impl RoadSpec {
     /// Parses and checks the inline `[road]` table of a scenario file's `text`, read in place so
     /// that errors name the scenario's own lines (a re-serialised copy of the table numbered
     /// its lines from 1).
-    pub fn from_scenario_toml(text: &str, file: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
+    pub(crate) fn from_scenario_toml(
+        text: &str,
+        file: impl AsRef<Path>,
+    ) -> Result<RoadSpec, InputError> {
         /// The scenario's other keys are the scenario's to check.
         #[derive(Deserialize)]
         struct WithRoad {
@@ -447,7 +480,7 @@ impl RoadSpec {
     /// The spacing to sample the road at: `given`, else the finest `spacing` a layer states (an
     /// ISO 8608 road's, or the resampling of a measured file), else [`DEFAULT_SPACING`], so that a
     /// road generated or shown from the file keeps the detail its layers have.
-    pub fn sampling_spacing(&self, given: Option<f64>) -> f64 {
+    pub(crate) fn sampling_spacing(&self, given: Option<f64>) -> f64 {
         let stated = self.layers.iter().filter_map(|l| match l {
             LayerSpec::Iso8608 { road, .. } => Some(road.spacing),
             LayerSpec::Measured(m) => m.spacing,
@@ -930,9 +963,9 @@ impl Measured {
 }
 
 /// Spacing a road of shapes alone is sampled at, m.
-pub const DEFAULT_SPACING: f64 = 0.05;
+pub(crate) const DEFAULT_SPACING: f64 = 0.05;
 
-/// A profile from either a road file (`.toml`, sampled at [`RoadSpec::sampling_spacing`]) or a
+/// A profile from either a road file (`.toml`, sampled at `RoadSpec::sampling_spacing`) or a
 /// measured file read with the defaults of [`Measured::plain`].
 pub fn profile_of(path: &Path, spacing: Option<f64>) -> Result<Profile, InputError> {
     let is_toml = path.extension().and_then(|e| e.to_str()) == Some("toml");

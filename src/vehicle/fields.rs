@@ -1,5 +1,5 @@
 //! The vehicle's parameters as one table. The structs hold the values (serde reads and writes
-//! their keys); [`FIELDS`] gives every key its domain and where its value lives. Validation, the
+//! their keys); `FIELDS` gives every key its domain and where its value lives. Validation, the
 //! per-corner overrides, sweeps (keys and units) and the file written for external builds all
 //! read these, so a new parameter is one struct field and one row here, plus its physics.
 
@@ -13,15 +13,21 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
+    /// Sprung mass, kg.
     pub mass: f64,
+    /// Roll inertia about the CG, kg·m².
     pub roll_inertia: f64,
+    /// Pitch inertia about the CG, kg·m².
     pub pitch_inertia: f64,
+    /// Yaw inertia about the CG, kg·m².
     pub yaw_inertia: f64,
     /// a: CG to front axle, m.
     pub cg_to_front_axle: f64,
     /// b: CG to rear axle, m.
     pub cg_to_rear_axle: f64,
+    /// Front track, m.
     pub track_front: f64,
+    /// Rear track, m.
     pub track_rear: f64,
 }
 
@@ -30,10 +36,15 @@ pub struct Body {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CornerParams {
+    /// Unsprung mass, kg.
     pub unsprung_mass: f64,
+    /// Suspension spring rate at the wheel, N/m.
     pub spring_stiffness: f64,
+    /// Suspension damping at the wheel, N·s/m.
     pub damping: f64,
+    /// Tyre vertical stiffness, N/m.
     pub tyre_stiffness: f64,
+    /// Tyre vertical damping, N·s/m.
     pub tyre_damping: f64,
 }
 
@@ -44,6 +55,7 @@ pub struct Field {
     pub key: &'static str,
     /// The values allowed, with the unit.
     pub domain: Domain,
+    /// Where the key is written and where its value lives.
     pub place: Place,
 }
 
@@ -60,7 +72,7 @@ pub enum Place {
 }
 
 /// Every numeric key of a vehicle file, in file order.
-pub const FIELDS: [Field; 14] = [
+pub(crate) const FIELDS: [Field; 14] = [
     top("gravity", limits::GRAVITY, |v| &mut v.gravity),
     body("mass", limits::BODY_MASS, |b| &mut b.mass),
     body("roll_inertia", limits::INERTIA, |b| &mut b.roll_inertia),
@@ -114,7 +126,7 @@ const fn corner(key: &'static str, domain: Domain, at: fn(&mut CornerParams) -> 
 impl Field {
     /// The unit as a CSV header writes it (`N*s/m`, as the channels do), the domain's unit with
     /// its spaces as `*`.
-    pub fn column_unit(&self) -> String {
+    pub(crate) fn column_unit(&self) -> String {
         self.domain.unit.replace(' ', "*")
     }
 
@@ -183,6 +195,7 @@ pub(super) fn check(
     keys(|p| matches!(p, Place::Corner(_))).join(", ")
 )]
 pub struct UnknownKey {
+    /// The key as written.
     pub key: String,
 }
 
@@ -234,7 +247,10 @@ pub fn resolve(key: &str) -> Result<(&'static Field, Vec<Corner>), UnknownKey> {
 }
 
 /// The values a dotted key names in `vehicle`: one, or both corners of an axle.
-pub fn values_mut<'a>(vehicle: &'a mut Vehicle, key: &str) -> Result<Vec<&'a mut f64>, UnknownKey> {
+pub(crate) fn values_mut<'a>(
+    vehicle: &'a mut Vehicle,
+    key: &str,
+) -> Result<Vec<&'a mut f64>, UnknownKey> {
     let (field, corners) = resolve(key)?;
     Ok(match field.place {
         Place::Top(at) => vec![at(vehicle)],

@@ -18,6 +18,7 @@ pub struct Stretch {
 }
 
 impl Stretch {
+    /// The rows of `rows` over [`from`, `to`) m.
     pub fn new(rows: &[Row], from: f64, to: f64) -> Result<Stretch, RideError> {
         if !(from.is_finite() && to.is_finite() && from < to) {
             return Err(RideError::StretchOrder { from, to });
@@ -53,13 +54,18 @@ impl Stretch {
 /// Both builds' indices of one pair over the stretch.
 #[derive(Debug, Clone)]
 pub struct PairCheck {
+    /// The pair's label.
     pub label: String,
+    /// The analytic build's indices, interval by interval.
     pub analytic: Vec<RideInterval>,
+    /// The multibody build's indices over the same intervals.
     pub multibody: Vec<RideInterval>,
 }
 
+/// Both builds' RIDE indices over one stretch of a profile, pair by pair.
 #[derive(Debug, Clone)]
 pub struct CheckReport {
+    /// One per pair, in the order given.
     pub pairs: Vec<PairCheck>,
 }
 
@@ -148,7 +154,7 @@ pub fn run(
 /// are ~1e-17 in both builds, whose relative difference then read 99.97 %; a real roll response
 /// is within a few decades of the heave one (m/s² and rad/s² compare directly here because a
 /// car's half-track and axle distances are of order 1 m).
-pub const ROUNDING: f64 = 1e-9;
+pub(crate) const ROUNDING: f64 = 1e-9;
 
 /// How an index compares over a stretch.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,7 +187,7 @@ impl PairCheck {
 }
 
 impl CheckReport {
-    /// Per pair and index (in the order of [`index_names`]): how the builds compare.
+    /// Per pair and index (in the order of `index_names`): how the builds compare.
     pub fn worst(&self) -> Vec<(String, Vec<Agreement>)> {
         self.pairs
             .iter()

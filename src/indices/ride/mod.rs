@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use stream::Row;
 
 /// The four body accelerations the indices are built from, in column order.
-pub const SIGNALS: [&str; 4] = ["heave_acc", "roll_acc", "pitch_acc", "combined_acc"];
+pub(crate) const SIGNALS: [&str; 4] = ["heave_acc", "roll_acc", "pitch_acc", "combined_acc"];
 
 /// ISO 2631-1 weighting of each signal: Wk for vertical, We for rotations.
 const WEIGHTINGS: [WeightingCurve; 4] = [
@@ -48,6 +48,7 @@ pub const N_INDICES: usize = SIGNALS.len() * STATISTICS.len();
 pub struct Pair {
     /// Suffix of the pair's columns when a run drives several (`heave_acc_rms@sedan_80kmh`).
     pub label: String,
+    /// The vehicle driven.
     pub vehicle: Vehicle,
     /// m/s.
     pub speed: f64,
@@ -67,7 +68,7 @@ impl Pair {
 
 /// Column names of the ride indices, in the order of [`RideInterval::values`] re-grouped by
 /// statistic: every signal's RMS, then every maximum, weighted RMS and VDV.
-pub fn index_names() -> Vec<String> {
+pub(crate) fn index_names() -> Vec<String> {
     STATISTICS
         .iter()
         .flat_map(|t| SIGNALS.iter().map(move |s| format!("{s}_{t}")))
@@ -75,7 +76,7 @@ pub fn index_names() -> Vec<String> {
 }
 
 /// Position in [`RideInterval::values`] of the `n`-th name of [`index_names`].
-pub fn value_of_name(n: usize) -> usize {
+pub(crate) fn value_of_name(n: usize) -> usize {
     let (t, s) = (n / SIGNALS.len(), n % SIGNALS.len());
     s * STATISTICS.len() + t
 }
@@ -118,41 +119,65 @@ fn filter_rate_bound() -> f64 {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RideError {
+    /// A profile or vehicle that cannot be read.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// A `--min-rate` outside its domain.
     #[error("--min-rate {0}")]
     MinRate(crate::limits::LimitError),
+    /// An `--interval` (m) that is not positive and finite.
     #[error("--interval must be positive and finite, got {0}")]
     Interval(f64),
+    /// A `--spacing` (m) that is not positive and finite.
     #[error("--spacing must be positive and finite, got {0}")]
     Spacing(f64),
+    /// A profile file with fewer than two rows.
     #[error("{}: the profile needs at least two rows", .0.display())]
     TooFewRows(PathBuf),
+    /// A `--prefilter` the profile file cannot take.
     #[error("{}: --prefilter: {rule}", file.display())]
-    Prefilter { file: PathBuf, rule: FilterError },
+    Prefilter {
+        /// The profile file.
+        file: PathBuf,
+        /// Why the filter cannot be applied.
+        rule: FilterError,
+    },
+    /// No vehicle and speed to drive the profile with.
     #[error("no vehicle/speed pair to drive")]
     NoPairs,
     /// A source handed to [`run`] without rows; [`Source::open`] names the file instead.
     #[error("the profile has no rows")]
     NoRows,
+    /// A source handed to [`run`] with one row.
     #[error("the profile needs at least two rows")]
     OneRow,
+    /// A source's spacing (m) that is not positive and finite.
     #[error("spacing must be positive and finite, got {0}")]
     RunSpacing(f64),
+    /// A profile spacing longer than a vehicle's wheelbase, which the rear-wheel ring cannot delay.
     #[error("profile spacing {spacing} m exceeds the wheelbase of {vehicle} ({wheelbase} m)")]
     SpacingOverWheelbase {
+        /// The profile's spacing, m.
         spacing: f64,
+        /// The vehicle's name.
         vehicle: String,
+        /// Its wheelbase a + b, m.
         wheelbase: f64,
     },
+    /// A rear-wheel delay whose ring of steps would exceed the sample limit.
     #[error("the rear-wheel delay of {vehicle} at a step of {step} m {rule}")]
     RearDelay {
+        /// The vehicle's name.
         vehicle: String,
+        /// The stepping distance, m.
         step: f64,
+        /// The sample limit the ring breaks.
         rule: crate::limits::LimitError,
     },
+    /// The ISO 2631-1 weighting filters at this sample rate.
     #[error(transparent)]
     Weighting(#[from] crate::indices::comfort::ComfortError),
+    /// The reporting intervals' settings.
     #[error(transparent)]
     Accumulator(#[from] crate::indices::interval::IntervalError),
     /// The IRI's settings (its spacing and interval).
@@ -161,40 +186,63 @@ pub enum RideError {
     /// The IRI of a wheel path along the run.
     #[error("IRI")]
     Iri(#[source] IriError),
+    /// What went wrong in one vehicle/speed pair, with the pair's label.
     #[error("pair `{label}`")]
     Pair {
+        /// The pair's label (`vehicle@speed`).
         label: String,
         #[source]
+        /// What went wrong in it.
         source: Box<RideError>,
     },
+    /// The thread reading the profile ended in a panic.
     #[error("the profile reader panicked")]
     ReaderPanicked,
     /// Writing a finished row failed.
     #[error(transparent)]
     Write(std::io::Error),
+    /// Traces handed to the check without a channel the indices need.
     #[error("the traces have no `{0}`")]
     NoChannel(String),
+    /// Traces handed to the check with fewer than two samples.
     #[error("the traces need at least two samples")]
     ShortTraces,
+    /// A checked stretch whose ends (m) are not finite and in order.
     #[error("--from {from} must be before --to {to}")]
-    StretchOrder { from: f64, to: f64 },
+    StretchOrder {
+        /// Start of the stretch, m.
+        from: f64,
+        /// End of the stretch, m.
+        to: f64,
+    },
+    /// A checked stretch reaching outside the profile.
     #[error(
         "the checked stretch [{from}, {to}) m must lie within the profile [{first}, {last}] m"
     )]
     StretchOutside {
+        /// Start of the stretch, m.
         from: f64,
+        /// End of the stretch, m.
         to: f64,
+        /// The profile's first distance, m.
         first: f64,
+        /// The profile's last distance, m.
         last: f64,
     },
+    /// A checked stretch with fewer than two profile rows.
     #[error("the checked stretch holds fewer than two profile rows")]
     StretchRows,
+    /// A checked stretch whose run would exceed the sample limit.
     #[error("the checked stretch, {duration} s at {dt} s, {rule}")]
     StretchSamples {
+        /// The stretch's duration, s.
         duration: f64,
+        /// The build's output step, s.
         dt: f64,
+        /// The sample limit it breaks.
         rule: crate::limits::LimitError,
     },
+    /// A build that failed on the checked stretch.
     #[error(transparent)]
     Build(#[from] crate::engine::BuildError),
 }
@@ -212,7 +260,7 @@ impl RideError {
 }
 
 /// A resampling spacing, m: positive and finite when given.
-pub fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
+pub(crate) fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
     match spacing {
         Some(dx) if !(dx.is_finite() && dx > 0.0) => Err(RideError::Spacing(dx)),
         _ => Ok(()),
@@ -220,7 +268,7 @@ pub fn check_spacing(spacing: Option<f64>) -> Result<(), RideError> {
 }
 
 impl Settings {
-    /// The step rate within [`crate::limits::STEP_RATE`], the interval positive and finite.
+    /// The step rate within `crate::limits::STEP_RATE`, the interval positive and finite.
     pub fn check(&self) -> Result<(), RideError> {
         crate::limits::STEP_RATE
             .check(self.min_rate)
@@ -245,9 +293,13 @@ impl Settings {
 /// The indices of one pair over one interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RideInterval {
+    /// The interval's number, counted from the run's origin.
     pub index: i64,
+    /// Where it starts, m along the profile.
     pub start: f64,
+    /// Where it ends, m along the profile.
     pub end: f64,
+    /// Whether the run covered its whole length.
     pub complete: bool,
     /// Time the CG spent in the interval, s: the weight of its mean squares in a longer average.
     pub duration: f64,
@@ -272,6 +324,8 @@ pub struct Indexer {
 }
 
 impl Indexer {
+    /// An indexer of `settings` for samples at `sample_rate` Hz, its intervals counted from
+    /// `origin` m.
     pub fn new(settings: &Settings, origin: f64, sample_rate: f64) -> Result<Indexer, RideError> {
         Ok(Indexer {
             point: settings.point,
@@ -456,19 +510,26 @@ impl Source {
 /// The whole run's figures, for the command's summary line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
+    /// Rows written.
     pub intervals: usize,
+    /// Profile samples read.
     pub samples: u64,
-    pub first_distance: f64,
-    pub last_distance: f64,
+    pub(crate) first_distance: f64,
+    pub(crate) last_distance: f64,
 }
 
 /// One output row: the ride indices of every pair and the IRI of both paths, for one interval.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideRow {
+    /// Where the interval starts, m along the profile.
     pub start: f64,
+    /// Where it ends, m along the profile.
     pub end: f64,
+    /// Whether the profile covered its whole length.
     pub complete: bool,
+    /// Each pair's indices, in the run's order; `None` where a pair has none for the interval.
     pub pairs: Vec<Option<RideInterval>>,
+    /// IRI of the left and right paths, m/km; `None` when not computed for the interval.
     pub iri: [Option<f64>; 2],
 }
 
@@ -655,7 +716,7 @@ pub fn run(
 
 /// The SI unit of the `n`-th index of [`index_names`]: its signal's acceleration unit, or for the
 /// VDV (the fourth root of the time integral of a⁴) that unit times s^0.25.
-pub fn index_unit(n: usize) -> &'static str {
+pub(crate) fn index_unit(n: usize) -> &'static str {
     let (t, s) = (n / SIGNALS.len(), n % SIGNALS.len());
     let angular = SIGNALS[s] == "roll_acc" || SIGNALS[s] == "pitch_acc";
     match (STATISTICS[t] == "vdv", angular) {
@@ -767,7 +828,7 @@ fn rows(rx: std::sync::mpsc::Receiver<Block>) -> impl Iterator<Item = Row> {
 ///
 /// The car takes [`Settings::steps_per_sample`] steps per sample. The rear
 /// wheels see the front wheels' heights (a+b)/v later (the delay rule of
-/// [`crate::road::inputs::behind_front_axle`], in its streaming form): a ring of the front heights at every
+/// `crate::road::inputs::behind_front_axle`, in its streaming form): a ring of the front heights at every
 /// step, interpolated linearly between the two steps the delay falls between, which is exact
 /// because profile samples lie on the step grid. Before the profile starts they see its first
 /// height (the road's rule in `road::Profile`).

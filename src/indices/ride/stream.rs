@@ -11,8 +11,11 @@ use std::path::{Path, PathBuf};
 /// One row of a two-path profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row {
+    /// Distance along the profile, m.
     pub distance: f64,
+    /// Left path height, m.
     pub left: f64,
+    /// Right path height, m.
     pub right: f64,
 }
 
@@ -22,11 +25,13 @@ pub struct Row {
 /// `measured` layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
+    /// Header of the distance column.
     pub distance: String,
     /// The left path's column; None: the header decides (`left,right` or `elevation`).
     pub left: Option<Column>,
     /// The right path's column; None: the left one (one path under both wheels).
     pub right: Option<Column>,
+    /// Metres per file unit of the distances and of the heights.
     pub scales: Scales,
 }
 
@@ -58,6 +63,7 @@ pub struct CsvRows {
 }
 
 impl CsvRows {
+    /// Opens the profile CSV at `path`, checking its header against `columns`.
     pub fn open(path: impl AsRef<Path>, columns: &Columns) -> Result<CsvRows, InputError> {
         let path = path.as_ref().to_path_buf();
         let file = std::fs::File::open(&path).map_err(|e| InputError::io(&path, &e))?;
@@ -89,12 +95,13 @@ impl CsvRows {
         })
     }
 
+    /// The file being read.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
     /// Whether the file has two wheel paths (different left and right columns).
-    pub fn two_paths(&self) -> bool {
+    pub(crate) fn two_paths(&self) -> bool {
         self.two_paths
     }
 
@@ -132,7 +139,7 @@ impl CsvRows {
     }
 
     /// The next row, or None at the end of the file.
-    pub fn next_row(&mut self) -> Result<Option<Row>, InputError> {
+    pub(crate) fn next_row(&mut self) -> Result<Option<Row>, InputError> {
         let more = self
             .reader
             .read_byte_record(&mut self.record)
@@ -169,7 +176,8 @@ impl CsvRows {
 }
 
 /// How a user picks other columns, for the messages about a header.
-pub const PICK: &str = "`iri` and `ride` take other columns with --distance, --left and --right, \
+pub(crate) const PICK: &str =
+    "`iri` and `ride` take other columns with --distance, --left and --right, \
                         and so does a road file's `measured` layer";
 
 /// The field indices and names of the distance, left and right columns of a CSV header.
@@ -240,7 +248,7 @@ fn select(
 
 /// Linear resampling of a row stream onto distances x₀ + k·spacing, so the exact discretisation
 /// can use one constant step. Rows already on the grid pass through unchanged.
-pub struct Uniform {
+pub(crate) struct Uniform {
     spacing: f64,
     origin: f64,
     next_k: u64,
