@@ -26,9 +26,6 @@ pub mod limits;
 pub mod linear;
 pub mod model;
 pub mod modes;
-// Suspension parts arrived from another lane while the API was narrowed; their docs are still to
-// be written, so the lint is held off for this module alone.
-#[allow(missing_docs)]
 pub mod parts;
 pub mod report;
 pub mod road;

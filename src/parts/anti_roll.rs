@@ -24,6 +24,7 @@
 /// bar.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AntiRoll {
+    /// K, N·m/rad of axle roll relative to the body; 0 is no bar.
     pub stiffness: f64,
 }
 
@@ -44,6 +45,7 @@ impl AntiRoll {
         0.5 * self.wheel_rate(track) * (s_left - s_right).powi(2)
     }
 
+    /// Whether the axle has no bar (K = 0).
     pub fn is_none(&self) -> bool {
         self.stiffness == 0.0
     }

@@ -27,7 +27,7 @@ impl Damper {
         }
     }
 
-    /// The curve through (velocity[i], force[i]). Rules: at least two points, all finite,
+    /// The curve through (`velocity[i]`, `force[i]`). Rules: at least two points, all finite,
     /// velocities strictly increasing, force non-decreasing (a damper never pushes with the
     /// motion), and the curve through (0, 0) (no force at rest, so static equilibrium is the
     /// springs' alone).

@@ -20,33 +20,75 @@ use crate::vehicle::{Corner, Vehicle};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PartsError {
+    /// A table with fewer than two points.
     #[error("the {part} table needs at least two points, got {got}")]
-    TooFewPoints { part: &'static str, got: usize },
+    TooFewPoints {
+        /// The part whose table it is (`damper`, `bump stop`, …).
+        part: &'static str,
+        /// How many points it has.
+        got: usize,
+    },
+    /// A table whose two columns differ in length.
     #[error("the {part} table has {x} {axis} values but {f} forces")]
     LengthMismatch {
+        /// The part whose table it is (`damper`, `bump stop`, …).
         part: &'static str,
+        /// The name of the table's variable (`velocity`, `deflection`).
         axis: &'static str,
+        /// How many values of the variable.
         x: usize,
+        /// How many forces.
         f: usize,
     },
+    /// A point that is not finite.
     #[error("the {part} table's point {index} is not finite")]
-    NotFinite { part: &'static str, index: usize },
-    #[error("the {part} {axis} values must be strictly increasing, point {index} is not")]
-    NotIncreasing {
+    NotFinite {
+        /// The part whose table it is (`damper`, `bump stop`, …).
         part: &'static str,
-        axis: &'static str,
+        /// The point's index, from 0.
         index: usize,
     },
+    /// A table whose variable does not strictly increase.
+    #[error("the {part} {axis} values must be strictly increasing, point {index} is not")]
+    NotIncreasing {
+        /// The part whose table it is (`damper`, `bump stop`, …).
+        part: &'static str,
+        /// The name of the table's variable (`velocity`, `deflection`).
+        axis: &'static str,
+        /// The point's index, from 0.
+        index: usize,
+    },
+    /// A force that falls where the variable grows.
     #[error("the {part} force must be non-decreasing, point {index} falls")]
-    Decreasing { part: &'static str, index: usize },
+    Decreasing {
+        /// The part whose table it is (`damper`, `bump stop`, …).
+        part: &'static str,
+        /// The point's index, from 0.
+        index: usize,
+    },
+    /// A damper curve with force at rest, which would move static equilibrium.
     #[error("the {part} curve must pass through (0, 0); it gives {force} N at rest")]
-    NotThroughOrigin { part: &'static str, force: f64 },
+    NotThroughOrigin {
+        /// The part whose table it is (`damper`, `bump stop`, …).
+        part: &'static str,
+        /// The force the curve gives at rest, N.
+        force: f64,
+    },
+    /// A stop clearance (m) that is negative or not finite.
     #[error("a stop's clearance must be finite and at least 0 m, got {0}")]
     NegativeClearance(f64),
+    /// A stop stiffness (N/m) that is not positive and finite.
     #[error("a stop's stiffness must be finite and positive, got {0} N/m")]
     BadStiffness(f64),
+    /// A stop table that does not start at (0, 0).
     #[error("a stop's table must start at (0, 0), got ({deflection} m, {force} N)")]
-    StopTableStart { deflection: f64, force: f64 },
+    StopTableStart {
+        /// The first point's deflection, m.
+        deflection: f64,
+        /// The force there, N.
+        force: f64,
+    },
+    /// An anti-roll stiffness (N·m/rad) that is negative or not finite.
     #[error("an anti-roll stiffness must be finite and at least 0 N m/rad, got {0}")]
     BadAntiRoll(f64),
 }
@@ -85,6 +127,7 @@ fn check_points(
 /// What sits at one corner besides the linear spring.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CornerParts {
+    /// The damper's force–velocity law (compression positive).
     pub damper: Damper,
     /// Acts on the compression.
     pub bump_stop: Option<Stop>,
@@ -97,8 +140,11 @@ pub struct CornerParts {
 /// are events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Pieces {
+    /// The damper curve's piece.
     pub damper: usize,
+    /// The bump stop's piece (0: not in contact).
     pub bump: usize,
+    /// The rebound stop's piece (0: not in contact).
     pub rebound: usize,
 }
 

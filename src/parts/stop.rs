@@ -11,7 +11,9 @@ pub enum StopLaw {
     /// Force–deflection points (m, N), from (0, 0), deflection strictly increasing, force
     /// non-decreasing; continued past the last point with the last slope.
     Table {
+        /// Deflection past the clearance, m.
         deflection: Vec<f64>,
+        /// Force at each deflection, N.
         force: Vec<f64>,
     },
 }
@@ -73,6 +75,7 @@ impl Stop {
         Ok(Stop { clearance, table })
     }
 
+    /// The travel from static equilibrium at which the stop engages, m.
     pub fn clearance(&self) -> f64 {
         self.clearance
     }

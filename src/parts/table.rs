@@ -7,18 +7,22 @@
 /// value at that point is the table's own number, not a difference of large terms.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Piece {
+    /// The anchor point's variable.
     pub x0: f64,
+    /// The value at the anchor.
     pub f0: f64,
+    /// The piece's slope.
     pub slope: f64,
 }
 
 impl Piece {
+    /// The piece's value at `x`, continued past its ends.
     pub fn value(&self, x: f64) -> f64 {
         self.f0 + self.slope * (x - self.x0)
     }
 }
 
-/// Pieces `0..=knots.len()`: piece j holds on [knots[j−1], knots[j]), the first from −∞ and the
+/// Pieces `0..=knots.len()`: piece j holds on \[knots\[j−1\], knots\[j\]), the first from −∞ and the
 /// last to +∞. Knots are only where the slope changes, so a straight line has none.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -73,14 +77,17 @@ impl Table {
     }
 
     /// Which piece holds at x (a knot belongs to the piece on its right).
+    /// The index of the piece that holds at `x`.
     pub fn piece_at(&self, x: f64) -> usize {
         self.knots.partition_point(|&k| k <= x)
     }
 
+    /// Piece `j`.
     pub fn piece(&self, j: usize) -> &Piece {
         &self.pieces[j]
     }
 
+    /// The function's value at `x`.
     pub fn value(&self, x: f64) -> f64 {
         self.pieces[self.piece_at(x)].value(x)
     }

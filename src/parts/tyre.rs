@@ -6,8 +6,11 @@
 /// δ_total = static_load/kt + δ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tyre {
+    /// kt, N/m.
     pub stiffness: f64,
+    /// ct, N·s/m.
     pub damping: f64,
+    /// The load at static equilibrium, N.
     pub static_load: f64,
     /// False: the linear tyre of the textbook car, which pulls when the wheel would lift.
     pub unilateral: bool,
