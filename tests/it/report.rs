@@ -48,6 +48,36 @@ fn fixture() -> Fixture {
     }
 }
 
+impl Fixture {
+    /// The analytic reference and the multibody candidate.
+    fn builds(&self) -> (Build<'_>, Build<'_>) {
+        (
+            build("analytic", &self.t_ref, &self.reference),
+            build("multibody", &self.t_cand, &self.candidate),
+        )
+    }
+}
+
+/// The settings of a report whose builds have none.
+static NO_SETTINGS: serde_json::Value = serde_json::Value::Null;
+
+/// The report of one comparison with no settings and no warnings, in `folder`.
+fn report_of<'a>(
+    verdict: &'a ScenarioVerdict,
+    reference: &'a Build<'a>,
+    candidate: &'a Build<'a>,
+    folder: String,
+) -> ScenarioReport<'a> {
+    ScenarioReport {
+        verdict,
+        reference,
+        candidate,
+        settings: &NO_SETTINGS,
+        warnings: &[],
+        folder,
+    }
+}
+
 fn build<'a>(name: &'a str, t: &'a [f64], values: &'a [Vec<f64>]) -> Build<'a> {
     Build {
         name,
@@ -76,10 +106,7 @@ fn verdict(reference: &Build, candidate: &Build, scenario: &str) -> ScenarioVerd
 #[test]
 fn fixture_verdict_fails_only_roll() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump");
     let statuses: Vec<&Status> = v.channels.iter().map(|c| &c.status).collect();
     assert_eq!(statuses, [&Status::Pass, &Status::Fail, &Status::Pass]);
@@ -89,10 +116,7 @@ fn fixture_verdict_fails_only_roll() {
 #[test]
 fn junit_has_a_testcase_per_channel_and_failures_where_expected() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let failed_build = Build {
         name: "multibody",
         outcome: Err(BuildError::Failed {
@@ -163,10 +187,7 @@ fn junit_shows_a_scenario_error_no_channel_carries() {
 #[test]
 fn scenario_html_shows_every_channel_with_a_plot() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump & <grind>");
     let settings = serde_json::json!({"road": {"kind": "bump", "height": 0.01}, "speed": 15.0});
     let warnings = vec!["road profile resampled".to_string()];
@@ -339,20 +360,9 @@ fn overlay_difference_panel_is_candidate_minus_reference() {
 #[test]
 fn traces_csv_has_both_builds_and_the_difference() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump");
-    let settings = serde_json::Value::Null;
-    let report = ScenarioReport {
-        verdict: &v,
-        reference: &r,
-        candidate: &c,
-        settings: &settings,
-        warnings: &[],
-        folder: "bump".into(),
-    };
+    let report = report_of(&v, &r, &c, "bump".into());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("traces.csv");
     write_traces_csv(&path, &report, TracesMode::Full).unwrap();
@@ -400,10 +410,7 @@ fn entries(dir: &Path) -> Vec<String> {
 #[test]
 fn report_folder_is_complete() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump/10 mm");
     let settings = serde_json::json!({"speed": 10.0});
     let reports = [ScenarioReport {
@@ -544,20 +551,9 @@ fn compact_traces_keep_every_columns_extremes_and_bound_the_rows() {
 #[test]
 fn compact_traces_csv_keeps_the_extremes_of_the_full_one() {
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump");
-    let settings = serde_json::Value::Null;
-    let report = ScenarioReport {
-        verdict: &v,
-        reference: &r,
-        candidate: &c,
-        settings: &settings,
-        warnings: &[],
-        folder: "bump".into(),
-    };
+    let report = report_of(&v, &r, &c, "bump".into());
     let dir = tempfile::tempdir().unwrap();
     let read = |mode| -> Vec<Vec<f64>> {
         let path = dir.path().join("traces.csv");
@@ -591,10 +587,7 @@ fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
         "sedan_three-builds/analytic-vs-multibody"
     );
     let f = fixture();
-    let (r, c) = (
-        build("analytic", &f.t_ref, &f.reference),
-        build("multibody", &f.t_cand, &f.candidate),
-    );
+    let (r, c) = f.builds();
     let v = verdict(&r, &c, "three [analytic vs multibody]");
     let settings = serde_json::Value::Null;
     let reports = [ScenarioReport {
