@@ -50,7 +50,7 @@ pub use crate::engine::registry::Overrides;
 
 /// Loads the scenario's vehicle and road.
 pub fn load_inputs(scenario: &Scenario) -> Result<(Vehicle, Box<dyn Road>), InputError> {
-    let vehicle = Vehicle::load(&scenario.vehicle)?;
+    let vehicle = scenario.load_vehicle()?;
     let road = match &scenario.road {
         RoadRef::File(path) => crate::road::load(path)?,
         RoadRef::Inline(table) => {

@@ -132,6 +132,8 @@ pub mod vehicle {
     pub(crate) const STIFFNESS: Domain = Domain::new(1.0, 1e9, "N/m");
     /// Damper and tyre damping at the wheel: real ones are 0–50 000 N s/m; zero is allowed.
     pub(crate) const DAMPING: Domain = Domain::new(0.0, 1e7, "N s/m");
+    /// Anti-roll bar rate per axle: real ones are 0 (none) to about 1e6 N m/rad (a heavy truck).
+    pub(crate) const ANTI_ROLL: Domain = Domain::new(0.0, 1e9, "N m/rad");
 }
 
 /// Road values.

@@ -6,6 +6,7 @@ use crate::engine::{BuildError, Engine};
 use crate::error::{toml_error, InputError};
 use crate::limits;
 use crate::speed::parse_speed;
+use crate::vehicle::Vehicle;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -16,6 +17,8 @@ struct RawScenario {
     #[serde(default)]
     description: String,
     vehicle: PathBuf,
+    #[serde(default)]
+    linearise: bool,
     road: RoadRef,
     speed: String,
     duration: Option<f64>,
@@ -58,6 +61,10 @@ pub struct Scenario {
     pub description: String,
     /// The vehicle file, resolved against the scenario's folder.
     pub vehicle: PathBuf,
+    /// Whether every build runs the car linearised at static equilibrium
+    /// ([`Vehicle::linearised`]): the scenario checks the linear equations, whatever parts the
+    /// vehicle file gives.
+    pub linearise: bool,
     /// The road the vehicle drives over.
     pub road: RoadRef,
     /// m/s.
@@ -221,6 +228,7 @@ impl Scenario {
             name,
             description: raw.description,
             vehicle: dir.join(raw.vehicle),
+            linearise: raw.linearise,
             road: match raw.road {
                 RoadRef::File(p) => RoadRef::File(dir.join(p)),
                 inline => inline,
@@ -236,12 +244,24 @@ impl Scenario {
         })
     }
 
+    /// The scenario's car as its builds run it: the vehicle file, linearised if the scenario
+    /// says so.
+    pub fn load_vehicle(&self) -> Result<Vehicle, InputError> {
+        let vehicle = Vehicle::load(&self.vehicle)?;
+        Ok(if self.linearise {
+            vehicle.linearised()
+        } else {
+            vehicle
+        })
+    }
+
     /// The scenario as run, for reports.
     pub(crate) fn settings_json(&self) -> serde_json::Value {
         let mut json = serde_json::json!({
             "file": self.file,
             "description": self.description,
             "vehicle": self.vehicle,
+            "linearise": self.linearise,
             "road": match &self.road {
                 RoadRef::File(p) => serde_json::json!(p),
                 RoadRef::Inline(t) => serde_json::to_value(t).unwrap_or_default(),

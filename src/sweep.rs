@@ -235,7 +235,7 @@ impl Sweep {
         if raw.vary.is_empty() {
             return Err(err("".into(), "needs at least one [[vary]] entry".into()));
         }
-        let base = Vehicle::load(&scenario.vehicle)?;
+        let base = scenario.load_vehicle()?;
         let mut vary: Vec<Vary> = Vec::new();
         for (i, v) in raw.vary.into_iter().enumerate() {
             let at = format!("[[vary]] entry {} (key `{}`)", i + 1, v.key);

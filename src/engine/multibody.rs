@@ -217,7 +217,7 @@ pub mod bounds {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultibodyEngine {
     settings: MultibodySettings,
-    /// `None`: the vehicle file's textbook car ([`Parts::linear`]).
+    /// `None`: the vehicle's own ([`Vehicle::parts`]).
     parts: Option<Parts>,
 }
 
@@ -317,7 +317,7 @@ struct CornerState {
 impl Assembly {
     /// Builds the car in static equilibrium on a road with heights `road0` under the wheels.
     pub fn new(vehicle: &Vehicle, settings: &MultibodySettings, road0: [f64; 4]) -> Assembly {
-        Assembly::with_parts(vehicle, settings, road0, &Parts::linear(vehicle))
+        Assembly::with_parts(vehicle, settings, road0, &vehicle.parts())
     }
 
     /// [`Assembly::new`] carrying `parts`. The bars are joints between the two wheels of an axle
@@ -512,7 +512,7 @@ impl Assembly {
         }
         for (i, pieces, pushing) in changes {
             let corner = Corner::ALL[i];
-            let p = *self.vehicle.corner(corner);
+            let p = self.vehicle.corner(corner).clone();
             let parts = &self.parts.corners[i];
             // The piece's force resisting compression is F0 + k·s + c·ṡ; read k, c and F0 off
             // the law itself, so the motor cannot disagree with it.
@@ -913,7 +913,7 @@ impl Engine for MultibodyEngine {
         check_inputs(inputs)?;
         let parts = match &self.parts {
             Some(parts) => parts.clone(),
-            None => Parts::linear(vehicle),
+            None => vehicle.parts(),
         };
         let mut assembly =
             Assembly::with_parts(vehicle, &self.settings, inputs.heights_at(0), &parts);

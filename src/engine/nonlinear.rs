@@ -191,9 +191,9 @@ impl Car {
     /// loads of `preload` (the linear model's static state). Level, every lever arm is the linear
     /// model's and every force is vertical, so those loads balance gravity exactly here.
     /// `wheel_inertia` (kg m², isotropic) turns with the body, as the multibody build's wheels do.
-    /// The textbook car's parts ([`Parts::linear`]).
+    /// The vehicle's own parts ([`Vehicle::parts`]).
     pub fn new(vehicle: &Vehicle, preload: &StaticState, wheel_inertia: f64) -> Car {
-        Car::with_parts(vehicle, preload, wheel_inertia, &Parts::linear(vehicle))
+        Car::with_parts(vehicle, preload, wheel_inertia, &vehicle.parts())
     }
 
     /// [`Car::new`] with the suspension parts given. The stops and the damper carry no static
@@ -218,7 +218,7 @@ impl Car {
             CornerData {
                 x: vehicle.corner_x(corner),
                 y: vehicle.corner_y(corner),
-                params: *p,
+                params: p.clone(),
                 spring_preload: s.spring_load,
                 parts: parts.corners[corner.index()].clone(),
                 tyre: Tyre {
@@ -506,7 +506,7 @@ pub struct Nonlinear {
     /// Rotational inertia of each wheel (isotropic, kg m²). The wheels cannot turn relative to the
     /// body, so it adds to the body's inertia. 0 matches the linear model's point-mass wheels.
     pub wheel_inertia: f64,
-    /// The suspension parts; `None` is the vehicle file's textbook car ([`Parts::linear`]).
+    /// The suspension parts; `None` is the vehicle's own ([`Vehicle::parts`]).
     pub parts: Option<Parts>,
 }
 
@@ -793,7 +793,7 @@ impl Engine for Nonlinear {
         let preload = StaticState::solve(vehicle, &Model::new(vehicle), inputs.heights_at(0));
         let parts = match &self.parts {
             Some(parts) => parts.clone(),
-            None => Parts::linear(vehicle),
+            None => vehicle.parts(),
         };
         let car = Car::with_parts(vehicle, &preload, self.wheel_inertia, &parts);
         let mut traces = Traces::with_capacity(inputs.len());

@@ -2,13 +2,46 @@
 
 use super::table::{Piece, Table};
 use super::PartsError;
+use serde::{Deserialize, Serialize};
 
 /// Damper force–velocity law: velocity in m/s, force in N, both positive in compression (bump),
 /// so the force resists the motion that makes it. Piecewise linear through the table's points and
 /// continued past the ends with the end slopes.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Curve", into = "Curve")]
 pub struct Damper {
     table: Table,
+    /// The points it was built through; `None` for the linear shorthand, which is a line.
+    points: Option<Curve>,
+}
+
+/// A damper curve as a vehicle file writes it (`[front.damper]`): velocity in m/s and force in N,
+/// compression positive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curve {
+    /// Compression velocity, m/s, strictly increasing.
+    pub velocity: Vec<f64>,
+    /// Force at each velocity, N.
+    pub force: Vec<f64>,
+}
+
+impl TryFrom<Curve> for Damper {
+    type Error = PartsError;
+    fn try_from(c: Curve) -> Result<Damper, PartsError> {
+        Damper::table(&c.velocity, &c.force)
+    }
+}
+
+impl From<Damper> for Curve {
+    /// The points of a table; a linear damper as the line through ±1 m/s.
+    fn from(d: Damper) -> Curve {
+        let c = d.force(1.0);
+        d.points.unwrap_or_else(|| Curve {
+            velocity: vec![-1.0, 1.0],
+            force: vec![-c, c],
+        })
+    }
 }
 
 /// How far the curve may miss the origin, relative to its largest force: a table read from a dyno
@@ -24,13 +57,15 @@ impl Damper {
                 f0: 0.0,
                 slope: c,
             }),
+            points: None,
         }
     }
 
     /// The curve through (`velocity[i]`, `force[i]`). Rules: at least two points, all finite,
     /// velocities strictly increasing, force non-decreasing (a damper never pushes with the
-    /// motion), and the curve through (0, 0) (no force at rest, so static equilibrium is the
-    /// springs' alone).
+    /// motion), the curve through (0, 0) (no force at rest, so static equilibrium is the
+    /// springs' alone) and rising there (a slope at rest above 0: it is the linearisation, and
+    /// the rate a vehicle file's `damping` scales the curve to).
     pub fn table(velocity: &[f64], force: &[f64]) -> Result<Damper, PartsError> {
         super::check_points("damper", "velocity", velocity, force)?;
         let table = Table::through(velocity, force);
@@ -42,7 +77,36 @@ impl Damper {
                 force: at_zero,
             });
         }
-        Ok(Damper { table })
+        if table.slope_at(0.0) <= 0.0 {
+            return Err(PartsError::FlatAtRest { part: "damper" });
+        }
+        Ok(Damper {
+            table,
+            points: Some(Curve {
+                velocity: velocity.to_vec(),
+                force: force.to_vec(),
+            }),
+        })
+    }
+
+    /// The curve with every force multiplied by `k` (> 0): the same shape at another rate.
+    /// `k` = 1 is the curve itself, bit for bit.
+    pub fn scaled(&self, k: f64) -> Damper {
+        if k == 1.0 {
+            return self.clone();
+        }
+        Damper {
+            table: self.table.scaled(k),
+            points: self.points.as_ref().map(|c| Curve {
+                velocity: c.velocity.clone(),
+                force: c.force.iter().map(|f| f * k).collect(),
+            }),
+        }
+    }
+
+    /// Whether the damper is the linear shorthand F = c·v rather than a table.
+    pub fn is_linear(&self) -> bool {
+        self.points.is_none()
     }
 
     /// Force at compression velocity v, N.

@@ -10,8 +10,8 @@ pub mod table;
 pub mod tyre;
 
 pub use anti_roll::AntiRoll;
-pub use damper::Damper;
-pub use stop::{Stop, StopLaw};
+pub use damper::{Curve, Damper};
+pub use stop::{Stop, StopFile, StopLaw};
 pub use tyre::Tyre;
 
 use crate::vehicle::{Corner, Vehicle};
@@ -74,6 +74,15 @@ pub enum PartsError {
         /// The force the curve gives at rest, N.
         force: f64,
     },
+    /// A curve with no slope at rest: it cannot be linearised nor scaled to a rate at rest.
+    #[error("the {part} curve must rise through (0, 0): its slope at rest is 0")]
+    FlatAtRest {
+        /// The part whose table it is.
+        part: &'static str,
+    },
+    /// A stop given both a stiffness and a table, or neither.
+    #[error("a stop needs either `stiffness` (N/m) or a `deflection`/`force` table, not {0}")]
+    StopLawChoice(&'static str),
     /// A stop clearance (m) that is negative or not finite.
     #[error("a stop's clearance must be finite and at least 0 m, got {0}")]
     NegativeClearance(f64),
@@ -212,18 +221,10 @@ pub struct Parts {
 }
 
 impl Parts {
-    /// The textbook car of the vehicle file: each corner's viscous damper, no stop, no bar,
-    /// bilateral tyres. Every build reproduces its linear results bit for bit with these.
+    /// The parts of the vehicle's linearisation ([`Vehicle::linearised`]): each corner's
+    /// viscous damper at its rate at rest, no stop, bilateral tyres, the bars as they are.
     pub fn linear(vehicle: &Vehicle) -> Parts {
-        Parts {
-            corners: Corner::ALL.map(|c| CornerParts {
-                damper: Damper::linear(vehicle.corner(c).damping),
-                bump_stop: None,
-                rebound_stop: None,
-            }),
-            anti_roll: [AntiRoll::default(); 2],
-            unilateral_tyres: false,
-        }
+        vehicle.linearised().parts()
     }
 
     /// An axle's bar, validated.

@@ -2,6 +2,7 @@
 
 use super::table::{Piece, Table};
 use super::PartsError;
+use serde::{Deserialize, Serialize};
 
 /// How a stop's force grows with its deflection past the clearance.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,10 +22,64 @@ pub enum StopLaw {
 /// A stop acting along the suspension travel. `travel` is measured from static equilibrium
 /// towards the stop: the compression for a bump stop, the extension for a rebound stop. The force
 /// it returns is positive and pushes the travel back.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "StopFile", into = "StopFile")]
 pub struct Stop {
     clearance: f64,
+    law: StopLaw,
     table: Table,
+}
+
+/// A stop as a vehicle file writes it (`[front.bump_stop]`, `[front.rebound_stop]`): the
+/// clearance, m of travel from static equilibrium, and either a stiffness or a force–deflection
+/// table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopFile {
+    /// Travel from static equilibrium to contact, m.
+    pub clearance: f64,
+    /// A linear stop, N/m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Deflection past the clearance, m, from 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<Vec<f64>>,
+    /// Force at each deflection, N, from 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<Vec<f64>>,
+}
+
+impl TryFrom<StopFile> for Stop {
+    type Error = PartsError;
+    fn try_from(f: StopFile) -> Result<Stop, PartsError> {
+        let law = match (f.stiffness, f.deflection, f.force) {
+            (Some(k), None, None) => StopLaw::Stiffness(k),
+            (None, Some(deflection), Some(force)) => StopLaw::Table { deflection, force },
+            (Some(_), _, _) => return Err(PartsError::StopLawChoice("both")),
+            (None, None, None) => return Err(PartsError::StopLawChoice("neither")),
+            (None, _, _) => {
+                return Err(PartsError::StopLawChoice(
+                    "one column of a table: give both deflection and force",
+                ))
+            }
+        };
+        Stop::new(f.clearance, &law)
+    }
+}
+
+impl From<Stop> for StopFile {
+    fn from(s: Stop) -> StopFile {
+        let (stiffness, deflection, force) = match s.law {
+            StopLaw::Stiffness(k) => (Some(k), None, None),
+            StopLaw::Table { deflection, force } => (None, Some(deflection), Some(force)),
+        };
+        StopFile {
+            clearance: s.clearance,
+            stiffness,
+            deflection,
+            force,
+        }
+    }
 }
 
 impl Stop {
@@ -72,7 +127,11 @@ impl Stop {
                 Table::from_pieces(std::iter::once(free).chain(engaged))
             }
         };
-        Ok(Stop { clearance, table })
+        Ok(Stop {
+            clearance,
+            law: law.clone(),
+            table,
+        })
     }
 
     /// The travel from static equilibrium at which the stop engages, m.

@@ -98,6 +98,22 @@ impl Table {
         (below, self.knots.get(j).copied())
     }
 
+    /// Every value multiplied by `k`.
+    pub fn scaled(&self, k: f64) -> Table {
+        Table {
+            knots: self.knots.clone(),
+            pieces: self
+                .pieces
+                .iter()
+                .map(|p| Piece {
+                    x0: p.x0,
+                    f0: p.f0 * k,
+                    slope: p.slope * k,
+                })
+                .collect(),
+        }
+    }
+
     /// The derivative at x; at a knot, the mean of the slopes on either side.
     pub fn slope_at(&self, x: f64) -> f64 {
         let j = self.piece_at(x);

@@ -6,6 +6,7 @@
 use super::{Corner, Vehicle};
 use crate::error::InputError;
 use crate::limits::{vehicle as limits, Domain};
+use crate::parts::{Damper, Stop};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -33,19 +34,78 @@ pub struct Body {
 
 /// What sits at one corner: the unsprung mass, the suspension (at the wheel) and the tyre. Written
 /// per axle (`[front]`, `[rear]`) and overridden per corner (`[corners.<corner>]`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CornerParams {
     /// Unsprung mass, kg.
     pub unsprung_mass: f64,
     /// Suspension spring rate at the wheel, N/m.
     pub spring_stiffness: f64,
-    /// Suspension damping at the wheel, N·s/m.
+    /// The damper's rate at rest at the wheel, N·s/m: the linear damper's coefficient or, with a
+    /// `damper` curve, the curve's slope at rest, to which it scales the whole curve (a file that
+    /// gives a curve and no `damping` reads it from the curve). It is the linearisation the
+    /// linear model uses.
+    #[serde(default = "from_the_curve")]
     pub damping: f64,
     /// Tyre vertical stiffness, N/m.
     pub tyre_stiffness: f64,
     /// Tyre vertical damping, N·s/m.
     pub tyre_damping: f64,
+    /// The axle's anti-roll bar, N·m/rad of axle roll relative to the body; the same at both
+    /// corners of an axle (a file and a sweep set it per axle). 0: no bar.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub anti_roll_stiffness: f64,
+    /// The damper's force–velocity curve as written; `None`: the linear damper `damping`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damper: Option<Damper>,
+    /// The bump stop, on the compression.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bump_stop: Option<Stop>,
+    /// The rebound stop, on the extension.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rebound_stop: Option<Stop>,
+}
+
+/// `damping` left out: NaN until the reader takes the curve's slope at rest (or, with no curve,
+/// refuses the file for the missing key).
+fn from_the_curve() -> f64 {
+    f64::NAN
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+impl CornerParams {
+    /// The textbook corner: a linear damper, no bar, no stop.
+    pub fn linear(
+        unsprung_mass: f64,
+        spring_stiffness: f64,
+        damping: f64,
+        tyre_stiffness: f64,
+        tyre_damping: f64,
+    ) -> CornerParams {
+        CornerParams {
+            unsprung_mass,
+            spring_stiffness,
+            damping,
+            tyre_stiffness,
+            tyre_damping,
+            anti_roll_stiffness: 0.0,
+            damper: None,
+            bump_stop: None,
+            rebound_stop: None,
+        }
+    }
+
+    /// The damper the builds carry: the curve scaled so that its slope at rest is `damping`, or
+    /// the linear damper `damping`.
+    pub fn damper_law(&self) -> Damper {
+        match &self.damper {
+            Some(curve) => curve.scaled(self.damping / curve.slope_at_zero()),
+            None => Damper::linear(self.damping),
+        }
+    }
 }
 
 /// One key of a vehicle file.
@@ -69,10 +129,13 @@ pub enum Place {
     /// `front.<key>` and `rear.<key>` for both corners of the axle, `corners.<corner>.<key>` for
     /// one.
     Corner(fn(&mut CornerParams) -> &mut f64),
+    /// `front.<key>` and `rear.<key>` only: a value of the axle (an anti-roll bar) held at both
+    /// of its corners, never overridden per corner.
+    Axle(fn(&mut CornerParams) -> &mut f64),
 }
 
 /// Every numeric key of a vehicle file, in file order.
-pub(crate) const FIELDS: [Field; 14] = [
+pub(crate) const FIELDS: [Field; 15] = [
     top("gravity", limits::GRAVITY, |v| &mut v.gravity),
     body("mass", limits::BODY_MASS, |b| &mut b.mass),
     body("roll_inertia", limits::INERTIA, |b| &mut b.roll_inertia),
@@ -97,6 +160,11 @@ pub(crate) const FIELDS: [Field; 14] = [
         &mut c.tyre_stiffness
     }),
     corner("tyre_damping", limits::DAMPING, |c| &mut c.tyre_damping),
+    Field {
+        key: "anti_roll_stiffness",
+        domain: limits::ANTI_ROLL,
+        place: Place::Axle(|c| &mut c.anti_roll_stiffness),
+    },
 ];
 
 const fn top(key: &'static str, domain: Domain, at: fn(&mut Vehicle) -> &mut f64) -> Field {
@@ -142,6 +210,15 @@ impl Field {
             .map_err(|rule| InputError::new(file, format!("key `{key}`"), rule))
     }
 
+    /// The accessor of a key written in `[front]` and `[rear]`.
+    fn axle_field(&self) -> Option<fn(&mut CornerParams) -> &mut f64> {
+        match self.place {
+            Place::Corner(at) | Place::Axle(at) => Some(at),
+            _ => None,
+        }
+    }
+
+    /// The accessor of a key `[corners.*]` may override.
     fn corner_field(&self) -> Option<fn(&mut CornerParams) -> &mut f64> {
         match self.place {
             Place::Corner(at) => Some(at),
@@ -156,7 +233,7 @@ impl Field {
 pub(super) fn check(
     file: &Path,
     vehicle: &Vehicle,
-    axles: [CornerParams; 2],
+    axles: [&CornerParams; 2],
     overridden: impl Fn(Corner, &str) -> bool,
 ) -> Result<(), InputError> {
     let mut v = vehicle.clone();
@@ -164,13 +241,13 @@ pub(super) fn check(
         match f.place {
             Place::Top(at) => f.check(file, "", *at(&mut v))?,
             Place::Body(at) => f.check(file, "body", *at(&mut v.body))?,
-            Place::Corner(_) => {}
+            Place::Corner(_) | Place::Axle(_) => {}
         }
     }
-    for (section, mut axle) in ["front", "rear"].into_iter().zip(axles) {
+    for (section, axle) in ["front", "rear"].into_iter().zip(axles) {
         for f in &FIELDS {
-            if let Some(at) = f.corner_field() {
-                f.check(file, section, *at(&mut axle))?;
+            if let Some(at) = f.axle_field() {
+                f.check(file, section, *at(&mut axle.clone()))?;
             }
         }
     }
@@ -189,10 +266,12 @@ pub(super) fn check(
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
     "unknown vehicle key `{key}`: use gravity, body.{{{}}}, front.<k>, rear.<k> or \
-     corners.<{}>.<k> with <k> one of {}",
+     corners.<{}>.<k> with <k> one of {} (and front.<a>, rear.<a> with <a> one of {}, which \
+     belong to the axle)",
     keys(|p| matches!(p, Place::Body(_))).join(","),
     Corner::ALL.map(Corner::key).join("|"),
-    keys(|p| matches!(p, Place::Corner(_))).join(", ")
+    keys(|p| matches!(p, Place::Corner(_))).join(", "),
+    keys(|p| matches!(p, Place::Axle(_))).join(", ")
 )]
 pub struct UnknownKey {
     /// The key as written.
@@ -213,7 +292,7 @@ pub fn resolve(key: &str) -> Result<(&'static Field, Vec<Corner>), UnknownKey> {
     let unknown = || UnknownKey {
         key: key.to_string(),
     };
-    let field = |name: &str, top: bool, body: bool| {
+    let field = |name: &str, top: bool, body: bool, axle: bool| {
         FIELDS
             .iter()
             .find(|f| {
@@ -222,25 +301,26 @@ pub fn resolve(key: &str) -> Result<(&'static Field, Vec<Corner>), UnknownKey> {
                         Place::Top(_) => top,
                         Place::Body(_) => body,
                         Place::Corner(_) => !top && !body,
+                        Place::Axle(_) => axle,
                     }
             })
             .ok_or_else(unknown)
     };
     let parts: Vec<&str> = key.split('.').collect();
     match parts.as_slice() {
-        [k] => Ok((field(k, true, false)?, Vec::new())),
-        ["body", k] => Ok((field(k, false, true)?, Vec::new())),
+        [k] => Ok((field(k, true, false, false)?, Vec::new())),
+        ["body", k] => Ok((field(k, false, true, false)?, Vec::new())),
         [axle @ ("front" | "rear"), k] => {
             let front = *axle == "front";
             let corners = Corner::ALL.into_iter().filter(|c| c.is_front() == front);
-            Ok((field(k, false, false)?, corners.collect()))
+            Ok((field(k, false, false, true)?, corners.collect()))
         }
         ["corners", corner, k] => {
             let corner = Corner::ALL
                 .into_iter()
                 .find(|c| c.key() == *corner)
                 .ok_or_else(unknown)?;
-            Ok((field(k, false, false)?, vec![corner]))
+            Ok((field(k, false, false, false)?, vec![corner]))
         }
         _ => Err(unknown()),
     }
@@ -255,7 +335,7 @@ pub(crate) fn values_mut<'a>(
     Ok(match field.place {
         Place::Top(at) => vec![at(vehicle)],
         Place::Body(at) => vec![at(&mut vehicle.body)],
-        Place::Corner(at) => vehicle
+        Place::Corner(at) | Place::Axle(at) => vehicle
             .corners
             .iter_mut()
             .zip(Corner::ALL)

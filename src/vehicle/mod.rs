@@ -2,6 +2,7 @@
 //! build shares. The equations of motion live in [`crate::model`].
 
 use crate::error::{toml_error, toml_error_in, InputError};
+use crate::parts::{AntiRoll, CornerParts, Parts};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use toml::Spanned;
@@ -69,6 +70,9 @@ pub struct Vehicle {
     pub body: Body,
     /// Indexed by [`Corner::index`].
     pub corners: [CornerParams; 4],
+    /// Tyres that push and never pull, so a wheel can leave the road (in the builds that can
+    /// represent it; the linear model's tyre is bilateral).
+    pub tyre_lift_off: bool,
 }
 
 pub(crate) const DEFAULT_GRAVITY: f64 = 9.81;
@@ -121,6 +125,45 @@ impl Vehicle {
         self.body.cg_to_front_axle + self.body.cg_to_rear_axle
     }
 
+    /// The anti-roll bars, front and rear (each axle's left corner holds its axle's value).
+    pub fn anti_roll(&self) -> [AntiRoll; 2] {
+        [Corner::FrontLeft, Corner::RearLeft].map(|c| AntiRoll {
+            stiffness: self.corner(c).anti_roll_stiffness,
+        })
+    }
+
+    /// The parts every build that carries them exactly runs: each corner's damper law and
+    /// stops, the bars, and the tyres as the file says.
+    pub fn parts(&self) -> Parts {
+        Parts {
+            corners: self.corners.clone().map(|c| CornerParts {
+                damper: c.damper_law(),
+                bump_stop: c.bump_stop,
+                rebound_stop: c.rebound_stop,
+            }),
+            anti_roll: self.anti_roll(),
+            unilateral_tyres: self.tyre_lift_off,
+        }
+    }
+
+    /// The car linearised at static equilibrium, as the linear model sees it: each damper its
+    /// slope at rest, no stops, bilateral tyres; the bars, which are linear, stay.
+    pub fn linearised(&self) -> Vehicle {
+        let mut v = self.clone();
+        for c in &mut v.corners {
+            c.damper = None;
+            c.bump_stop = None;
+            c.rebound_stop = None;
+        }
+        v.tyre_lift_off = false;
+        v
+    }
+
+    /// Whether the car is its own linearisation: no damper curve, no stop, bilateral tyres.
+    pub fn is_linear(&self) -> bool {
+        *self == self.linearised()
+    }
+
     /// Sprung plus the four unsprung masses, kg.
     pub fn total_mass(&self) -> f64 {
         self.body.mass + self.corners.iter().map(|c| c.unsprung_mass).sum::<f64>()
@@ -129,18 +172,32 @@ impl Vehicle {
     /// Serialises back to the file format, every corner written out under `[corners.*]`, for
     /// external builds and sweeps.
     pub fn to_toml(&self) -> String {
-        let corner = |c: Corner| Some(*self.corner(c));
+        // The curves written as the builds carry them, scaled to `damping`, so that a reader
+        // needs no scaling rule.
+        let axle = |c: Corner| {
+            let mut p = self.corner(c).clone();
+            if p.damper.is_some() {
+                p.damper = Some(p.damper_law());
+            }
+            p
+        };
+        // The bar is the axle's: written there, and never as a corner's override.
+        let corner = |c: Corner| CornerParams {
+            anti_roll_stiffness: 0.0,
+            ..axle(c)
+        };
         let file = File {
             name: self.name.clone(),
             gravity: self.gravity,
+            tyre_lift_off: self.tyre_lift_off,
             body: self.body,
-            front: *self.corner(Corner::FrontLeft),
-            rear: *self.corner(Corner::RearLeft),
+            front: axle(Corner::FrontLeft),
+            rear: axle(Corner::RearLeft),
             corners: Corners {
-                front_left: corner(Corner::FrontLeft),
-                front_right: corner(Corner::FrontRight),
-                rear_left: corner(Corner::RearLeft),
-                rear_right: corner(Corner::RearRight),
+                front_left: Some(corner(Corner::FrontLeft)),
+                front_right: Some(corner(Corner::FrontRight)),
+                rear_left: Some(corner(Corner::RearLeft)),
+                rear_right: Some(corner(Corner::RearRight)),
             },
         };
         toml::to_string(&file).expect("a vehicle serialises")
@@ -166,6 +223,8 @@ struct File<O> {
     name: String,
     #[serde(default = "default_gravity")]
     gravity: f64,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    tyre_lift_off: bool,
     body: Body,
     front: CornerParams,
     rear: CornerParams,
@@ -208,11 +267,30 @@ impl File<Override> {
         }
         let c = self.corners;
         let overrides = [c.front_left, c.front_right, c.rear_left, c.rear_right];
-        let mut corners = [self.front, self.front, self.rear, self.rear];
-        for (params, over) in corners.iter_mut().zip(&overrides) {
+        // Whether a section writes `damping` (a written NaN is the range check's to refuse, not a
+        // key left out).
+        let raw: toml::Table = text.parse().unwrap_or_default();
+        let writes = |section: &str| raw.get(section).and_then(|t| t.get("damping")).is_some();
+        let front = with_damping(self.front, writes("front"), file, "front")?;
+        let rear = with_damping(self.rear, writes("rear"), file, "rear")?;
+        let mut corners = [front.clone(), front.clone(), rear.clone(), rear.clone()];
+        for ((params, over), corner) in corners.iter_mut().zip(&overrides).zip(Corner::ALL) {
             if let Some(over) = over {
-                *params = overridden(*params, over.get_ref())
+                let section = format!("corners.{}", corner.key());
+                if over.get_ref().contains_key("anti_roll_stiffness") {
+                    let axle = if corner.is_front() { "front" } else { "rear" };
+                    let rule = <toml::de::Error as serde::de::Error>::custom(format!(
+                        "`{section}.anti_roll_stiffness`: an anti-roll bar belongs to its axle; \
+                         set it in [{axle}]"
+                    ));
+                    return Err(toml_error_in(file, text, Some(over.span()), &rule));
+                }
+                let p = overridden(params.clone(), over.get_ref())
                     .map_err(|e| toml_error_in(file, text, Some(over.span()), &e))?;
+                // The axle's rate holds unless the corner brings its own curve.
+                let o = over.get_ref();
+                let written = o.contains_key("damping") || !o.contains_key("damper");
+                *params = with_damping(p, written, file, &section)?;
             }
         }
         let vehicle = Vehicle {
@@ -220,8 +298,9 @@ impl File<Override> {
             gravity: self.gravity,
             body: self.body,
             corners,
+            tyre_lift_off: self.tyre_lift_off,
         };
-        fields::check(file, &vehicle, [self.front, self.rear], |corner, key| {
+        fields::check(file, &vehicle, [&front, &rear], |corner, key| {
             overrides[corner.index()]
                 .as_ref()
                 .is_some_and(|o| o.get_ref().contains_key(key))
@@ -236,10 +315,37 @@ impl File<Override> {
 
 /// The axle's corner with the override's keys in place, read by the same serde rules as an axle
 /// (so an unknown or mistyped key is refused the same way).
+/// A corner's own `damper` curve replaces the axle's, and with no `damping` of its own is taken at
+/// its own rate rather than scaled to the axle's.
 fn overridden(axle: CornerParams, over: &toml::Table) -> Result<CornerParams, toml::de::Error> {
     let Ok(toml::Value::Table(mut table)) = toml::Value::try_from(axle) else {
         unreachable!("corner parameters serialise to a table")
     };
+    if over.contains_key("damper") && !over.contains_key("damping") {
+        table.remove("damping");
+    }
     table.extend(over.clone());
     toml::Value::Table(table).try_into()
+}
+
+/// `damping` as the file gives it or, left out, the damper curve's slope at rest.
+fn with_damping(
+    mut corner: CornerParams,
+    written: bool,
+    file: &Path,
+    section: &str,
+) -> Result<CornerParams, InputError> {
+    if !written {
+        corner.damping = match &corner.damper {
+            Some(curve) => curve.slope_at_zero(),
+            None => {
+                return Err(InputError::new(
+                    file,
+                    format!("[{section}]"),
+                    "missing key `damping`: give `damping` (N s/m) or a `damper` curve",
+                ))
+            }
+        };
+    }
+    Ok(corner)
 }

@@ -46,13 +46,13 @@ fn sedan_modes_match_the_independent_measurement() {
 }
 
 fn corner(unsprung_mass: f64, spring_stiffness: f64, tyre_stiffness: f64) -> CornerParams {
-    CornerParams {
+    CornerParams::linear(
         unsprung_mass,
         spring_stiffness,
-        damping: 1400.0,
+        1400.0,
         tyre_stiffness,
-        tyre_damping: 80.0,
-    }
+        80.0,
+    )
 }
 
 fn car(body: Body, corners: [CornerParams; 4]) -> Vehicle {
@@ -61,6 +61,7 @@ fn car(body: Body, corners: [CornerParams; 4]) -> Vehicle {
         gravity: 9.81,
         body,
         corners,
+        tyre_lift_off: false,
     }
 }
 
@@ -169,7 +170,7 @@ fn warp_loads_a_car_with_equal_corners_diagonally() {
     // patterns, so lifting one corner by δ leaves the warp pattern (+,−,−,+)·δ/4 on series
     // springs k = ks·kt/(ks+kt), whatever a and b are.
     let c = corner(40.0, 20000.0, 200000.0);
-    let car = car(body(1.1, 1.6, 1.5, 1.5), [c; 4]);
+    let car = car(body(1.1, 1.6, 1.5, 1.5), std::array::from_fn(|_| c.clone()));
     let model = Model::new(&car);
     let delta = 0.01;
     let flat = StaticState::solve(&car, &model, [0.0; 4]).tyre_loads();
@@ -204,7 +205,7 @@ fn decoupled_car_has_the_quarter_car_frequencies() {
     bd.pitch_inertia = bd.mass * a * b;
     let front = corner(40.0, 20000.0, 200000.0);
     let rear = corner(35.0, 18000.0, 220000.0);
-    let car = car(bd, [front, front, rear, rear]);
+    let car = car(bd, [front.clone(), front, rear.clone(), rear]);
     let found = modes(&Model::new(&car)).expect("the sedan is analysable");
     let hz = |name: &str| found.iter().find(|m| m.name == name).unwrap().undamped_hz;
     let m = bd.mass;

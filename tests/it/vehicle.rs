@@ -229,3 +229,126 @@ fn override_errors_keep_their_line() {
         "{err}"
     );
 }
+
+/// The sedan's text with `extra` appended (new tables and keys after the file's own).
+fn plus(extra: &str) -> String {
+    format!("{SEDAN}\n{extra}")
+}
+
+const CURVE: &str = "[front.damper]\nvelocity = [-0.5, -0.1, 0.0, 0.1, 0.5]\n\
+                     force = [-2000.0, -800.0, 0.0, 400.0, 800.0]\n";
+
+#[test]
+fn a_damper_curve_sets_the_rate_at_rest_when_damping_is_left_out() {
+    let text = without("front", "damping") + "\n" + CURVE;
+    let v = parse(&text).unwrap();
+    // Rebound 8000 N s/m and bump 4000 N s/m at the origin: the mean.
+    assert_eq!(v.corner(Corner::FrontLeft).damping, 6000.0);
+    assert_eq!(
+        v.corner(Corner::FrontRight).damper_law().force(-0.3),
+        -1400.0
+    );
+    assert!(!v.is_linear());
+    assert!(v.linearised().is_linear());
+    assert_eq!(v.linearised().corner(Corner::FrontLeft).damping, 6000.0);
+}
+
+#[test]
+fn damping_beside_a_curve_scales_the_whole_curve_to_its_rate_at_rest() {
+    // The sedan's front damping, 1500 N s/m, is a quarter of the curve's 6000.
+    let v = parse(&plus(CURVE)).unwrap();
+    let law = v.corner(Corner::FrontLeft).damper_law();
+    assert_eq!(law.slope_at_zero(), 1500.0);
+    assert_eq!(law.force(0.5), 200.0);
+    assert_eq!(law.force(-0.5), -500.0);
+    // The file written for other builds carries the curve as the builds run it.
+    let back = parse(&v.to_toml()).unwrap();
+    assert_eq!(back.corner(Corner::FrontLeft).damper_law(), law);
+    assert_eq!(back, Vehicle { ..back.clone() });
+    assert_eq!(back.corner(Corner::FrontRight).damping, 1500.0);
+}
+
+#[test]
+fn a_corner_may_replace_its_axles_damper_curve_or_rescale_it() {
+    let text = plus(&format!(
+        "{CURVE}[corners.front_right.damper]\nvelocity = [-1.0, 1.0]\nforce = [-900.0, 900.0]\n\
+         [corners.front_left]\ndamping = 3000.0\n"
+    ));
+    let v = parse(&text).unwrap();
+    assert_eq!(v.corner(Corner::FrontRight).damping, 900.0);
+    assert_eq!(v.corner(Corner::FrontRight).damper_law().force(0.5), 450.0);
+    assert_eq!(v.corner(Corner::FrontLeft).damper_law().force(0.5), 400.0);
+}
+
+#[test]
+fn a_damper_curve_breaking_a_rule_names_the_file_line_and_rule() {
+    let text = plus("[front.damper]\nvelocity = [-0.5, 0.0, 0.5]\nforce = [-100.0, 0.0, -50.0]\n");
+    let e = parse(&text).unwrap_err();
+    assert!(
+        e.contains("cars/test.toml") && e.contains("non-decreasing"),
+        "{e}"
+    );
+    let line = SEDAN.lines().count() + 2;
+    assert!(e.contains(&format!("line {line}")), "{e}");
+    let text = without("rear", "damping");
+    let e = parse(&text).unwrap_err();
+    assert!(e.contains("[rear]") && e.contains("`damping`"), "{e}");
+}
+
+#[test]
+fn stops_read_as_a_stiffness_or_a_table_and_not_both() {
+    let text = plus(
+        "[front.bump_stop]\nclearance = 0.06\nstiffness = 2e5\n\
+         [rear.rebound_stop]\nclearance = 0.08\ndeflection = [0.0, 0.01]\nforce = [0.0, 500.0]\n",
+    );
+    let v = parse(&text).unwrap();
+    let stop = v.corner(Corner::FrontLeft).bump_stop.clone().unwrap();
+    assert_eq!(stop.clearance(), 0.06);
+    assert!((stop.force(0.07) - 2e3).abs() < 1e-9);
+    let rebound = v.corner(Corner::RearRight).rebound_stop.clone().unwrap();
+    assert!((rebound.force(0.085) - 250.0).abs() < 1e-9);
+    assert!(v.corner(Corner::FrontLeft).rebound_stop.is_none());
+    assert_eq!(parse(&v.to_toml()).unwrap(), v);
+    let both = plus("[front.bump_stop]\nclearance = 0.06\nstiffness = 2e5\ndeflection = [0.0, 0.01]\nforce = [0.0, 1.0]\n");
+    assert!(parse(&both).unwrap_err().contains("not both"));
+    let negative = plus("[front.bump_stop]\nclearance = -0.01\nstiffness = 2e5\n");
+    let e = parse(&negative).unwrap_err();
+    assert!(e.contains("clearance") && e.contains("at least 0"), "{e}");
+}
+
+#[test]
+fn an_anti_roll_bar_is_set_per_axle_and_refused_per_corner() {
+    let v = parse(&with(
+        "front",
+        "damping",
+        "1500.0\nanti_roll_stiffness = 25000.0",
+    ))
+    .unwrap();
+    let bars = v.anti_roll();
+    assert_eq!((bars[0].stiffness, bars[1].stiffness), (25000.0, 0.0));
+    assert_eq!(v.corner(Corner::FrontRight).anti_roll_stiffness, 25000.0);
+    assert_eq!(parse(&v.to_toml()).unwrap(), v);
+    let e = parse(&plus("[corners.rear_left]\nanti_roll_stiffness = 1.0\n")).unwrap_err();
+    assert!(
+        e.contains("belongs to its axle") && e.contains("[rear]"),
+        "{e}"
+    );
+    let e = parse(&with(
+        "rear",
+        "damping",
+        "1300.0\nanti_roll_stiffness = -5.0",
+    ))
+    .unwrap_err();
+    assert!(e.contains("rear.anti_roll_stiffness"), "{e}");
+    let e =
+        twincar::vehicle::fields::resolve("corners.front_left.anti_roll_stiffness").unwrap_err();
+    assert!(e.to_string().contains("belong to the axle"), "{e}");
+}
+
+#[test]
+fn tyres_lift_off_only_when_the_file_says() {
+    assert!(!parse(SEDAN).unwrap().tyre_lift_off);
+    let v = parse(&format!("tyre_lift_off = true\n{SEDAN}")).unwrap();
+    assert!(v.tyre_lift_off && v.parts().unilateral_tyres && !v.is_linear());
+    assert_eq!(parse(&v.to_toml()).unwrap(), v);
+}

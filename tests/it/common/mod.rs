@@ -22,15 +22,8 @@ pub fn vehicle(name: &str) -> Vehicle {
 }
 
 pub fn arb_corner() -> impl Strategy<Value = CornerParams> {
-    (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0).prop_map(|(mu, ks, cs, kt, ct)| {
-        CornerParams {
-            unsprung_mass: mu,
-            spring_stiffness: ks,
-            damping: cs,
-            tyre_stiffness: kt,
-            tyre_damping: ct,
-        }
-    })
+    (10.0..120.0, 5e3..1e5, 0.0..8e3, 5e4..5e5, 0.0..500.0)
+        .prop_map(|(mu, ks, cs, kt, ct)| CornerParams::linear(mu, ks, cs, kt, ct))
 }
 
 /// Well-formed vehicles with every corner different.
@@ -54,6 +47,7 @@ pub fn arb_vehicle() -> impl Strategy<Value = Vehicle> {
                 track_rear: tr,
             },
             corners,
+            tyre_lift_off: false,
         })
 }
 
