@@ -2,7 +2,7 @@
 //! of them channel by channel.
 
 use crate::channels::Traces;
-use crate::compare::{self, Build, ScenarioVerdict, Status, Trace};
+use crate::compare::{self, Build, Check, ScenarioVerdict, Status, Trace};
 use crate::engine::BuildError;
 use crate::error::InputError;
 use crate::limits;
@@ -29,7 +29,8 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The scenario's own verdict: an error anywhere is an error, else any failure fails it.
+    /// The scenario's own verdict: an error anywhere is an error, else any equation check that
+    /// fails fails it; a linearisation check's departure does not ([`ScenarioVerdict::gate`]).
     pub fn status(&self) -> Status {
         if let Some(v) = self
             .verdicts
@@ -38,7 +39,7 @@ impl Outcome {
         {
             return v.status.clone();
         }
-        if self.verdicts.iter().any(|v| v.status == Status::Fail) {
+        if self.verdicts.iter().any(|v| v.gate() == Status::Fail) {
             Status::Fail
         } else {
             Status::Pass
@@ -152,7 +153,7 @@ pub fn run_vehicle(
             (name.clone(), traces)
         })
         .collect();
-    let verdicts = compare_runs(scenario, &runs, h_sub(scenario, overrides));
+    let verdicts = compare_runs(scenario, vehicle, &runs, h_sub(scenario, overrides));
     let warnings = build_warnings(&runs);
     Ok(Outcome {
         scenario: scenario.clone(),
@@ -216,10 +217,26 @@ pub(crate) fn build_warnings<'a>(
         .collect()
 }
 
-/// Compares every pair of `runs` (see [`pairs`]) of `scenario`, `h_sub` scaling the limits. Each
-/// verdict belongs to the scenario's group and carries the validity warnings of its two builds.
+/// What comparing builds `a` and `b` of `scenario` over `vehicle` (the car as the builds were
+/// given it) checks: a linearisation check when exactly one of them runs every car linearised
+/// (the registry's [`Entry::linear`](crate::engine::registry::Entry)) and the car is not its own
+/// linearisation; otherwise both carry the same car and it is an equation check. A scenario with
+/// `linearise = true` gives every build the linearised car, so all its checks are equations.
+pub fn check_of(scenario: &Scenario, vehicle: &Vehicle, a: &str, b: &str) -> Check {
+    let linear = |name| scenario.catalogue.is_linear(name);
+    if linear(a) != linear(b) && !vehicle.is_linear() {
+        Check::Linearisation
+    } else {
+        Check::Equation
+    }
+}
+
+/// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, `h_sub` scaling
+/// the limits. Each verdict belongs to the scenario's group, says what it checks ([`check_of`])
+/// and carries the validity warnings of its two builds.
 pub(crate) fn compare_runs(
     scenario: &Scenario,
+    vehicle: &Vehicle,
     runs: &[(String, Result<Traces, BuildError>)],
     h_sub: f64,
 ) -> Vec<ScenarioVerdict> {
@@ -240,6 +257,7 @@ pub(crate) fn compare_runs(
                 &scenario.tolerance,
             );
             verdict.group = scenario.name.clone();
+            verdict.check = check_of(scenario, vehicle, &runs[i].0, &runs[j].0);
             verdict.validity = build_warnings([&runs[i], &runs[j]]);
             verdict
         })

@@ -15,6 +15,8 @@ use crate::scenario::Scenario;
 use crate::vehicle::{Corner, Vehicle};
 use rayon::prelude::*;
 
+pub mod events;
+
 /// The body channels whose worst NRMSE is a study's aggregate error: the motions a ride engineer
 /// reads first, and the ones both builds compute without a model of the tyre contact.
 /// The first six of [`channels::NAMES`].
@@ -510,7 +512,7 @@ pub fn selftest(
         .collect::<Result<_, StudyError>>()?;
     let judge = |s: &Scenario, p: &Prepared, runs: &[(String, Result<Traces, BuildError>)]| {
         let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, runs, harness::h_sub(s, &overrides));
+        let verdicts = harness::compare_runs(s, &p.vehicle, runs, harness::h_sub(s, &overrides));
         let mut failed = Vec::new();
         for v in verdicts
             .iter()
@@ -613,6 +615,9 @@ pub struct EnvelopePoint {
     pub analytic: Agreement,
     /// The nonlinear build against the multibody build.
     pub nonlinear: Agreement,
+    /// How near the nonlinear build's run came to each event of the car's nonlinear parts
+    /// (none for a linear car).
+    pub reaches: Vec<events::Reach>,
 }
 
 /// How the linear builds' agreement with the multibody build changes with road amplitude.
@@ -626,6 +631,9 @@ pub struct Envelope {
     pub points: Vec<EnvelopePoint>,
     /// The amplitude at which the analytic-vs-multibody aggregate error reaches the tolerance.
     pub limit: Crossing,
+    /// Where the car's nonlinear parts first act: the first stop contact, lift-off and damper
+    /// knee, each with its amplitude (none for a linear car).
+    pub events: Vec<events::FirstEvent>,
 }
 
 /// Where a rising error passes a tolerance among sampled amplitudes.
@@ -655,7 +663,8 @@ pub fn crossing(amplitudes: &[f64], errors: &[f64], tolerance: f64) -> Crossing 
 
 /// Drives the analytic, multibody and nonlinear builds over the scenario's road scaled to each
 /// peak input amplitude (m, increasing) and measures the analytic and nonlinear builds against
-/// the multibody one. `substeps` overrides the scenario's multibody substeps. `tick` is called
+/// the multibody one, and where the car's nonlinear parts first act on the nonlinear build's
+/// runs (the build that carries every part exactly, events located by its integrator). `substeps` overrides the scenario's multibody substeps. `tick` is called
 /// after each amplitude's three runs (a progress bar).
 pub fn envelope(
     scenario: &Scenario,
@@ -700,20 +709,24 @@ pub fn envelope(
             let run = |b| run_build(scenario, b, &overrides, &vehicle, &inputs);
             let multibody = run(multibody::NAME)?;
             let (channels, tol) = (&scenario.channels, &scenario.tolerance);
+            let exact = run(nonlinear::NAME)?;
             let point = EnvelopePoint {
                 amplitude,
                 analytic: agreement(&multibody, &run(analytic::NAME)?, channels, tol)?,
-                nonlinear: agreement(&multibody, &run(nonlinear::NAME)?, channels, tol)?,
+                nonlinear: agreement(&multibody, &exact, channels, tol)?,
+                reaches: events::reaches(&vehicle, &exact),
             };
             tick();
             Ok(point)
         })
         .collect::<Result<_, StudyError>>()?;
     let errors: Vec<f64> = points.iter().map(|p| p.analytic.aggregate).collect();
+    let reaches: Vec<Vec<events::Reach>> = points.iter().map(|p| p.reaches.clone()).collect();
     Ok(Envelope {
         native_amplitude: native,
         h_sub: scenario.catalogue.step(multibody::NAME, &overrides),
         limit: crossing(amplitudes, &errors, tolerance),
+        events: events::first_events(amplitudes, &reaches),
         points,
     })
 }

@@ -2,7 +2,7 @@
 //! exit code CI gates on.
 
 use super::{progress, Outcome};
-use crate::compare::{Counts, Status};
+use crate::compare::{Check, Counts, Status};
 use crate::engine::external::ExternalSettings;
 use crate::harness::{self, Overrides};
 use crate::report::{self, ScenarioReport};
@@ -173,18 +173,24 @@ pub(crate) fn verdict_table(outcomes: &[harness::Outcome]) -> String {
                     None => c.channel.clone(),
                 })
                 .collect();
-            let detail = match &v.status {
-                Status::Error(message) => message.clone(),
+            let detail = match (&v.status, v.linearisation_reading()) {
+                (Status::Error(message), _) => message.clone(),
+                (_, Some(reading)) => format!("{} check: {reading}", v.check.label()),
                 _ if failed.len() > 3 => {
                     format!("{}, … {} channels", failed[..3].join(", "), failed.len())
                 }
                 _ => failed.join(", "),
             };
+            // A linearisation check reads holds/departs, never pass/fail: it does not gate.
+            let verdict = match v.check {
+                Check::Equation => v.status.label(),
+                Check::Linearisation => v.word(),
+            };
             let flag = warning::flag(&v.validity);
             rows.push([
                 o.scenario.name.clone(),
                 format!("{} vs {}", v.reference, v.candidate),
-                v.status.label().to_uppercase(),
+                verdict.to_uppercase(),
                 if flag.is_empty() { "-".into() } else { flag },
                 worst.map_or("-".into(), |(x, c)| {
                     format!("{} {c}", crate::compare::format_value(x))
@@ -206,6 +212,14 @@ pub(crate) fn verdict_table(outcomes: &[harness::Outcome]) -> String {
         );
         for v in &o.verdicts {
             lines.extend(v.warnings.iter().map(|w| format!("  {}: {w}", v.scenario)));
+        }
+        if !o.verdicts.is_empty() && o.verdicts.iter().all(|v| v.check == Check::Linearisation) {
+            lines.push(format!(
+                "  {}: no equation check: every comparison is a linearisation check, so nothing \
+                 in this scenario guards the equations (add a second exact build, or set \
+                 `linearise = true`)",
+                o.scenario.name
+            ));
         }
     }
     if !lines.is_empty() {

@@ -8,6 +8,7 @@ use crate::engine::{analytic, nonlinear};
 use crate::report::text::table;
 use crate::report::{self, plot, ReportError};
 use crate::scenario::Scenario;
+use crate::study::events::{EventGroup, FirstEvent};
 use crate::study::{self, Crossing, Envelope};
 use std::path::{Path, PathBuf};
 
@@ -101,7 +102,40 @@ pub fn summary(scenario: &Scenario, e: &Envelope, tolerance: f64) -> String {
             format_value(a)
         ),
     });
+    for event in &e.events {
+        out.push_str(&format!(
+            "nonlinear parts (nonlinear build): {}\n",
+            event_line(event)
+        ));
+    }
     out
+}
+
+/// Where one group of the car's nonlinear parts first acts, in words.
+fn event_line(e: &FirstEvent) -> String {
+    let what = e.kind.describe(e.corner);
+    let seen = e.seen.map_or(String::new(), |(a, t)| {
+        format!(" (from t = {t:.3} s at {} m)", format_value(a))
+    });
+    match e.amplitude {
+        Crossing::At(a) => format!("{what} at an amplitude of {} m{seen}", format_value(a)),
+        Crossing::Below(a) => format!(
+            "{what} below {} m, the smallest amplitude{seen}",
+            format_value(a)
+        ),
+        Crossing::Above(a) => {
+            let none = match e.kind.group() {
+                EventGroup::Stop => "no stop contact",
+                EventGroup::LiftOff => "no tyre lift-off",
+                EventGroup::Knee => "no damper knee passed",
+            };
+            format!(
+                "{none} up to {} m (nearest: {:.0} % of the limit where {what})",
+                format_value(a),
+                100.0 * e.largest_reach
+            )
+        }
+    }
 }
 
 fn write(

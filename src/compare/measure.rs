@@ -51,6 +51,9 @@ pub struct Metrics {
     pub tube_outside: usize,
     /// `tube_outside` over `tube_tested`.
     pub tube_outside_fraction: f64,
+    /// The first candidate sample outside the tube, s: where a departure starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tube_first_outside: Option<f64>,
 }
 
 /// Time of the vertex of the parabola through three points, or `x1` when they are collinear.
@@ -193,18 +196,19 @@ fn correlation_lag(x: &[f64], y: &[f64], max_lag: usize) -> Option<(f64, bool)> 
 /// tube is \[min r − δ, max r + δ\] over \[t − slack, t + slack\], r taken piecewise linear so the
 /// extremes are at samples inside the window or at its ends. Candidate samples within `slack` of
 /// either end of the common span are not tested: there the window would be one-sided and would
-/// flag the very shift the slack is meant to allow. Returns (tested, outside).
+/// flag the very shift the slack is meant to allow. Returns (tested, outside, the first time
+/// outside).
 fn tube_test(
     reference: Signal,
     candidate: Signal,
     span: (f64, f64),
     delta: f64,
     slack: f64,
-) -> (usize, usize) {
+) -> (usize, usize, Option<f64>) {
     let (rt, rv) = (reference.time, reference.values);
     let (mut lo_deque, mut hi_deque) = (VecDeque::<usize>::new(), VecDeque::<usize>::new());
     let mut next = 0;
-    let (mut tested, mut outside) = (0, 0);
+    let (mut tested, mut outside, mut first) = (0, 0, None);
     for (&t, &c) in candidate.time.iter().zip(candidate.values) {
         if t < span.0 + slack || t > span.1 - slack {
             continue;
@@ -238,9 +242,10 @@ fn tube_test(
         tested += 1;
         if c > upper + delta || c < lower - delta {
             outside += 1;
+            first = first.or(Some(t));
         }
     }
-    (tested, outside)
+    (tested, outside, first)
 }
 
 /// Every metric of one channel. Both signals must have finite values; the caller checks that.
@@ -328,7 +333,7 @@ pub fn metrics(
     };
 
     let tube_half_height = limits.tube_rel * reference_range + limits.tube_abs;
-    let (tube_tested, tube_outside) = tube_test(
+    let (tube_tested, tube_outside, tube_first_outside) = tube_test(
         reference,
         candidate,
         (lo, hi),
@@ -361,5 +366,6 @@ pub fn metrics(
         } else {
             tube_outside as f64 / tube_tested as f64
         },
+        tube_first_outside,
     })
 }

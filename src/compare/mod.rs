@@ -28,4 +28,6 @@ pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
     default_floor, error_budget, ChannelTolerances, Limits, ToleranceError, Tolerances,
 };
-pub use verdict::{compare_channel, compare_scenario, ChannelVerdict, ScenarioVerdict, Status};
+pub use verdict::{
+    compare_channel, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,
+};

@@ -45,6 +45,30 @@ impl Status {
     }
 }
 
+/// What a comparison checks: the kind decides whether a disagreement fails the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Check {
+    /// Both builds carry the same car exactly: a disagreement is an error in a build's
+    /// equations, and fails the run.
+    #[default]
+    Equation,
+    /// One build runs the car linearised at static equilibrium and the car has nonlinear parts
+    /// (damper curves, stops, tyre lift-off): the comparison measures where the linear model
+    /// holds. A departure is the car's physics, not an error, and does not fail the run.
+    Linearisation,
+}
+
+impl Check {
+    /// The name shown in tables, JSON and JUnit: `equation` or `linearisation`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Check::Equation => "equation",
+            Check::Linearisation => "linearisation",
+        }
+    }
+}
+
 /// The judgement of one channel of one pair of builds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChannelVerdict {
@@ -77,7 +101,11 @@ pub struct ScenarioVerdict {
     pub candidate: String,
     /// The multibody substep h_sub, s, the default limits were sized for (0 without multibody).
     pub h_sub: f64,
-    /// Fail if any channel fails, error if the comparison could not be made.
+    /// Whether the comparison is an equation check or a linearisation check.
+    #[serde(default)]
+    pub check: Check,
+    /// Fail if any channel fails, error if the comparison could not be made. A linearisation
+    /// check judges the same limits; [`ScenarioVerdict::gate`] is what the run's exit code reads.
     #[serde(flatten)]
     pub status: Status,
     /// One verdict per compared channel, in the scenario's order.
@@ -92,6 +120,63 @@ pub struct ScenarioVerdict {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub build_errors: Vec<BuildError>,
 }
+impl ScenarioVerdict {
+    /// The status as the run's exit code reads it: an equation check's own; for a linearisation
+    /// check an error stays an error (a build that failed is a failed build) but a departure
+    /// passes, since a nonlinear car leaving its linearisation is physics.
+    pub fn gate(&self) -> Status {
+        match (self.check, &self.status) {
+            (Check::Linearisation, Status::Fail) => Status::Pass,
+            (_, status) => status.clone(),
+        }
+    }
+
+    /// The verdict in words: `agree`, `disagree` or `error` for an equation check ([`Status::word`]),
+    /// `holds` or `departs` (the linear model) for a linearisation check.
+    pub fn word(&self) -> &'static str {
+        match (self.check, &self.status) {
+            (Check::Linearisation, Status::Pass) => "holds",
+            (Check::Linearisation, Status::Fail) => "departs",
+            (_, status) => status.word(),
+        }
+    }
+
+    /// A linearisation check's reading: "linear model holds", or "linear model departs" with the
+    /// worst channel by NRMSE among those that broke a limit, its NRMSE against its limit and the
+    /// first time the candidate left the tube. `None` for an equation check or an error.
+    pub fn linearisation_reading(&self) -> Option<String> {
+        if self.check != Check::Linearisation {
+            return None;
+        }
+        match self.status {
+            Status::Pass => Some("linear model holds".into()),
+            Status::Fail => {
+                let worst = self
+                    .channels
+                    .iter()
+                    .filter(|c| c.status == Status::Fail)
+                    .filter_map(|c| Some((c, c.metrics.as_ref()?)))
+                    .max_by(|a, b| a.1.nrmse.total_cmp(&b.1.nrmse));
+                Some(match worst {
+                    Some((c, m)) => {
+                        let limit = c.limits.nrmse.map_or("-".into(), format_value);
+                        let from = m
+                            .tube_first_outside
+                            .map_or(String::new(), |t| format!(", from t = {t:.3} s"));
+                        format!(
+                            "linear model departs ({}, nrmse {} vs {limit}{from})",
+                            c.channel,
+                            format_value(m.nrmse)
+                        )
+                    }
+                    None => "linear model departs".into(),
+                })
+            }
+            Status::Error(_) => None,
+        }
+    }
+}
+
 /// Compares one channel. A non-finite candidate sample fails the channel; a non-finite reference
 /// sample makes the comparison impossible (an error). The time grids are checked here too.
 pub fn compare_channel(
@@ -269,6 +354,7 @@ pub fn compare_scenario(
         reference: reference.name.to_string(),
         candidate: candidate.name.to_string(),
         h_sub,
+        check: Check::Equation,
         status,
         channels: verdicts,
         warnings,

@@ -172,6 +172,8 @@ pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::One,
     settings: registry::read::<AnalyticSettings>,
+    // The linear model at static equilibrium, whatever parts the car has.
+    linear: true,
 };
 
 /// How the analytic build steps in a scenario (`[analytic]`).

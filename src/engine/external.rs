@@ -120,6 +120,7 @@ pub(crate) const ENTRY: Entry = Entry {
     name: "external",
     table: Table::Named,
     settings: registry::read::<ExternalSettings>,
+    linear: false,
 };
 
 impl BuildSettings for ExternalSettings {

@@ -28,6 +28,7 @@ pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::One,
     settings: registry::read::<MultibodySettings>,
+    linear: false,
 };
 
 /// Rotational inertia of each wheel body, kg m². The prismatic joint makes a wheel turn with the

@@ -550,6 +550,7 @@ pub(crate) const ENTRY: Entry = Entry {
     name: NAME,
     table: Table::None,
     settings: registry::read::<NonlinearSettings>,
+    linear: false,
 };
 
 /// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`].

@@ -44,6 +44,11 @@ pub(crate) struct Entry {
     /// Reads the settings from the build's table (an empty table when a [`Table::One`] is
     /// absent or the build has [`Table::None`]): usually [`read`] of the build's settings type.
     pub settings: fn(ValueDeserializer<'_>) -> Result<Box<dyn BuildSettings>, toml::de::Error>,
+    /// Whether the build runs every car linearised at static equilibrium (`Vehicle::linearised`)
+    /// rather than the parts it is given. Against such a build, a car with nonlinear parts is a
+    /// linearisation check, not an equation check (`harness::check_of`). A build not known to be
+    /// linear (an external command, an FMU) is not.
+    pub linear: bool,
 }
 
 /// Reads settings of type `T` from a build's table.
@@ -351,6 +356,12 @@ impl Catalogue {
         self.get(name).map_or(0.0, |b| b.settings.step(overrides))
     }
 
+    /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an
+    /// unknown name.
+    pub fn is_linear(&self, name: &str) -> bool {
+        self.get(name).is_some_and(|b| b.entry.linear)
+    }
+
     /// The settings of the build `name` if they are of type `T`.
     pub(crate) fn settings<T: BuildSettings>(&self, name: &str) -> Option<&T> {
         let settings: &dyn Any = self.get(name)?.settings.as_ref();
@@ -481,6 +492,7 @@ mod tests {
                 name: "fmu",
                 table: Table::Named,
                 settings: read::<ExternalSettings>,
+                linear: false,
             },
         ];
         let text = "[external.x]\ncommand = [\"a\"]\n[fmu.x]\ncommand = [\"b\"]\n";

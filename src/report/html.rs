@@ -3,7 +3,9 @@
 
 use super::plot::{line_chart, overlay_with_difference, Axes, Series};
 use super::ScenarioReport;
-use crate::compare::{format_value, ChannelVerdict, Counts, ScenarioVerdict, Status, METRICS};
+use crate::compare::{
+    format_value, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
+};
 use crate::warning;
 use std::fmt::Write;
 
@@ -44,6 +46,27 @@ fn page(title: &str, body: &str) -> String {
 
 fn badge(status: &Status) -> String {
     format!("<span class=\"badge {0}\">{0}</span>", status.label())
+}
+
+/// A comparison's verdict as a badge and its cell's class: the status for an equation check; for a
+/// linearisation check `holds` (pass's colour) or `departs` (a warning's, since it does not fail
+/// the run), marked as such.
+fn verdict_badge(v: &ScenarioVerdict) -> (String, &'static str) {
+    match (v.check, &v.status) {
+        (Check::Linearisation, Status::Pass | Status::Fail) => {
+            let class = if v.status == Status::Pass {
+                "pass"
+            } else {
+                "warn"
+            };
+            let text = format!("{} (linearisation check)", v.word());
+            (
+                format!("<span class=\"badge {class}\">{text}</span>"),
+                class,
+            )
+        }
+        _ => (badge(&v.status), v.status.label()),
+    }
 }
 
 /// The flag of validity warnings (`warning::flag`), or nothing without any.
@@ -154,8 +177,18 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
         body,
         "<h1>{} {}</h1>",
         escape(&v.scenario),
-        format!("{} {}", badge(&v.status), warn_badge(&flag)).trim_end()
+        format!("{} {}", verdict_badge(v).0, warn_badge(&flag)).trim_end()
     );
+    if let Some(reading) = v.linearisation_reading() {
+        let _ = writeln!(
+            body,
+            "<p><b>Linearisation check</b>: one build runs the car linearised at static \
+             equilibrium and the car has nonlinear parts, so this comparison measures where the \
+             linear model holds; a departure is the car's physics and does not fail the run. \
+             {}.</p>",
+            escape(&reading)
+        );
+    }
     let _ = writeln!(
         body,
         "<p>Reference build <b>{}</b>, candidate build <b>{}</b>, multibody substep h_sub = {} s. \
@@ -274,9 +307,10 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
             .iter()
             .filter(|c| c.status == Status::Pass)
             .count();
-        let message = match &v.status {
-            Status::Error(m) => escape(m),
-            Status::Fail => {
+        let message = match (&v.status, v.linearisation_reading()) {
+            (Status::Error(m), _) => escape(m),
+            (_, Some(reading)) => escape(&reading),
+            (Status::Fail, None) => {
                 let failing: Vec<String> = v
                     .channels
                     .iter()
@@ -285,9 +319,12 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
                     .collect();
                 format!("failing: {}", failing.join(", "))
             }
-            Status::Pass => String::new(),
+            (Status::Pass, None) => String::new(),
         };
-        let label = v.status.label();
+        let (label, class) = match v.check {
+            Check::Equation => (v.status.label().to_string(), v.status.label()),
+            Check::Linearisation => (format!("{} (linearisation)", v.word()), verdict_badge(v).1),
+        };
         let flag = warning::flag(&v.validity);
         // The flag's cell names the warnings in full on hover.
         let warned = if flag.is_empty() {
@@ -305,7 +342,7 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
         };
         let _ = writeln!(
             body,
-            "<tr><td class=\"name\"><a href=\"{}\">{}</a></td><td class=\"{label}\">{label}</td>\
+            "<tr><td class=\"name\"><a href=\"{}\">{}</a></td><td class=\"{class}\">{label}</td>\
              {warned}<td>{passed}/{}</td><td class=\"name\">{} vs {}</td><td class=\"name\">{message}</td></tr>",
             escape(link),
             escape(&v.scenario),
