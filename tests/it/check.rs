@@ -392,6 +392,8 @@ fn terminal_index_summary_and_junit_give_the_same_counts() {
         agree: 4,
         disagree: 0,
         errors: 0,
+        holds: 0,
+        departs: 0,
         warned: 1,
     };
     let line =
@@ -427,9 +429,175 @@ fn terminal_index_summary_and_junit_give_the_same_counts() {
             agree: verdicts.iter().filter(|v| **v == "agree").count(),
             disagree: verdicts.iter().filter(|v| **v == "disagree").count(),
             errors: verdicts.iter().filter(|v| **v == "error").count(),
+            holds: verdicts.iter().filter(|v| **v == "holds").count(),
+            departs: verdicts.iter().filter(|v| **v == "departs").count(),
             warned: warned.len(),
         },
         expected
     );
     assert_eq!(scenarios, ["lift", "three"]);
+}
+
+/// The shipped sedan with a bump stop at the front wheels 10 mm from static equilibrium: the
+/// 5 cm bump compresses the front left suspension well past it (the linear car reaches ~3 cm).
+fn sedan_with_bump_stop(dir: &Path) -> PathBuf {
+    let sedan = std::fs::read_to_string(root().join("scenarios/vehicles/sedan.toml")).unwrap();
+    let path = dir.join("sedan-stop.toml");
+    let stop = "\n[front.bump_stop]\nclearance = 0.01\nstiffness = 100000.0\n";
+    std::fs::write(&path, format!("{sedan}{stop}")).unwrap();
+    path
+}
+
+/// A scenario over the 5 cm bump of the car with the bump stop, three builds, `extra` appended.
+fn stop_scenario(dir: &Path, name: &str, builds: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 2.5\nbuilds = {builds}\n{extra}\n",
+        sedan_with_bump_stop(dir),
+        root().join("scenarios/roads/bump-left.toml"),
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const THREE: &str = "[\"analytic\", \"nonlinear\", \"multibody\"]";
+
+/// summary.json's (comparison, check, status) triples.
+fn checks(out: &Path) -> Vec<(String, String, String)> {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    summary["comparisons"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let field = |k: &str| c[k].as_str().unwrap().to_string();
+            (field("scenario"), field("check"), field("status"))
+        })
+        .collect()
+}
+
+fn row<'a>(stdout: &'a str, builds: &str) -> &'a str {
+    stdout
+        .lines()
+        .find(|l| l.contains(builds))
+        .unwrap_or_else(|| panic!("no row for {builds}:\n{stdout}"))
+}
+
+#[test]
+fn a_car_on_its_bump_stop_departs_from_the_linear_model_without_failing_the_run() {
+    // The analytic build runs the car linearised (no stop); the nonlinear and multibody builds
+    // carry the stop. analytic vs X is a linearisation check: it departs (the stop is physics the
+    // linear model lacks) and says so, but the run exits 0 because the equation check, nonlinear
+    // vs multibody, agrees.
+    let dir = tempfile::tempdir().unwrap();
+    let s = stop_scenario(dir.path(), "stop", THREE, "");
+    let out = dir.path().join("report");
+    let (code, stdout, stderr) = check(&[&s], &out);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    for pair in ["analytic vs nonlinear", "analytic vs multibody"] {
+        let line = row(&stdout, pair);
+        assert!(
+            line.contains("DEPARTS")
+                && line.contains("linearisation check: linear model departs (")
+                && line.contains("from t = 2.0"),
+            "{line}"
+        );
+    }
+    let line = row(&stdout, "nonlinear vs multibody");
+    assert!(
+        line.contains("PASS") && !line.contains("linearisation"),
+        "{line}"
+    );
+    assert!(
+        stdout.contains(
+            "1 scenarios, 3 comparisons: 1 agree, 0 disagree, 0 errors; 2 linearisation checks: \
+             linear model holds in 0, departs in 2 (not failures);"
+        ),
+        "{stdout}"
+    );
+    assert_eq!(
+        checks(&out),
+        [
+            ("stop [analytic vs nonlinear]", "linearisation", "fail"),
+            ("stop [analytic vs multibody]", "linearisation", "fail"),
+            ("stop [nonlinear vs multibody]", "equation", "pass"),
+        ]
+        .map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string()))
+    );
+    let xml = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    let suites = junit_suites(&xml);
+    let of = |name| {
+        suites
+            .iter()
+            .map(|s| property(s, name)[0])
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(of("check"), ["linearisation", "linearisation", "equation"]);
+    assert_eq!(of("verdict"), ["departs", "departs", "agree"]);
+    // A departure is not a JUnit failure (CI would go red on it), but each channel says it.
+    assert!(!xml.contains("<failure"), "{xml}");
+    assert!(xml.contains("linear model departs (linearisation check, not a failure)"));
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(index.contains("departs (linearisation)"), "{index}");
+}
+
+#[test]
+fn an_equation_check_that_disagrees_fails_a_run_of_a_nonlinear_car() {
+    // The same car with a heave limit no two builds meet: the linearisation checks depart as
+    // before, and the equation check nonlinear vs multibody now disagrees, which exits 1.
+    let dir = tempfile::tempdir().unwrap();
+    let tight = "[tolerance.channels.heave]\nnrmse = 1e-6";
+    let s = stop_scenario(dir.path(), "stop", THREE, tight);
+    let (code, stdout, stderr) = check(&[&s], &dir.path().join("report"));
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    let line = row(&stdout, "nonlinear vs multibody");
+    assert!(
+        line.contains("FAIL") && line.contains("heave (nrmse"),
+        "{line}"
+    );
+    assert!(row(&stdout, "analytic vs nonlinear").contains("DEPARTS"));
+}
+
+#[test]
+fn a_linearised_scenario_checks_equations_only() {
+    // `linearise = true` gives every build the linearised car: every comparison is an equation
+    // check, and the three builds agree on it.
+    let dir = tempfile::tempdir().unwrap();
+    let s = stop_scenario(dir.path(), "stop", THREE, "linearise = true");
+    let out = dir.path().join("report");
+    let (code, stdout, stderr) = check(&[&s], &out);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(!stdout.contains("linearisation"), "{stdout}");
+    assert!(
+        stdout.contains("1 scenarios, 3 comparisons: 3 agree, 0 disagree, 0 errors; 1 scenarios"),
+        "{stdout}"
+    );
+    assert!(checks(&out)
+        .iter()
+        .all(|(_, c, s)| c == "equation" && s == "pass"));
+}
+
+#[test]
+fn a_scenario_of_linearisation_checks_only_says_nothing_guards_its_equations() {
+    let dir = tempfile::tempdir().unwrap();
+    let only = "[\"analytic\", \"nonlinear\"]";
+    let s = stop_scenario(dir.path(), "alone", only, "");
+    let (code, stdout, stderr) = check(&[&s], &dir.path().join("report"));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(
+        stdout.contains("  alone: no equation check: every comparison is a linearisation check"),
+        "{stdout}"
+    );
+    // A linear car's scenario of the same two builds is an equation check and says nothing.
+    let linear = scenario(
+        dir.path(),
+        "linear",
+        "road = \"ROADS/bump-left.toml\"\nduration = 2.5\nbuilds = [\"analytic\", \"nonlinear\"]",
+    );
+    let out = dir.path().join("linear-report");
+    let (code, stdout, _) = check(&[&linear], &out);
+    assert_eq!(code, 0, "{stdout}");
+    assert!(!stdout.contains("no equation check"), "{stdout}");
+    assert_eq!(checks(&out)[0].1, "equation");
 }

@@ -7,7 +7,9 @@ use std::process::Command;
 use twincar::engine::analytic::Fault;
 use twincar::road::{Road, Side};
 use twincar::scenario::Scenario;
+use twincar::study::events::EventKind;
 use twincar::study::{self, Crossing, Scaled, FAULTS};
+use twincar::vehicle::Corner;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -346,4 +348,99 @@ fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numeric
     );
     let ratio = fine.analytic.aggregate / fine.nonlinear.aggregate;
     assert!(ratio >= 5.0, "only ×{ratio} closer: {fine:?}");
+}
+
+/// A car whose four corners are alike (the sedan's front corner, tracks equal) with a bump stop
+/// at the front left 5 mm from static equilibrium, driven at 0.25 m/s over a 4 m half-cosine
+/// bump under the left wheels, stopped before the rear wheel reaches it: the front left wheel
+/// alone is raised, slowly.
+fn warp_scenario(dir: &Path) -> PathBuf {
+    let sedan = std::fs::read_to_string(root().join("scenarios/vehicles/sedan.toml")).unwrap();
+    let rear = "[rear]\nunsprung_mass = 40.0\nspring_stiffness = 20000.0\ndamping = 1500.0\n\
+                tyre_stiffness = 200000.0\ntyre_damping = 0.0\n";
+    let front_only = &sedan[..sedan.find("[rear]").unwrap()];
+    let stop = "[corners.front_left.bump_stop]\nclearance = 0.005\nstiffness = 100000.0\n";
+    std::fs::write(dir.join("warp.toml"), format!("{front_only}{rear}{stop}")).unwrap();
+    let path = dir.join("warp-scenario.toml");
+    std::fs::write(
+        &path,
+        "vehicle = \"warp.toml\"\nspeed = \"0.25 m/s\"\nduration = 12.0\n\
+         builds = [\"analytic\", \"nonlinear\", \"multibody\"]\n\
+         [road]\nlead_in = 0.5\nlead_out = 3.0\n[[road.layer]]\nkind = \"bump\"\n\
+         shape = \"half-cosine\"\nheight = 0.01\nlength = 4.0\npath = \"left\"\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn envelope_finds_the_first_bump_stop_contact_where_the_static_warp_puts_it() {
+    // Hand calculation. Raising one wheel of a car whose four corners are alike (each a spring
+    // k_s in series with a tyre k_t, equal tracks) by h is, statically, a rigid motion of the body
+    // (heave, roll, pitch) plus the warp h/4·(+1, −1, −1, +1) (FL, FR, RL, RR), which the rigid
+    // patterns are orthogonal to: the corner's spring and tyre share a deflection of h/4, the
+    // spring k_t/(k_s + k_t) of it. So the front left suspension compresses by
+    //     s = h/4 · k_t/(k_s + k_t) = h/4 · 200000/220000 = 0.2273·h,
+    // and the 5 mm stop is first touched at h* = 4·0.005·1.1 = 0.022 m. The bump is quasi-static:
+    // its 16 s cosine period (0.0625 Hz) lies far below the body modes (≥ 1.2 Hz), an amplification
+    // (f/f_n)² < 0.3 %, and the damper's lag changes the peak by a second-order 0.2 %.
+    let (k_s, k_t, clearance) = (20000.0, 200000.0, 0.005);
+    let per_metre = k_t / (k_s + k_t) / 4.0;
+    let expected = clearance / per_metre;
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario::load(warp_scenario(dir.path())).unwrap();
+    let amplitudes = [0.01, 0.02, 0.025, 0.03];
+    let e = study::envelope(&scenario, &amplitudes, 0.01, None, || {}).expect("study runs");
+    // Below contact the nonlinear build's peak compression is the static warp's, to 1 %.
+    let fl = |k: usize| {
+        e.points[k]
+            .reaches
+            .iter()
+            .find(|r| r.kind == EventKind::BumpStop)
+            .unwrap()
+            .clone()
+    };
+    for k in [0, 1] {
+        let want = amplitudes[k] * per_metre / clearance;
+        assert!(fl(k).time.is_none(), "{:?}", fl(k));
+        assert!(
+            (fl(k).reach / want - 1.0).abs() < 0.01,
+            "{} vs {want}",
+            fl(k).reach
+        );
+    }
+    assert!(fl(2).time.is_some(), "contact at 0.025 m");
+    // The one event group the car has: its stop, first touched between 0.02 and 0.025 m, at the
+    // hand calculation's amplitude to the 1 % the peak compression was measured to.
+    assert_eq!(e.events.len(), 1, "{:?}", e.events);
+    let first = &e.events[0];
+    assert_eq!(
+        (first.kind, first.corner),
+        (EventKind::BumpStop, Corner::FrontLeft)
+    );
+    let Crossing::At(a) = first.amplitude else {
+        panic!("{:?}", first.amplitude)
+    };
+    assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
+    assert_eq!(first.seen.map(|(a, _)| a), Some(0.025));
+    // The command says it in words.
+    let out = twincar(&[
+        "envelope",
+        dir.path().join("warp-scenario.toml").to_str().unwrap(),
+        "--amplitudes",
+        "0.01,0.02,0.025,0.03",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("nonlinear parts (nonlinear build): the bump stop FL first touches at an amplitude of 0.022"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_linear_car_has_no_events_to_report() {
+    let scenario = short_bump();
+    let e = study::envelope(&scenario, &[0.01, 0.05], 0.01, None, || {}).expect("study runs");
+    assert!(e.events.is_empty() && e.points.iter().all(|p| p.reaches.is_empty()));
 }
