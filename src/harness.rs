@@ -219,7 +219,7 @@ pub(crate) fn build_warnings<'a>(
 
 /// What comparing builds `a` and `b` of `scenario` over `vehicle` (the car as the builds were
 /// given it) checks: a linearisation check when exactly one of them runs every car linearised
-/// (the registry's [`Entry::linear`](crate::engine::registry::Entry)) and the car is not its own
+/// (the registry entry's `linear`) and the car is not its own
 /// linearisation; otherwise both carry the same car and it is an equation check. A scenario with
 /// `linearise = true` gives every build the linearised car, so all its checks are equations.
 pub fn check_of(scenario: &Scenario, vehicle: &Vehicle, a: &str, b: &str) -> Check {

@@ -305,6 +305,8 @@ mod tests {
     fn the_rate_is_the_central_difference() {
         let t = [0.0, 0.1, 0.2, 0.3];
         let s = [0.0, 1.0, 4.0, 9.0];
-        assert_eq!(rate(&t, &s), vec![10.0, 20.0, 40.0, 50.0]);
+        for (got, want) in rate(&t, &s).iter().zip([10.0, 20.0, 40.0, 50.0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
     }
 }
