@@ -34,11 +34,18 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
             "coordinates": COORDINATES,
             "modes": found,
             "static_loads": corners,
+            "linearised": !vehicle.is_linear(),
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(super::Outcome::Success);
     }
     println!("{}", vehicle.name);
+    if !vehicle.is_linear() {
+        println!(
+            "the linear model: the car linearised at static equilibrium (each damper at its slope \
+             at rest, stops inactive, tyres bilateral)"
+        );
+    }
     println!(
         "{:<18} {:>12} {:>11} {:>10} {:>9}",
         "mode", "undamped Hz", "natural Hz", "damped Hz", "damping"

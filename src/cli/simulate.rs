@@ -47,13 +47,20 @@ pub(crate) struct Args {
     /// Multibody chassis→wheel joints: impulse (maximal coordinates) or multibody (reduced).
     #[arg(long, value_enum, default_value_t = JointFlavour::Impulse)]
     joints: JointFlavour,
+    /// Run the car linearised at static equilibrium: each damper at its slope at rest, no stops,
+    /// bilateral tyres (the anti-roll bars, being linear, stay). The analytic build always does.
+    #[arg(long)]
+    linearise: bool,
     /// Output CSV (time and every channel).
     #[arg(long)]
     out: PathBuf,
 }
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
-    let vehicle = Vehicle::load(&args.vehicle)?;
+    let mut vehicle = Vehicle::load(&args.vehicle)?;
+    if args.linearise {
+        vehicle = vehicle.linearised();
+    }
     // Refused, or staged, before the build runs.
     let out = crate::io::Output::file(&args.out)?;
     let road_name = args
