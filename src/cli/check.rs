@@ -181,16 +181,11 @@ pub(crate) fn verdict_table(outcomes: &[harness::Outcome]) -> String {
                 }
                 _ => failed.join(", "),
             };
-            // A linearisation check reads holds/departs, never pass/fail: it does not gate.
-            let verdict = match v.check {
-                Check::Equation => v.status.label(),
-                Check::Linearisation => v.word(),
-            };
             let flag = warning::flag(&v.validity);
             rows.push([
                 o.scenario.name.clone(),
                 format!("{} vs {}", v.reference, v.candidate),
-                verdict.to_uppercase(),
+                v.label().to_uppercase(),
                 if flag.is_empty() { "-".into() } else { flag },
                 worst.map_or("-".into(), |(x, c)| {
                     format!("{} {c}", crate::compare::format_value(x))

@@ -141,6 +141,16 @@ impl ScenarioVerdict {
         }
     }
 
+    /// The verdict's short name in tables: `pass`, `fail` or `error` for an equation check;
+    /// `holds`, `departs` or `error` for a linearisation check, which never reads pass or fail
+    /// since it does not gate.
+    pub fn label(&self) -> &'static str {
+        match self.check {
+            Check::Equation => self.status.label(),
+            Check::Linearisation => self.word(),
+        }
+    }
+
     /// A linearisation check's reading: "linear model holds", or "linear model departs" with the
     /// worst channel by NRMSE among those that broke a limit, its NRMSE against its limit and the
     /// first time the candidate left the tube. `None` for an equation check or an error.

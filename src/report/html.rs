@@ -59,7 +59,7 @@ fn verdict_badge(v: &ScenarioVerdict) -> (String, &'static str) {
             } else {
                 "warn"
             };
-            let text = format!("{} (linearisation check)", v.word());
+            let text = format!("{} (linearisation check)", v.label());
             (
                 format!("<span class=\"badge {class}\">{text}</span>"),
                 class,
@@ -321,9 +321,10 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
             }
             (Status::Pass, None) => String::new(),
         };
-        let (label, class) = match v.check {
-            Check::Equation => (v.status.label().to_string(), v.status.label()),
-            Check::Linearisation => (format!("{} (linearisation)", v.word()), verdict_badge(v).1),
+        let class = verdict_badge(v).1;
+        let label = match v.check {
+            Check::Equation => v.label().to_string(),
+            Check::Linearisation => format!("{} (linearisation)", v.label()),
         };
         let flag = warning::flag(&v.validity);
         // The flag's cell names the warnings in full on hover.
