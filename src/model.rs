@@ -7,6 +7,7 @@
 //! compression is sᵢ = z_wᵢ − rᵢ·[z, φ, θ]; the tyre compression is wᵢ − z_wᵢ.
 //! M q̈ + C q̇ + K q = K_w w + C_w ẇ + f_g.
 
+use crate::parts::AntiRoll;
 use crate::vehicle::{Corner, Vehicle};
 use nalgebra::{SMatrix, SVector};
 
@@ -23,6 +24,25 @@ pub const NX: usize = 2 * NQ;
 pub(crate) type MatX = SMatrix<f64, NX, NX>;
 pub(crate) type MatXW = SMatrix<f64, NX, 4>;
 pub(crate) type VecX = SVector<f64, NX>;
+
+/// The corners of each axle, left then right, front axle first: the order of
+/// [`Vehicle::anti_roll`].
+pub(crate) const AXLES: [[Corner; 2]; 2] = [
+    [Corner::FrontLeft, Corner::FrontRight],
+    [Corner::RearLeft, Corner::RearRight],
+];
+
+/// Each axle's bar with its track t = y_l − y_r and its corners, left then right.
+fn bars(vehicle: &Vehicle) -> impl Iterator<Item = (AntiRoll, f64, [Corner; 2])> + '_ {
+    vehicle
+        .anti_roll()
+        .into_iter()
+        .zip(AXLES)
+        .map(|(bar, axle)| {
+            let track = vehicle.corner_y(axle[0]) - vehicle.corner_y(axle[1]);
+            (bar, track, axle)
+        })
+}
 
 /// Index of a corner's wheel in q.
 pub fn wheel_dof(corner: Corner) -> usize {
@@ -54,6 +74,13 @@ impl Model {
     /// V = Σ ½ ksᵢ sᵢ² + ½ ktᵢ (wᵢ − z_wᵢ)², D = Σ ½ csᵢ ṡᵢ² + ½ ctᵢ (ẇᵢ − ż_wᵢ)².
     /// Because sᵢ is linear in q with the gradient gᵢ = [−rᵢ, eᵢ], each corner adds ksᵢ gᵢ gᵢᵀ
     /// to K and csᵢ gᵢ gᵢᵀ to C; each tyre adds ktᵢ (ctᵢ) on its wheel's diagonal.
+    ///
+    /// Each axle's anti-roll bar adds ½ (K/t²)(s_l − s_r)² to V (`parts::anti_roll`). The two
+    /// corners of an axle share x and the heave arm, so s_l − s_r = z_wl − z_wr − (y_l − y_r)·φ
+    /// with y_l − y_r = t: its gradient h = g_l − g_r is −t on φ, +1 on the left wheel, −1 on the
+    /// right, 0 on heave and pitch, and the bar adds (K/t²) h hᵀ to K: K on (φ, φ), ∓K/t on
+    /// (φ, wheel_l/r), K/t² on each wheel's diagonal and −K/t² between them. Nothing on the heave
+    /// and pitch rows: in-phase bump leaves the bar unloaded.
     pub fn new(vehicle: &Vehicle) -> Model {
         let b = &vehicle.body;
         let mut mass = MatQ::zeros();
@@ -67,6 +94,7 @@ impl Model {
         let mut gravity_force = VecQ::zeros();
         gravity_force[0] = -b.mass * vehicle.gravity;
         let mut corner_arm = [[0.0; 3]; 4];
+        let mut gradient = [VecQ::zeros(); 4];
         for corner in Corner::ALL {
             let p = vehicle.corner(corner);
             let w = wheel_dof(corner);
@@ -77,6 +105,7 @@ impl Model {
             g[1] = -arm[1];
             g[2] = -arm[2];
             g[w] = 1.0;
+            gradient[corner.index()] = g;
             let ggt = g * g.transpose();
             stiffness += ggt * p.spring_stiffness;
             damping += ggt * p.damping;
@@ -86,6 +115,10 @@ impl Model {
             road_damping[(w, corner.index())] = p.tyre_damping;
             mass[(w, w)] = p.unsprung_mass;
             gravity_force[w] = -p.unsprung_mass * vehicle.gravity;
+        }
+        for (bar, track, [left, right]) in bars(vehicle) {
+            let h = gradient[left.index()] - gradient[right.index()];
+            stiffness += h * h.transpose() * bar.wheel_rate(track);
         }
         Model {
             mass,
@@ -106,7 +139,8 @@ impl Model {
             .expect("M is positive definite for positive masses and inertias")
     }
 
-    /// Suspension compression at a corner for coordinates q.
+    /// Suspension compression at a corner for coordinates q (and, the map being linear, its rate
+    /// for their rates q̇).
     pub(crate) fn suspension_compression(&self, q: &VecQ, corner: Corner) -> f64 {
         let r = self.corner_arm[corner.index()];
         q[wheel_dof(corner)] - (r[0] * q[0] + r[1] * q[1] + r[2] * q[2])
@@ -149,8 +183,15 @@ pub struct StaticCorner {
     pub wheel: f64,
     /// Spring compression, m (positive: compressed).
     pub(crate) spring_deflection: f64,
-    /// Spring force, N (positive: pushes body up).
+    /// The suspension's whole static force at the corner, N (positive: pushes the body up): the
+    /// spring's ks·s plus the corner's share of its axle's bar, [`Self::bar_load`]. It is what
+    /// balances the body, and what the exact builds preload their springs with: their bars start
+    /// unloaded in the static pose, so a warped car's bar load must ride on the spring.
     pub spring_load: f64,
+    /// The anti-roll bar's share of [`Self::spring_load`], N: (K/t²)(s_l − s_r) on the left
+    /// corner and its negative on the right. Zero on a car left–right symmetric on a flat road;
+    /// a warped road or unequal corner springs load it.
+    pub bar_load: f64,
     /// Tyre compression, m.
     pub(crate) tyre_deflection: f64,
     /// Vertical tyre load, N.
@@ -166,14 +207,21 @@ impl StaticState {
         let mean = heights.iter().sum::<f64>() / 4.0;
         let heights = heights.map(|h| h - mean);
         let q = model.static_solution(heights, true);
+        let compression = Corner::ALL.map(|corner| model.suspension_compression(&q, corner));
+        let mut bar_load = [0.0; 4];
+        for (bar, track, [left, right]) in bars(vehicle) {
+            let [l, r] = [left, right].map(|c| c.index());
+            [bar_load[l], bar_load[r]] = bar.forces(track, compression[l], compression[r]);
+        }
         let corners = Corner::ALL.map(|corner| {
-            let p = vehicle.corner(corner);
-            let s = model.suspension_compression(&q, corner);
-            let tyre = heights[corner.index()] - q[wheel_dof(corner)];
+            let (i, p) = (corner.index(), vehicle.corner(corner));
+            let s = compression[i];
+            let tyre = heights[i] - q[wheel_dof(corner)];
             StaticCorner {
                 wheel: q[wheel_dof(corner)] + mean,
                 spring_deflection: s,
-                spring_load: p.spring_stiffness * s,
+                spring_load: p.spring_stiffness * s + bar_load[i],
+                bar_load: bar_load[i],
                 tyre_deflection: tyre,
                 tyre_load: p.tyre_stiffness * tyre,
             }

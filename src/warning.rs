@@ -2,7 +2,10 @@
 //! may still agree, but both follow an idealisation the real car does not (a linear tyre that
 //! pulls the wheel down instead of letting it leave the road). Such a run keeps its verdict (both
 //! builds agree on the same idealisation, docs/metrics.md) and is flagged wherever the verdict is
-//! shown: the terminal table, index.html, the scenario's page and junit.xml.
+//! shown: the terminal table, index.html, the scenario's page and junit.xml. The analytic build
+//! also says when its own run leaves the region where its linearisation of a car with nonlinear
+//! parts holds (a stop's clearance, a damper curve's first knee, an unloaded tyre that could
+//! lift): past that, the linear model answers for a car that is not the one in the file.
 //!
 //! A warning is data — kind, channel, first time, extreme value, sample count — recorded per
 //! run; [`merge`] folds the same excursion seen by several builds and corners into one line.
@@ -18,6 +21,20 @@ pub enum WarningKind {
     /// A total tyre load below zero: the wheel would leave the road, which the linear tyre cannot
     /// represent (it pulls the wheel down instead).
     LiftOff,
+    /// The analytic build's run compressing a suspension past its bump stop's clearance: its
+    /// linearisation at static equilibrium has no stop.
+    BumpStop,
+    /// The analytic build's run extending a suspension past its rebound stop's clearance.
+    ReboundStop,
+    /// The analytic build's run driving a damper faster in bump than the first knee of its
+    /// curve above rest: past it the curve's slope is no longer the slope at rest the
+    /// linearisation uses.
+    DamperBumpKnee,
+    /// The same past the first knee below rest, in rebound.
+    DamperReboundKnee,
+    /// The analytic build's run unloading a tyre (total load at or below zero) on a car whose
+    /// tyres can leave the road: its linearised tyre is bilateral and holds the wheel down.
+    TyreUnloaded,
 }
 
 impl WarningKind {
@@ -25,6 +42,11 @@ impl WarningKind {
     pub fn label(self) -> &'static str {
         match self {
             WarningKind::LiftOff => "lift-off",
+            WarningKind::BumpStop => "bump stop",
+            WarningKind::ReboundStop => "rebound stop",
+            WarningKind::DamperBumpKnee => "damper bump knee",
+            WarningKind::DamperReboundKnee => "damper rebound knee",
+            WarningKind::TyreUnloaded => "tyre unloaded",
         }
     }
 
@@ -35,13 +57,46 @@ impl WarningKind {
                 "tyre load below zero: the wheel would leave the road, which the linear tyre \
                  cannot represent"
             }
+            WarningKind::BumpStop => {
+                "suspension compressed past the bump stop's clearance, which the analytic \
+                 build's linearisation (stops inactive) does not feel"
+            }
+            WarningKind::ReboundStop => {
+                "suspension extended past the rebound stop's clearance, which the analytic \
+                 build's linearisation (stops inactive) does not feel"
+            }
+            WarningKind::DamperBumpKnee => {
+                "suspension velocity past the damper curve's first knee in bump, where the \
+                 analytic build's damper (the curve's slope at rest) leaves the curve"
+            }
+            WarningKind::DamperReboundKnee => {
+                "suspension velocity past the damper curve's first knee in rebound, where the \
+                 analytic build's damper (the curve's slope at rest) leaves the curve"
+            }
+            WarningKind::TyreUnloaded => {
+                "tyre load at or below zero on a car whose tyres leave the road, which the \
+                 analytic build's bilateral tyre does not let them"
+            }
         }
     }
 
     /// The name of the extreme value in the warning's line.
     fn extreme_name(self) -> &'static str {
         match self {
-            WarningKind::LiftOff => "min",
+            WarningKind::LiftOff
+            | WarningKind::ReboundStop
+            | WarningKind::DamperReboundKnee
+            | WarningKind::TyreUnloaded => "min",
+            WarningKind::BumpStop | WarningKind::DamperBumpKnee => "max",
+        }
+    }
+
+    /// The unit of the extreme on `channel`: the channel's own, except for the damper's, which
+    /// are the rate of the suspension channel they name.
+    fn unit(self, channel: &str) -> Option<&'static str> {
+        match self {
+            WarningKind::DamperBumpKnee | WarningKind::DamperReboundKnee => Some("m/s"),
+            _ => crate::channels::unit_of(channel),
         }
     }
 }
@@ -129,14 +184,14 @@ impl fmt::Display for Warning {
             self.kind.meaning(),
             self.time,
             self.kind.extreme_name(),
-            with_unit(self.extreme, &self.channel),
+            with_unit(self.kind, self.extreme, &self.channel),
             self.samples
         )
     }
 }
 
-fn with_unit(value: f64, channel: &str) -> String {
-    match crate::channels::unit_of(channel) {
+fn with_unit(kind: WarningKind, value: f64, channel: &str) -> String {
+    match kind.unit(channel) {
         Some(unit) if !unit.is_empty() => format!("{} {unit}", format_value(value)),
         _ => format_value(value),
     }
@@ -172,7 +227,7 @@ pub struct Merged {
 
 impl fmt::Display for Merged {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        // The extreme's unit: every channel of one kind shares it (tyre loads, N).
+        // The extreme's unit: every channel of one kind shares it (tyre loads, N; travel, m).
         let unit_channel = self.channels.first().map_or("", String::as_str);
         write!(
             f,
@@ -182,7 +237,7 @@ impl fmt::Display for Merged {
             self.builds.join(", "),
             self.time,
             self.kind.extreme_name(),
-            with_unit(self.extreme, unit_channel),
+            with_unit(self.kind, self.extreme, unit_channel),
             self.samples
         )
     }

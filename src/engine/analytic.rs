@@ -6,9 +6,10 @@ use crate::channels::{self, Sample, Traces};
 use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine, Streaming};
 use crate::linear::{Discretisation, LinearSystem, OutputMap, RungeKuttaStepper, Step, Stepper};
-use crate::model::{wheel_dof, Model, NQ, NX};
+use crate::model::{wheel_dof, Model, VecQ, NQ, NX};
 use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
+use crate::warning::{Scanner, Warning, WarningKind};
 use std::path::Path;
 
 /// How the build advances the state from one sample to the next.
@@ -164,6 +165,13 @@ fn state_name(j: usize) -> String {
     }
 }
 
+/// What the build runs for a car with nonlinear parts, as its settings state it in every report:
+/// the linear model is exact for a car without damper curves, stops or lift-off, and the
+/// linearisation of any other; [`Region`] warns when a run leaves where that holds.
+const LINEARISATION: &str = "linearised at static equilibrium: damper slope at rest, stops \
+                             inactive, tyres bilateral (exact for a car without damper curves, \
+                             stops or lift-off)";
+
 /// The build's name in scenarios, reports and `simulate --engine`.
 pub const NAME: &str = "analytic";
 
@@ -197,7 +205,10 @@ impl BuildSettings for AnalyticSettings {
     }
 
     fn json(&self) -> serde_json::Value {
-        serde_json::json!({"integrator": format!("{:?}", self.integrator)})
+        serde_json::json!({
+            "integrator": format!("{:?}", self.integrator),
+            "linearisation": LINEARISATION,
+        })
     }
 
     fn clone_box(&self) -> Box<dyn BuildSettings> {
@@ -212,7 +223,7 @@ impl Streaming for Analytic {
         road: &RoadUnderWheels,
         n: usize,
         sink: &mut dyn FnMut(f64, &Sample) -> bool,
-    ) -> Result<Vec<crate::warning::Warning>, BuildError> {
+    ) -> Result<Vec<Warning>, BuildError> {
         Analytic::stream(self, vehicle, road, n, sink)
     }
 }
@@ -251,7 +262,7 @@ impl Engine for Analytic {
             }
         }
         let mut traces = Traces::with_capacity(inputs.len());
-        self.drive(
+        let region = self.drive(
             vehicle,
             inputs.dt,
             inputs.len(),
@@ -262,6 +273,7 @@ impl Engine for Analytic {
             },
         )?;
         traces.warn_on_lift_off();
+        traces.warnings.extend(region);
         Ok(traces)
     }
 }
@@ -269,16 +281,17 @@ impl Engine for Analytic {
 impl Analytic {
     /// Runs over `n` samples of the road under the wheels without holding them: each sample's
     /// channels go to `sink` as they are computed (it returns false to stop), so memory does not
-    /// grow with the run. Returns the lift-off warnings a stored run would carry.
+    /// grow with the run. Returns the warnings a stored run would carry: lift-off, and where the
+    /// run leaves the region of its linearisation ([`Region`]).
     pub fn stream(
         &self,
         vehicle: &Vehicle,
         road: &RoadUnderWheels,
         n: usize,
         mut sink: impl FnMut(f64, &Sample) -> bool,
-    ) -> Result<Vec<crate::warning::Warning>, BuildError> {
+    ) -> Result<Vec<Warning>, BuildError> {
         let mut lift_off = channels::LiftOff::default();
-        self.drive(
+        let region = self.drive(
             vehicle,
             road.dt(),
             n,
@@ -288,11 +301,14 @@ impl Analytic {
                 sink(t, sample)
             },
         )?;
-        Ok(lift_off.warnings())
+        let mut warnings = lift_off.warnings();
+        warnings.extend(region);
+        Ok(warnings)
     }
 
     /// Steps the model over `n` samples at `dt`, `at(k)` giving the road's heights and rates,
-    /// handing every sample (from t = 0) to `sink` until it returns false.
+    /// handing every sample (from t = 0) to `sink` until it returns false. Returns where the run
+    /// left the region of the linearisation ([`Region`]).
     fn drive(
         &self,
         vehicle: &Vehicle,
@@ -300,15 +316,17 @@ impl Analytic {
         n: usize,
         at: impl Fn(usize) -> ([f64; 4], [f64; 4]),
         sink: impl FnMut(f64, &Sample) -> bool,
-    ) -> Result<(), BuildError> {
+    ) -> Result<Vec<Warning>, BuildError> {
         let at = |k| self.fed(at(k));
         let system = linear_system(vehicle, self.fault);
         let start = at(0).0;
         let outputs = OutputMap::new(&system, &system.static_state(start));
+        let mut region = Region::new(vehicle, &system.model);
         match self.integrator {
             Integrator::Exact => {
                 let disc = Discretisation::exact(&system.state_space, dt);
-                self.step_all(Stepper::new(&disc, start), dt, n, at, &outputs, sink)
+                let stepper = Stepper::new(&disc, start);
+                self.step_all(stepper, dt, n, at, &outputs, &mut region, sink)
             }
             Integrator::RungeKutta => self.step_all(
                 RungeKuttaStepper::new(&system.state_space, dt, start),
@@ -316,11 +334,14 @@ impl Analytic {
                 n,
                 at,
                 &outputs,
+                &mut region,
                 sink,
             ),
-        }
+        }?;
+        Ok(region.warnings())
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn step_all(
         &self,
         mut stepper: impl Step,
@@ -328,10 +349,13 @@ impl Analytic {
         n: usize,
         at: impl Fn(usize) -> ([f64; 4], [f64; 4]),
         outputs: &OutputMap,
+        region: &mut Region<'_>,
         mut sink: impl FnMut(f64, &Sample) -> bool,
     ) -> Result<(), BuildError> {
         let (start, rate0) = at(0);
-        if !sink(0.0, &outputs.sample(&[0.0; NX], &[0.0; 4], &rate0)) {
+        let rest = outputs.sample(&[0.0; NX], &[0.0; 4], &rate0);
+        region.push(0.0, &[0.0; NX], &rest);
+        if !sink(0.0, &rest) {
             return Ok(());
         }
         for k in 1..n {
@@ -347,10 +371,118 @@ impl Analytic {
                 });
             }
             let deviation = std::array::from_fn(|i| h[i] - start[i]);
-            if !sink(time, &outputs.sample(x, &deviation, &rate)) {
+            let sample = outputs.sample(x, &deviation, &rate);
+            region.push(time, x, &sample);
+            if !sink(time, &sample) {
                 return Ok(());
             }
         }
         Ok(())
+    }
+}
+
+/// Where the linearisation at static equilibrium holds for a car with nonlinear parts, and the
+/// run's first excursions out of it, one scanner per limit and corner: each stop's clearance,
+/// the first knee of each damper curve either side of rest (a knee at rest itself is what the
+/// slope at rest averages over, `Damper::slope_at_zero`), and, on a car whose tyres lift off, a
+/// total tyre load at or below zero. A linear car has no limit, so a run of it costs nothing.
+struct Region<'m> {
+    limits: Vec<Limit>,
+    /// The model, to read the compression rate off the state.
+    model: &'m Model,
+}
+
+/// One limit of [`Region`] at one corner.
+struct Limit {
+    corner: Corner,
+    quantity: Quantity,
+    /// Whether a value of the quantity is past the limit.
+    outside: Box<dyn Fn(f64) -> bool>,
+    scanner: Scanner,
+}
+
+/// What a [`Limit`] bounds.
+#[derive(Clone, Copy)]
+enum Quantity {
+    /// Suspension compression from static, m.
+    Compression,
+    /// Its rate, m/s: the damper's velocity.
+    CompressionRate,
+    /// Total tyre load, N.
+    TyreLoad,
+}
+
+impl<'m> Region<'m> {
+    fn new(vehicle: &Vehicle, model: &'m Model) -> Region<'m> {
+        let parts = vehicle.parts();
+        let mut limits = Vec::new();
+        for corner in Corner::ALL {
+            let p = &parts.corners[corner.index()];
+            let mut limit = |kind, quantity, outside: Box<dyn Fn(f64) -> bool>| {
+                let channel = match quantity {
+                    Quantity::TyreLoad => channels::tyre(corner),
+                    _ => channels::susp(corner),
+                };
+                limits.push(Limit {
+                    corner,
+                    quantity,
+                    outside,
+                    scanner: Scanner::new(kind, channels::NAMES[channel]),
+                });
+            };
+            if let Some(stop) = &p.bump_stop {
+                let c = stop.clearance();
+                limit(
+                    WarningKind::BumpStop,
+                    Quantity::Compression,
+                    Box::new(move |s| s > c),
+                );
+            }
+            if let Some(stop) = &p.rebound_stop {
+                let c = stop.clearance();
+                limit(
+                    WarningKind::ReboundStop,
+                    Quantity::Compression,
+                    Box::new(move |s| -s > c),
+                );
+            }
+            let knots = p.damper.curve().knots();
+            if let Some(&knee) = knots.iter().find(|&&v| v > 0.0) {
+                let kind = WarningKind::DamperBumpKnee;
+                limit(kind, Quantity::CompressionRate, Box::new(move |v| v > knee));
+            }
+            if let Some(&knee) = knots.iter().rev().find(|&&v| v < 0.0) {
+                let kind = WarningKind::DamperReboundKnee;
+                limit(kind, Quantity::CompressionRate, Box::new(move |v| v < knee));
+            }
+            if parts.unilateral_tyres {
+                let kind = WarningKind::TyreUnloaded;
+                limit(kind, Quantity::TyreLoad, Box::new(|load| load <= 0.0));
+            }
+        }
+        Region { limits, model }
+    }
+
+    /// The state deviation `x` and the channels `sample` at `time`.
+    fn push(&mut self, time: f64, x: &[f64; NX], sample: &Sample) {
+        for limit in &mut self.limits {
+            let c = limit.corner;
+            let value = match limit.quantity {
+                Quantity::Compression => sample[channels::susp(c)],
+                Quantity::TyreLoad => sample[channels::tyre(c)],
+                Quantity::CompressionRate => {
+                    let rates = VecQ::from_column_slice(&x[NQ..]);
+                    self.model.suspension_compression(&rates, c)
+                }
+            };
+            limit.scanner.push(time, value, (limit.outside)(value));
+        }
+    }
+
+    fn warnings(self) -> Vec<Warning> {
+        self.limits
+            .into_iter()
+            .filter_map(|l| l.scanner.finish())
+            .collect()
     }
 }

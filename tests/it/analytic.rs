@@ -794,3 +794,60 @@ proptest! {
         prop_assert!(state <= 1e-9 && output <= 1e-9, "modal {}: state {:e}, outputs {:e}", modal, state, output);
     }
 }
+
+/// The sedan with anti-roll bars of 30 kN·m/rad front and 12 kN·m/rad rear.
+fn sedan_with_bars() -> Vehicle {
+    let mut car = vehicle("sedan");
+    for c in Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
+    }
+    car
+}
+
+/// The worst NRMSE over the channels of the analytic against the nonlinear build on a 1 Hz sine
+/// of amplitude `a` in anti-phase left and right (the road rolls, loading the bars), 4 s, over the
+/// channels that move to first order.
+fn anti_phase_nrmse(car: &Vehicle, a: f64) -> (f64, &'static str) {
+    let inputs = common::inputs(1e-3, 4001, |c, t| {
+        let side = if c.is_left() { 1.0 } else { -1.0 };
+        side * a * (2.0 * PI * t).sin()
+    });
+    let analytic = Analytic::default().run(car, &inputs).unwrap();
+    let exact = twincar::engine::nonlinear::Nonlinear::default()
+        .run(car, &inputs)
+        .unwrap();
+    // Heave and pitch are zero to first order on a symmetric car rolled by the road: only the
+    // finite rotation's second-order motion is left in them, with no first-order range to scale by.
+    let first_order = |name: &&str| !["heave", "pitch"].iter().any(|p| name.starts_with(p));
+    channels::NAMES
+        .iter()
+        .enumerate()
+        .filter(|(_, name)| first_order(name))
+        .map(|(c, name)| {
+            (
+                common::nrmse(&analytic.columns[c], &exact.columns[c]),
+                *name,
+            )
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+}
+
+#[test]
+fn with_bars_the_analytic_build_agrees_with_the_exact_one_to_the_finite_rotation_floor() {
+    // The nonlinear build carries the bar exactly (its own force law) and rotates the body
+    // finitely; the analytic one has the bar in K. What differs is the finite rotation, whose
+    // error grows with the amplitude: halving the sine halves the relative error, where a wrong
+    // bar rate or sign would leave an error that does not shrink.
+    // Measured, worst channel: 1.43e-3 (susp_fl) without bars, 1.83e-3 (susp_fr) with them, each
+    // halving with the amplitude to within 0.3 %.
+    for (car, floor) in [(vehicle("sedan"), 1.5e-3), (sedan_with_bars(), 2e-3)] {
+        let (full, name) = anti_phase_nrmse(&car, 0.01);
+        let (half, _) = anti_phase_nrmse(&car, 0.005);
+        assert!(full < floor, "{:?}: {full} on {name}", car.anti_roll());
+        assert!(
+            (full / half - 2.0).abs() < 0.02,
+            "{full} vs {half} at half amplitude"
+        );
+    }
+}

@@ -15,6 +15,7 @@ mod domains;
 mod external;
 mod fuzz;
 mod iri;
+mod linearisation;
 mod model;
 mod multibody;
 mod nonlinear;

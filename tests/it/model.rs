@@ -305,3 +305,152 @@ fn overdamped_modes_are_pairs_of_real_eigenvalues() {
     }
     assert!(eigenvalues.is_empty());
 }
+
+/// The anti-roll bars of the test car, front and rear, N·m/rad.
+const BARS: [f64; 2] = [30000.0, 12000.0];
+
+/// `car` with the bars `BARS` on its axles.
+fn with_bars(mut car: Vehicle) -> Vehicle {
+    for c in Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = BARS[usize::from(!c.is_front())];
+    }
+    car
+}
+
+/// Per axle, by hand: the suspension's roll stiffness about the axle, two corner springs at ±t/2
+/// (ks·t²/2) plus the bar (K), and the tyres' (kt·t²/2), N·m/rad.
+fn axle_roll_stiffness(car: &Vehicle, bar: f64, left: Corner) -> (f64, f64) {
+    let (p, t) = (car.corner(left), 2.0 * car.corner_y(left));
+    (
+        p.spring_stiffness * t * t / 2.0 + bar,
+        p.tyre_stiffness * t * t / 2.0,
+    )
+}
+
+#[test]
+fn a_bar_enters_k_on_roll_and_its_wheels_only() {
+    let plain = vehicle("sedan");
+    let (k0, k) = (
+        Model::new(&plain).stiffness,
+        Model::new(&with_bars(plain.clone())).stiffness,
+    );
+    // In-phase bump and pitch leave the bar unloaded: their rows and columns are the plain car's.
+    for dof in [0, 2] {
+        assert_eq!(k.column(dof), k0.column(dof));
+        assert_eq!(k.row(dof), k0.row(dof));
+    }
+    // The rest by hand from V = ½(K/t²)(s_l − s_r)², s_l − s_r = z_wl − z_wr − tφ.
+    let mut want = k0;
+    for (bar, left, right) in [
+        (BARS[0], Corner::FrontLeft, Corner::FrontRight),
+        (BARS[1], Corner::RearLeft, Corner::RearRight),
+    ] {
+        let t = plain.corner_y(left) - plain.corner_y(right);
+        let (l, r) = (3 + left.index(), 3 + right.index());
+        want[(1, 1)] += bar;
+        for (w, sign) in [(l, 1.0), (r, -1.0)] {
+            want[(1, w)] -= sign * bar / t;
+            want[(w, 1)] -= sign * bar / t;
+            want[(w, w)] += bar / (t * t);
+        }
+        want[(l, r)] -= bar / (t * t);
+        want[(r, l)] -= bar / (t * t);
+    }
+    let scale = k.abs().max();
+    assert!((k - want).abs().max() <= 1e-15 * scale, "{k} vs {want}");
+}
+
+#[test]
+fn the_bars_add_their_rates_to_the_static_roll_stiffness() {
+    // A pure roll moment on the body of the (left–right symmetric) sedan, heave and pitch free:
+    // the roll stiffness is 1/(K⁻¹)φφ over the coordinates that move.
+    let car = with_bars(vehicle("sedan"));
+    let k = Model::new(&car).stiffness;
+    let axles = [
+        axle_roll_stiffness(&car, BARS[0], Corner::FrontLeft),
+        axle_roll_stiffness(&car, BARS[1], Corner::RearLeft),
+    ];
+    // Rigid tyres: the wheels held, only the body's block moves.
+    let body = k.fixed_view::<3, 3>(0, 0).into_owned();
+    let rigid = 1.0 / body.try_inverse().unwrap()[(1, 1)];
+    let want: f64 = axles.iter().map(|(s, _)| s).sum();
+    assert!(close(rigid, want, 1e-12), "{rigid} vs {want}");
+    // Tyres in series with each axle's suspension, the axles in parallel.
+    let series = 1.0 / k.try_inverse().unwrap()[(1, 1)];
+    let want: f64 = axles.iter().map(|(s, t)| s * t / (s + t)).sum();
+    assert!(close(series, want, 1e-12), "{series} vs {want}");
+}
+
+#[test]
+fn a_car_with_identical_axles_rolls_as_a_two_mass_chain() {
+    // Left–right symmetric, so roll leaves heave and pitch alone; identical axles (same track,
+    // corners and bar), so the roll mode's two wheel pairs tramp together and the roll motions
+    // reduce exactly to a quarter car in roll: the body's Ixx on the suspension's roll stiffness
+    // Σ(ks·t²/2 + K), the wheels' roll inertia Σ 2·m_u(t/2)² on the tyres' Σ kt·t²/2.
+    let c = corner(40.0, 20000.0, 200000.0);
+    let mut car = car(body(1.2, 1.5, 1.5, 1.5), std::array::from_fn(|_| c.clone()));
+    for corner in &mut car.corners {
+        corner.anti_roll_stiffness = BARS[0];
+    }
+    let found = modes(&Model::new(&car)).unwrap();
+    let roll = found.iter().find(|m| m.name == "roll").unwrap().undamped_hz;
+    let (s, t) = axle_roll_stiffness(&car, BARS[0], Corner::FrontLeft);
+    let track = car.body.track_front;
+    let wheels = 2.0 * 2.0 * 40.0 * (track / 2.0).powi(2);
+    let (want, _) = quarter_car_hz(car.body.roll_inertia, wheels, 2.0 * s, 2.0 * t);
+    assert!(close(roll, want, 1e-10), "{roll} vs {want}");
+    // The body on its suspension alone, sqrt(K_roll/Ixx) = 2.26 Hz: the tyres' compliance and
+    // the wheels' inertia lower it (to 2.03 Hz).
+    let body_alone = (2.0 * s / car.body.roll_inertia).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!(roll < body_alone, "{roll} vs {body_alone}");
+}
+
+#[test]
+fn warp_loads_a_car_with_bars_through_its_two_axles_in_series() {
+    // The car of `warp_loads_a_car_with_equal_corners_diagonally` with bars K_f ≠ K_r. Lifting
+    // FL by δ leaves, after rigid heave, pitch and roll, the warp pattern (+,−,−,+)·u, u = δ/4.
+    // Warp loads each axle antisymmetrically (no net force, no pitch moment), so each wheel of an
+    // axle sees s_l = −s_r and the bar adds (K/t²)·2s to ks·s: a wheel rate k_e = ks + 2K/t², in
+    // series with kt, k = k_e·kt/(k_e + kt) per axle. Body roll φ balances the axles' moments,
+    // k_f(u − tφ/2) + k_r(−u − tφ/2) = 0, so the FL load is k_f(u − tφ/2) = 2·k_f·k_r/(k_f + k_r)·u.
+    let c = corner(40.0, 20000.0, 200000.0);
+    let plain = car(body(1.1, 1.6, 1.5, 1.5), std::array::from_fn(|_| c.clone()));
+    let car = with_bars(plain);
+    let model = Model::new(&car);
+    let (delta, t) = (0.01, car.body.track_front);
+    let u = delta / 4.0;
+    let flat = StaticState::solve(&car, &model, [0.0; 4]);
+    let warped = StaticState::solve(&car, &model, [delta, 0.0, 0.0, 0.0]);
+    let wheel_rate = |bar: f64| c.spring_stiffness + 2.0 * bar / (t * t);
+    let series =
+        |bar: f64| wheel_rate(bar) * c.tyre_stiffness / (wheel_rate(bar) + c.tyre_stiffness);
+    let (kf, kr) = (series(BARS[0]), series(BARS[1]));
+    let load = 2.0 * kf * kr / (kf + kr) * u;
+    for (i, sign) in [1.0, -1.0, -1.0, 1.0].into_iter().enumerate() {
+        let (f, w) = (&flat.corners[i], &warped.corners[i]);
+        let change = w.tyre_load - f.tyre_load;
+        assert!(
+            close(change, sign * load, 1e-9),
+            "{i}: {change} vs {}",
+            sign * load
+        );
+        // The suspension carries the same change; the bar's share of it is (2K/t²)/k_e.
+        let bar = BARS[usize::from(i >= 2)];
+        assert!(close(w.spring_load - f.spring_load, sign * load, 1e-9));
+        let share = 2.0 * bar / (t * t) / wheel_rate(bar);
+        assert!(
+            close(w.bar_load, sign * load * share, 1e-9),
+            "{i}: {}",
+            w.bar_load
+        );
+        assert_eq!(f.bar_load, 0.0);
+    }
+    // The body rolls rigidly with the roll pattern (+,−,+,−)·u, tφ/2 = u, and by the warp's
+    // tφ/2 = u(k_f − k_r)/(k_f + k_r) on top: the stiffer front axle wins.
+    let roll = 2.0 * u / t * (1.0 + (kf - kr) / (kf + kr));
+    assert!(
+        close(warped.roll - flat.roll, roll, 1e-9),
+        "{} vs {roll}",
+        warped.roll
+    );
+}
