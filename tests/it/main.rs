@@ -16,6 +16,7 @@ mod external;
 mod fuzz;
 mod iri;
 mod linearisation;
+mod linearise;
 mod model;
 mod multibody;
 mod nonlinear;
