@@ -335,6 +335,15 @@ fn with_damping(
     file: &Path,
     section: &str,
 ) -> Result<CornerParams, InputError> {
+    if written && corner.damper.is_some() && corner.damping == 0.0 {
+        // Scaled to 0 the curve is flat at rest, a curve the reader refuses: the file written for
+        // external builds and sweeps would not read back.
+        return Err(InputError::new(
+            file,
+            format!("key `{section}.damping`"),
+            "scales the `damper` curve to its rate at rest and must be above 0 N s/m",
+        ));
+    }
     if !written {
         corner.damping = match &corner.damper {
             Some(curve) => curve.slope_at_zero(),

@@ -666,3 +666,178 @@ fn discovery_lists_each_scenario_once_through_symbolic_link_loops() {
     assert_eq!(found.len(), 1, "{found:?}");
     assert!(found[0].named);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The shipped example carries the suspension parts (docs/external.md, "The parts")
+
+/// The sedan with every part: front and rear bars, a damper curve with knees at ±0.15 m/s
+/// (rebound twice bump) in front and at +0.1 m/s behind, scaled to the sedan's `damping`, a
+/// linear bump stop and a rebound stop in front, a table bump stop behind, and tyres that lift
+/// off. Built on the loaded sedan rather than on its text, so it holds whatever parts the shipped
+/// file gains.
+fn sedan_with_every_part() -> twincar::Vehicle {
+    use twincar::parts::{Damper, Stop, StopLaw};
+    let mut v = crate::common::sedan();
+    v.tyre_lift_off = true;
+    for c in twincar::Corner::ALL {
+        let p = &mut v.corners[c.index()];
+        if c.is_front() {
+            p.anti_roll_stiffness = 20000.0;
+            p.damper = Some(
+                Damper::table(
+                    &[-1.0, -0.15, 0.0, 0.15, 1.0],
+                    &[-1040.0, -360.0, 0.0, 180.0, 520.0],
+                )
+                .unwrap(),
+            );
+            p.bump_stop = Some(Stop::new(0.03, &StopLaw::Stiffness(1e5)).unwrap());
+            p.rebound_stop = Some(Stop::new(0.025, &StopLaw::Stiffness(5e4)).unwrap());
+        } else {
+            p.anti_roll_stiffness = 8000.0;
+            p.damper =
+                Some(Damper::table(&[-0.1, 0.0, 0.1, 0.8], &[-300.0, 0.0, 100.0, 300.0]).unwrap());
+            let table = StopLaw::Table {
+                deflection: vec![0.0, 0.01, 0.02],
+                force: vec![0.0, 1000.0, 4000.0],
+            };
+            p.bump_stop = Some(Stop::new(0.035, &table).unwrap());
+            p.rebound_stop = None;
+        }
+    }
+    // Through the file format, as a user would write it (the reader takes `damping` as the scale).
+    twincar::Vehicle::from_toml(&v.to_toml(), "parts.toml").unwrap()
+}
+
+/// The worst NRMSE over the channels of two runs on one grid, and its channel.
+fn worst_nrmse(got: &twincar::Traces, want: &twincar::Traces) -> (f64, &'static str) {
+    channels::NAMES
+        .iter()
+        .map(|&n| {
+            let e = crate::common::nrmse(got.channel(n).unwrap(), want.channel(n).unwrap());
+            (e, n)
+        })
+        .fold((0.0, ""), |w, x| if x.0 > w.0 { x } else { w })
+}
+
+/// A scenario over the sedan and the left bump (5 cm, 0.5 m, 10 m/s) for 3 s, with the shipped
+/// example as build `python` and the given builds.
+fn python_scenario(dir: &Path, builds: &[&str]) -> Scenario {
+    let r = root().join("scenarios");
+    let text = format!(
+        "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 3.0\nbuilds = {}\n\
+         [external.python]\ncommand = {}\n",
+        r.join("vehicles/sedan.toml"),
+        r.join("roads/bump-left.toml"),
+        array(builds),
+        array(&[&python_script()]),
+    );
+    let path = dir.join("parts.toml");
+    std::fs::write(&path, text).unwrap();
+    Scenario::load(path).unwrap()
+}
+
+fn traces<'a>(outcome: &'a twincar::Outcome, build: &str) -> &'a twincar::Traces {
+    let run = outcome.runs.iter().find(|(n, _)| n == build).unwrap();
+    run.1.as_ref().unwrap()
+}
+
+/// The example against the nonlinear build, which carries every part exactly (events located),
+/// over a bump that drives the front left corner 26 mm past its bump stop and 15 mm past its
+/// rebound stop, the rear left 28 mm past its table stop, and lifts both left wheels.
+///
+/// What may separate them is not the parts: the example has small-angle kinematics and
+/// point-mass wheels, the nonlinear build finite rotations and 0.01 kg m² wheels, and that alone
+/// separates the analytic build from the nonlinear one on the textbook sedan over this bump
+/// (measured 2.9e-4, roll). With every part the gap measured 3.1e-4 (susp_fr): the parts add
+/// under 10 %, so the test allows 1.5 times the textbook gap. The example's own step error is
+/// far below it (RK4 at 0.1 ms against 25 µs: 9.4e-7), and the parts matter 500 times more
+/// than the gap: the nonlinear build on the car linearised differs by 0.16.
+#[test]
+fn the_example_carries_every_part_as_the_nonlinear_build_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = python_scenario(dir.path(), &["nonlinear", "python"]);
+    let (_, road) = harness::load_inputs(&scenario).unwrap();
+    let car = sedan_with_every_part();
+    let outcome =
+        harness::run_vehicle(&scenario, &car, road.as_ref(), &Overrides::default()).unwrap();
+    let (exact, python) = (traces(&outcome, "nonlinear"), traces(&outcome, "python"));
+
+    // The run reaches every part, in both builds.
+    for t in [exact, python] {
+        let peak = |c: &str| {
+            t.channel(c)
+                .unwrap()
+                .iter()
+                .fold(f64::MIN, |m, x| m.max(*x))
+        };
+        let least = |c: &str| {
+            t.channel(c)
+                .unwrap()
+                .iter()
+                .fold(f64::MAX, |m, x| m.min(*x))
+        };
+        assert!(
+            peak("susp_fl") > 0.03 + 0.02,
+            "front bump stop: {}",
+            peak("susp_fl")
+        );
+        assert!(
+            least("susp_fl") < -0.025 - 0.01,
+            "rebound stop: {}",
+            least("susp_fl")
+        );
+        assert!(
+            peak("susp_rl") > 0.035 + 0.02,
+            "rear bump stop: {}",
+            peak("susp_rl")
+        );
+        for c in ["tyre_fl", "tyre_rl"] {
+            let airborne = t.channel(c).unwrap().iter().filter(|&&x| x == 0.0).count();
+            assert!(
+                airborne > 20,
+                "{c} lifts off: {airborne} samples at zero load"
+            );
+            assert!(least(c) >= 0.0, "{c} never pulls: {}", least(c));
+        }
+    }
+
+    let engine = |name: &str| scenario.engine(name, &Overrides::default()).unwrap();
+    let run = |name: &str, v: &twincar::Vehicle| engine(name).run(v, &outcome.inputs).unwrap();
+    let textbook = {
+        let mut v = crate::common::sedan().linearised();
+        v.corners
+            .iter_mut()
+            .for_each(|c| c.anti_roll_stiffness = 0.0);
+        v
+    };
+    let (geometry, _) = worst_nrmse(&run("analytic", &textbook), &run("nonlinear", &textbook));
+    let (gap, channel) = worst_nrmse(python, exact);
+    let (parts, _) = worst_nrmse(&run("nonlinear", &car.linearised()), exact);
+    assert!(
+        gap <= 1.5 * geometry,
+        "example vs nonlinear {gap:.3e} ({channel}), textbook geometry gap {geometry:.3e}"
+    );
+    assert!(
+        parts > 100.0 * gap,
+        "the parts matter: {parts:.3e} vs {gap:.3e}"
+    );
+}
+
+/// With the bar alone the car is linear, so the example and the analytic build (the bar in its
+/// stiffness matrix) are the same equations and agree to rounding, as on the textbook car
+/// (1.2e-11 in the shipped scenario): any sign or track error in either bar would show at the
+/// bar's share of the roll stiffness, here two fifths (28 of 70.75 kN m/rad).
+#[test]
+fn with_the_bars_alone_the_example_agrees_with_the_analytic_build_to_rounding() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = python_scenario(dir.path(), &["analytic", "python"]);
+    let (_, road) = harness::load_inputs(&scenario).unwrap();
+    let mut car = crate::common::sedan().linearised();
+    for c in twincar::Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 20000.0 } else { 8000.0 };
+    }
+    let outcome =
+        harness::run_vehicle(&scenario, &car, road.as_ref(), &Overrides::default()).unwrap();
+    let (gap, channel) = worst_nrmse(traces(&outcome, "python"), traces(&outcome, "analytic"));
+    assert!(gap < 1e-9, "{gap:.3e} at {channel}");
+}

@@ -352,3 +352,82 @@ fn tyres_lift_off_only_when_the_file_says() {
     assert!(v.tyre_lift_off && v.parts().unilateral_tyres && !v.is_linear());
     assert_eq!(parse(&v.to_toml()).unwrap(), v);
 }
+
+/// Regression: `damping = 0` beside a curve scaled it flat, a curve the reader refuses, so the
+/// file written for external builds and sweeps did not read back.
+#[test]
+fn damping_beside_a_curve_must_be_above_zero() {
+    let e = parse(&(with("front", "damping", "0.0") + "\n" + CURVE)).unwrap_err();
+    assert!(
+        e.contains("key `front.damping`") && e.contains("must be above 0"),
+        "{e}"
+    );
+    let corner = plus(&format!("{CURVE}[corners.front_right]\ndamping = 0.0\n"));
+    let e = parse(&corner).unwrap_err();
+    assert!(e.contains("key `corners.front_right.damping`"), "{e}");
+    // Without a curve a zero rate is a car without dampers, as before.
+    parse(&with("front", "damping", "0.0")).unwrap();
+}
+
+#[test]
+fn a_corner_may_replace_its_axles_stops_and_keeps_the_rest() {
+    let text = plus(
+        "[front.bump_stop]\nclearance = 0.06\nstiffness = 2e5\n\
+         [corners.front_right.bump_stop]\nclearance = 0.05\nstiffness = 3e5\n\
+         [corners.front_right.rebound_stop]\nclearance = 0.07\nstiffness = 1e5\n",
+    );
+    let v = parse(&text).unwrap();
+    let clearance = |c: Corner| v.corner(c).bump_stop.as_ref().map(|s| s.clearance());
+    assert_eq!(clearance(Corner::FrontLeft), Some(0.06));
+    assert_eq!(clearance(Corner::FrontRight), Some(0.05));
+    assert_eq!(clearance(Corner::RearLeft), None);
+    assert!(v.corner(Corner::FrontLeft).rebound_stop.is_none());
+    assert!(
+        (v.corner(Corner::FrontRight)
+            .rebound_stop
+            .as_ref()
+            .unwrap()
+            .force(0.08)
+            - 1e3)
+            .abs()
+            < 1e-9
+    );
+    assert_eq!(parse(&v.to_toml()).unwrap(), v);
+}
+
+/// The file an external build reads carries the parts as the builds run them: each corner's
+/// curve already scaled to its `damping`, the stops, the bar in `[front]`/`[rear]` only, and
+/// `tyre_lift_off` at the top.
+#[test]
+fn to_toml_writes_the_parts_as_the_builds_run_them() {
+    let text = format!(
+        "tyre_lift_off = true\n{}\n{CURVE}[front.bump_stop]\nclearance = 0.05\nstiffness = 1e5\n",
+        with("front", "damping", "3000.0\nanti_roll_stiffness = 25000.0")
+    );
+    let written = parse(&text).unwrap().to_toml();
+    let table: toml::Table = written.parse().unwrap();
+    assert_eq!(table["tyre_lift_off"].as_bool(), Some(true));
+    assert_eq!(
+        table["front"]["anti_roll_stiffness"].as_float(),
+        Some(25000.0)
+    );
+    let corners = table["corners"].as_table().unwrap();
+    for (name, corner) in corners {
+        assert!(corner.get("anti_roll_stiffness").is_none(), "{name}");
+    }
+    // 3000 N s/m is half the curve's 6000: every force halved, velocities as written.
+    let curve = &corners["front_left"]["damper"];
+    let force: Vec<f64> = curve["force"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_float().unwrap())
+        .collect();
+    assert_eq!(force, [-1000.0, -400.0, 0.0, 200.0, 400.0]);
+    assert_eq!(corners["front_right"]["damping"].as_float(), Some(3000.0));
+    assert_eq!(
+        corners["front_right"]["bump_stop"]["clearance"].as_float(),
+        Some(0.05)
+    );
+    assert!(corners["rear_left"].get("damper").is_none());
+}
