@@ -380,3 +380,117 @@ fn the_command_runs_shards_and_merges_them() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing from the shards"));
 }
+
+#[test]
+fn the_bar_and_the_damper_curve_are_swept_whole() {
+    let mut v = sedan().linearised();
+    v.corners
+        .iter_mut()
+        .for_each(|c| c.anti_roll_stiffness = 17500.0);
+    let w = apply(&v, "front.anti_roll_stiffness", Level::Scale(2.0)).unwrap();
+    let bars = w.anti_roll();
+    assert_eq!((bars[0].stiffness, bars[1].stiffness), (35000.0, 17500.0));
+    let w = apply(&v, "rear.anti_roll_stiffness", Level::Set(0.0)).unwrap();
+    assert_eq!(w.corner(Corner::RearRight).anti_roll_stiffness, 0.0);
+    let e = apply(
+        &v,
+        "corners.front_left.anti_roll_stiffness",
+        Level::Scale(2.0),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("belong to the axle"), "{e}");
+    // A damper curve: the factor on `damping` multiplies every force of the curve.
+    let curve = twincar::parts::Damper::table(
+        &[-1.0, -0.125, 0.0, 0.125, 1.0],
+        &[-950.0, -250.0, 0.0, 125.0, 475.0],
+    )
+    .unwrap();
+    v.corners[0].damper = Some(curve.clone());
+    v.corners[1].damper = Some(curve);
+    let before = v.corner(Corner::FrontLeft).damper_law();
+    let w = apply(&v, "front.damping", Level::Scale(0.5)).unwrap();
+    for c in [Corner::FrontLeft, Corner::FrontRight] {
+        let after = w.corner(c).damper_law();
+        for speed in [-2.0, -0.5, -0.1, 0.05, 0.125, 0.7, 3.0] {
+            let want = 0.5 * before.force(speed);
+            assert!(
+                (after.force(speed) - want).abs() < 1e-9 * want.abs(),
+                "{c:?} at {speed}"
+            );
+        }
+    }
+    let e = apply(&v, "front.damping", Level::Scale(0.0)).unwrap_err();
+    assert!(e.to_string().contains("slope at rest is 0"), "{e}");
+}
+
+#[test]
+fn the_shipped_anti_roll_sweep_takes_the_front_bar_from_half_to_twice() {
+    let s = Sweep::load("scenarios/sweeps/sedan-anti-roll.toml").unwrap();
+    assert_eq!(s.len(), 7);
+    let factors: Vec<Level> = (0..7).map(|p| s.point(p)[0]).collect();
+    let want = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0].map(Level::Scale);
+    assert_eq!(factors, want);
+    assert_eq!(s.header()[1], "front.anti_roll_stiffness/base");
+    assert_eq!(s.scenario.builds, ["nonlinear", "multibody"]);
+}
+
+/// The roll response to a 1 Hz anti-phase road as the front bar goes 0.5x to 2x, on the sedan
+/// linearised with bars of 17500 (front) and 5750 N m/rad (rear), the nonlinear build (which
+/// carries the bar) as reference.
+///
+/// With the rear wheels on the front wheels' road (wavelength = wheelbase), the body is one roll
+/// oscillator driven through the roll stiffness, and 1 Hz lies below its roll mode (1.5 Hz
+/// without bars): there the transmissibility falls as the stiffness rises, so the roll
+/// acceleration falls with the bar (measured 0.446 to 0.407 rad/s²). On the shipped 10 m sine the
+/// rear wheels meet the road 2.7 m later, 97° behind, and the body's roll follows the stiffness-
+/// weighted mean of the two axles' road roll, |K_f·r + K_r·r·e^{-i97°}|/(K_f + K_r): stiffening
+/// the stiffer axle brings it towards the front's own roll, so the roll response rises (quasi-
+/// statically 0.710 to 0.756 of the road's roll from 0.5x to 2x; the sweep's RMS 0.298 to
+/// 0.308 rad/s²).
+#[test]
+fn the_roll_response_follows_the_front_bar_as_the_axles_phase_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut car = sedan().linearised();
+    for c in Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 17500.0 } else { 5750.0 };
+    }
+    std::fs::write(dir.path().join("bar.toml"), car.to_toml()).unwrap();
+    let wheelbase = car.wheelbase();
+    let roads = std::fs::canonicalize("scenarios/roads").unwrap();
+    let in_phase = format!(
+        "speed = \"{wheelbase} m/s\"\n[road]\nlead_in = 5.0\nlead_out = 5.0\n[[road.layer]]\n\
+         kind = \"sine\"\namplitude = 0.01\nwavelength = {wheelbase}\nlength = {}\n\
+         phase = 180.0\nfade_in = {}\nfade_out = {}\n",
+        15.0 * wheelbase,
+        2.0 * wheelbase,
+        2.0 * wheelbase
+    );
+    let shipped = format!(
+        "speed = \"10 m/s\"\nroad = {:?}\nduration = 10.0\n",
+        roads.join("sine-1hz-anti-phase.toml")
+    );
+    let roll = |name: &str, road: &str| -> Vec<f64> {
+        let scenario = dir.path().join(format!("{name}.toml"));
+        let text =
+            format!("vehicle = \"bar.toml\"\nbuilds = [\"nonlinear\", \"analytic\"]\n{road}");
+        std::fs::write(&scenario, text).unwrap();
+        let body = format!(
+            "scenario = {scenario:?}\n[run]\nbuilds = [\"nonlinear\"]\n[[vary]]\n\
+             key = \"front.anti_roll_stiffness\"\nscale = {{ from = 0.5, to = 2.0, steps = 7 }}\n"
+        );
+        let sweep = dir.path().join(format!("{name}-sweep.toml"));
+        std::fs::write(&sweep, body).unwrap();
+        let t = sweep::table(&Sweep::load(&sweep).unwrap(), None, || {}).unwrap();
+        let col = t
+            .header
+            .iter()
+            .position(|h| h.starts_with("rms_roll_acc"))
+            .unwrap();
+        t.rows.iter().map(|r| r[col].parse().unwrap()).collect()
+    };
+    let falls = roll("in-phase", &in_phase);
+    assert!(falls.windows(2).all(|w| w[1] < w[0]), "{falls:?}");
+    assert!(falls[6] < 0.95 * falls[0], "{falls:?}");
+    let rises = roll("shipped", &shipped);
+    assert!(rises.windows(2).all(|w| w[1] > w[0]), "{rises:?}");
+}
