@@ -445,7 +445,7 @@ fn the_shipped_anti_roll_sweep_takes_the_front_bar_from_half_to_twice() {
 /// rear wheels meet the road 2.7 m later, 97° behind, and the body's roll follows the stiffness-
 /// weighted mean of the two axles' road roll, |K_f·r + K_r·r·e^{-i97°}|/(K_f + K_r): stiffening
 /// the stiffer axle brings it towards the front's own roll, so the roll response rises (quasi-
-/// statically 0.710 to 0.756 of the road's roll from 0.5x to 2x; the sweep's RMS 0.298 to
+/// statically 0.665 to 0.719 of the road's roll from 0.5x to 2x; the sweep's RMS 0.298 to
 /// 0.308 rad/s²).
 #[test]
 fn the_roll_response_follows_the_front_bar_as_the_axles_phase_says() {
