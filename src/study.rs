@@ -369,13 +369,16 @@ pub fn converge(
 // ---------------------------------------------------------------------------------------------
 // Mutation self-test
 
-/// Every equation fault the self-test injects into the analytic build.
-pub const FAULTS: [Fault; 5] = [
+/// Every fault the self-test injects, each into the build it names ([`Fault::build`]).
+pub const FAULTS: [Fault; 8] = [
     Fault::FlippedDamper(Corner::FrontLeft),
     Fault::SwappedAxleDistances,
     Fault::RollInertiaOff,
     Fault::RearDelayOmitted,
     Fault::SpringOnRoadHeight,
+    Fault::AntiRollSign,
+    Fault::BumpReboundSwapped,
+    Fault::StopClearanceSign,
 ];
 
 /// A short name of a fault for tables.
@@ -387,21 +390,19 @@ pub(crate) fn fault_label(fault: Option<Fault>) -> String {
         Some(Fault::RollInertiaOff) => "roll inertia +10 %".into(),
         Some(Fault::RearDelayOmitted) => "rear-wheel delay omitted".into(),
         Some(Fault::SpringOnRoadHeight) => "spring on road height".into(),
+        Some(Fault::AntiRollSign) => "anti-roll bar sign flipped".into(),
+        Some(Fault::BumpReboundSwapped) => "damper bump/rebound swapped".into(),
+        Some(Fault::StopClearanceSign) => "stop clearance sign".into(),
     }
 }
 
-/// The scenarios a self-test can use: the reference build is analytic and at least one other
-/// internal build remains once external builds are dropped (they are slow and not what the
-/// faults are judged against). Returns the usable scenarios, their external builds removed, and
-/// a line per scenario left out saying why.
+/// The scenarios a self-test can use: at least two internal builds remain once external builds
+/// are dropped (they are slow and not what the faults are judged against). Returns the usable
+/// scenarios, their external builds removed, and a line per scenario left out saying why.
 pub fn selftest_scenarios(scenarios: Vec<Scenario>) -> (Vec<Scenario>, Vec<String>) {
     let mut usable = Vec::new();
     let mut skipped = Vec::new();
     for mut s in scenarios {
-        if s.builds.first().map(String::as_str) != Some(analytic::NAME) {
-            skipped.push(format!("{}: reference build is not analytic", s.name));
-            continue;
-        }
         s.builds.retain(|b| registry::entry(b).is_some());
         if s.builds.len() < 2 {
             skipped.push(format!("{}: compares only against external builds", s.name));
@@ -412,23 +413,24 @@ pub fn selftest_scenarios(scenarios: Vec<Scenario>) -> (Vec<Scenario>, Vec<Strin
     (usable, skipped)
 }
 
-/// How one scenario judged one version of the analytic build.
+/// How one scenario judged one version of the builds.
 #[derive(Debug, Clone)]
 pub struct Judgement {
     /// The scenario's (or comparison's) name.
     pub scenario: String,
     /// Every pair's verdict status was pass.
     pub passed: bool,
-    /// What failed in the pairs that involve the analytic build: channels, or an error message.
+    /// What failed in the pairs that involve the faulty build (in every pair for the correct
+    /// builds): channels, or an error message.
     pub failed: Vec<String>,
 }
 
-/// How every scenario judged one version of the analytic build.
+/// How the scenarios judged one version of the builds.
 #[derive(Debug, Clone)]
 pub struct FaultResult {
     /// `None` is the correct model.
     pub fault: Option<Fault>,
-    /// One per scenario.
+    /// One per scenario that runs the faulty build (every scenario for the correct model).
     pub judgements: Vec<Judgement>,
 }
 
@@ -444,7 +446,7 @@ impl FaultResult {
     }
 }
 
-/// The mutation self-test: the correct analytic build, then each injected fault.
+/// The mutation self-test: the correct builds, then each injected fault.
 #[derive(Debug, Clone)]
 pub struct Selftest {
     /// The correct model, which every scenario should pass.
@@ -461,11 +463,11 @@ impl Selftest {
     }
 }
 
-/// Runs every scenario's builds once with the correct model, then the analytic build alone with
-/// each of `faults` (rayon over fault × scenario), comparing it with the same runs of the other
-/// builds: they do not depend on the analytic build's equations. `tick` is called after each
-/// scenario's correct runs and after each fault × scenario run: `scenarios.len() × (1 +
-/// faults.len())` times (a progress bar).
+/// Runs every scenario's builds once with the correct model, then, for each of `faults`, the
+/// build it names alone with the fault in every scenario that runs that build (rayon over fault
+/// × scenario), comparing it with the same runs of the other builds: they do not depend on the
+/// faulty build. `tick` is called after each scenario's correct runs and after each fault ×
+/// scenario case: `scenarios.len() × (1 + faults.len())` times (a progress bar).
 pub fn selftest(
     scenarios: &[Scenario],
     faults: &[Fault],
@@ -475,7 +477,6 @@ pub fn selftest(
         vehicle: Vehicle,
         inputs: WheelInputs,
         runs: Vec<(String, Result<Traces, BuildError>)>,
-        analytic: usize,
     }
     let prepared: Vec<Prepared> = scenarios
         .par_iter()
@@ -489,72 +490,65 @@ pub fn selftest(
                     (b.clone(), traces)
                 })
                 .collect();
-            let analytic = s
-                .builds
-                .iter()
-                .position(|b| b == analytic::NAME)
-                .ok_or_else(|| {
-                    StudyError::Settings(format!(
-                        "{}: no analytic build to inject faults into",
-                        s.name
-                    ))
-                })?;
             tick();
             Ok(Prepared {
                 vehicle,
                 inputs,
                 runs,
-                analytic,
             })
         })
         .collect::<Result<_, StudyError>>()?;
-    let judge = |s: &Scenario, p: &Prepared, runs: &[(String, Result<Traces, BuildError>)]| {
-        let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, runs, harness::h_sub(s, &overrides));
-        let mut failed = Vec::new();
-        for v in verdicts
-            .iter()
-            .filter(|v| v.reference == runs[p.analytic].0 || v.candidate == runs[p.analytic].0)
-        {
-            match &v.status {
-                Status::Pass => {}
-                Status::Error(message) => failed.push(format!("error: {message}")),
-                Status::Fail => failed.extend(
-                    v.channels
-                        .iter()
-                        .filter(|c| c.status != Status::Pass)
-                        .map(|c| c.channel.clone()),
-                ),
+    // The pairs judged are those with `build` in them, or every pair for `None`.
+    let judge =
+        |s: &Scenario, runs: &[(String, Result<Traces, BuildError>)], build: Option<&str>| {
+            let overrides = Overrides::default();
+            let verdicts = harness::compare_runs(s, runs, harness::h_sub(s, &overrides));
+            let mut failed = Vec::new();
+            for v in verdicts
+                .iter()
+                .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
+            {
+                match &v.status {
+                    Status::Pass => {}
+                    Status::Error(message) => failed.push(format!("error: {message}")),
+                    Status::Fail => failed.extend(
+                        v.channels
+                            .iter()
+                            .filter(|c| c.status != Status::Pass)
+                            .map(|c| c.channel.clone()),
+                    ),
+                }
             }
-        }
-        Judgement {
-            scenario: s.name.clone(),
-            passed: verdicts.iter().all(|v| v.status == Status::Pass),
-            failed,
-        }
-    };
+            Judgement {
+                scenario: s.name.clone(),
+                passed: verdicts.iter().all(|v| v.status == Status::Pass),
+                failed,
+            }
+        };
     let correct = FaultResult {
         fault: None,
         judgements: scenarios
             .iter()
             .zip(&prepared)
-            .map(|(s, p)| judge(s, p, &p.runs))
+            .map(|(s, p)| judge(s, &p.runs, None))
             .collect(),
     };
     let cases: Vec<(usize, usize)> = (0..faults.len())
         .flat_map(|f| (0..scenarios.len()).map(move |k| (f, k)))
         .collect();
-    let judged: Vec<Judgement> = cases
+    let judged: Vec<Option<Judgement>> = cases
         .par_iter()
         .map(|&(f, k)| {
-            let (s, p) = (&scenarios[k], &prepared[k]);
-            let overrides = Overrides {
-                fault: Some(faults[f]),
-                ..Overrides::default()
-            };
-            let mut runs = p.runs.clone();
-            runs[p.analytic].1 = run_build(s, analytic::NAME, &overrides, &p.vehicle, &p.inputs);
-            let judgement = judge(s, p, &runs);
+            let (s, p, build) = (&scenarios[k], &prepared[k], faults[f].build());
+            let judgement = p.runs.iter().position(|(b, _)| b == build).map(|faulty| {
+                let overrides = Overrides {
+                    fault: Some(faults[f]),
+                    ..Overrides::default()
+                };
+                let mut runs = p.runs.clone();
+                runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
+                judge(s, &runs, Some(build))
+            });
             tick();
             judgement
         })
@@ -564,7 +558,7 @@ pub fn selftest(
         .iter()
         .map(|&fault| FaultResult {
             fault: Some(fault),
-            judgements: judged.by_ref().take(scenarios.len()).collect(),
+            judgements: judged.by_ref().take(scenarios.len()).flatten().collect(),
         })
         .collect();
     Ok(Selftest { correct, faults })

@@ -1,6 +1,7 @@
-//! `twincar selftest [PATHS…]`: the mutation self-test. Each known equation fault is injected
-//! into the analytic build and the shipped scenarios must catch every one, while the correct
-//! model passes them all; otherwise the comparison is too lax (or too strict) to trust.
+//! `twincar selftest [PATHS…]`: the mutation self-test. Each known fault is injected into the
+//! build it names (the analytic build's equations, the nonlinear build's parts) and the shipped
+//! scenarios must catch every one, while the correct builds pass them all; otherwise the
+//! comparison is too lax (or too strict) to trust.
 
 use super::Outcome;
 use crate::report::text::table;
@@ -53,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     }
     anyhow::ensure!(
         !scenarios.is_empty(),
-        "no scenario under {:?} compares the analytic build with another internal build",
+        "no scenario under {:?} compares two internal builds",
         args.paths
     );
     let pool = rayon::ThreadPoolBuilder::new()
@@ -68,6 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
 
     let mut rows = vec![[
         "fault",
+        "build",
         "caught?",
         "scenarios",
         "channels failed most often",
@@ -137,6 +139,7 @@ fn row(f: &FaultResult) -> Vec<String> {
     };
     vec![
         study::fault_label(f.fault),
+        f.fault.map_or("-", |fault| fault.build()).into(),
         caught.into(),
         format!("{}/{}", f.caught_by().count(), f.judgements.len()),
         channels.join(" "),

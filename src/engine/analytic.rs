@@ -7,6 +7,7 @@ use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine, Streaming};
 use crate::linear::{Discretisation, LinearSystem, OutputMap, RungeKuttaStepper, Step, Stepper};
 use crate::model::{wheel_dof, Model, NQ, NX};
+use crate::parts::{Curve, Damper, Parts};
 use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
 use std::path::Path;
@@ -36,7 +37,8 @@ pub enum Integrator {
 }
 
 /// A deliberate modelling error, for the harness's mutation self-test: each is a mistake that has
-/// been made in practice, and the comparison against the multibody build must catch it.
+/// been made in practice, injected into one build ([`Fault::build`]), and the comparison of that
+/// build with the others must catch it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
     /// The damper force at this corner has the wrong sign.
@@ -50,6 +52,17 @@ pub enum Fault {
     /// The body equation's spring term written ks·(z_body_corner − w) with the road height in place
     /// of the wheel height (an error found in published full-car models).
     SpringOnRoadHeight,
+    /// Each anti-roll bar's pair of forces with the wrong sign: the bar pushes the axle further
+    /// into roll rather than resisting it (K negated in the linear model).
+    AntiRollSign,
+    /// Every damper curve mirrored, F(v) → −F(−v): the bump branch given the rebound valving and
+    /// the rebound branch the bump valving, as when a curve is entered with extension positive.
+    /// The slope at rest, the mean of the two, is unchanged, so only the nonlinear parts show it.
+    BumpReboundSwapped,
+    /// Each stop's travel taken with the wrong sign: the bump stop engages past its clearance in
+    /// extension and the rebound stop past its clearance in compression, each still pushing the
+    /// travel back (the two stops of every corner exchanged).
+    StopClearanceSign,
 }
 
 /// Ratio of the roll inertia used by [`Fault::RollInertiaOff`] to the true one.
@@ -106,9 +119,19 @@ impl Analytic {
 }
 
 impl Fault {
-    /// The vehicle and model the faulty build stands on: the vehicle changed before the model is
-    /// assembled, or the assembled matrices changed. [`Fault::RearDelayOmitted`] changes neither:
-    /// it is in what the build feeds the model.
+    /// The build the fault is injected into: the analytic build's equations, or the parts of the
+    /// nonlinear build, the one that carries the damper curves and stops exactly and is judged
+    /// against the multibody build.
+    pub fn build(self) -> &'static str {
+        match self {
+            Fault::BumpReboundSwapped | Fault::StopClearanceSign => super::nonlinear::NAME,
+            _ => NAME,
+        }
+    }
+
+    /// The vehicle and model the faulty analytic build stands on: the vehicle changed before the
+    /// model is assembled, or the assembled matrices changed. [`Fault::RearDelayOmitted`] changes
+    /// neither: it is in what the build feeds the model; nor do the faults of other builds.
     pub fn apply(self, vehicle: &Vehicle) -> (Vehicle, Model) {
         let mut vehicle = vehicle.clone();
         match self {
@@ -121,7 +144,15 @@ impl Fault {
                 std::mem::swap(&mut b.cg_to_front_axle, &mut b.cg_to_rear_axle);
             }
             Fault::RollInertiaOff => vehicle.body.roll_inertia *= ROLL_INERTIA_FAULT,
-            Fault::RearDelayOmitted | Fault::SpringOnRoadHeight => {}
+            Fault::AntiRollSign => {
+                for c in &mut vehicle.corners {
+                    c.anti_roll_stiffness = -c.anti_roll_stiffness;
+                }
+            }
+            Fault::RearDelayOmitted
+            | Fault::SpringOnRoadHeight
+            | Fault::BumpReboundSwapped
+            | Fault::StopClearanceSign => {}
         }
         let mut model = Model::new(&vehicle);
         if self == Fault::SpringOnRoadHeight {
@@ -138,6 +169,28 @@ impl Fault {
         }
         (vehicle, model)
     }
+
+    /// The parts a build that carries them runs with the fault: [`Fault::BumpReboundSwapped`]
+    /// and [`Fault::StopClearanceSign`] change them, the other faults leave them as they are.
+    pub fn apply_to_parts(self, mut parts: Parts) -> Parts {
+        for c in &mut parts.corners {
+            match self {
+                Fault::BumpReboundSwapped => c.damper = mirrored(&c.damper),
+                Fault::StopClearanceSign => std::mem::swap(&mut c.bump_stop, &mut c.rebound_stop),
+                _ => {}
+            }
+        }
+        parts
+    }
+}
+
+/// The damper curve turned half a turn about the origin, F(v) → −F(−v): its points reflected
+/// (a linear damper, a line through the origin, is its own mirror).
+fn mirrored(damper: &Damper) -> Damper {
+    let Curve { velocity, force } = damper.clone().into();
+    let velocity: Vec<f64> = velocity.iter().rev().map(|v| -v).collect();
+    let force: Vec<f64> = force.iter().rev().map(|f| -f).collect();
+    Damper::table(&velocity, &force).expect("a valid curve mirrored is valid: the rules are odd")
 }
 
 /// The equations the analytic build steps for `vehicle`, with `fault` (if any) applied to the
@@ -190,10 +243,12 @@ impl BuildSettings for AnalyticSettings {
         overrides: &Overrides,
     ) -> Result<Box<dyn Engine>, BuildError> {
         let build = Analytic::new(self.integrator);
-        Ok(Box::new(match overrides.fault {
-            Some(f) => build.with_fault(f),
-            None => build,
-        }))
+        Ok(Box::new(
+            match overrides.fault.filter(|f| f.build() == NAME) {
+                Some(f) => build.with_fault(f),
+                None => build,
+            },
+        ))
     }
 
     fn json(&self) -> serde_json::Value {

@@ -12,6 +12,7 @@
 //! q = [x, y, z, φ, θ, ψ, u_fl, u_fr, u_rl, u_rr].
 
 use crate::channels::{self, Sample, Traces};
+use crate::engine::analytic::Fault;
 use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
 use crate::model::{Model, StaticState};
@@ -508,6 +509,8 @@ pub struct Nonlinear {
     pub wheel_inertia: f64,
     /// The suspension parts; `None` is the vehicle's own ([`Vehicle::parts`]).
     pub parts: Option<Parts>,
+    /// A self-test fault in the parts it runs ([`Fault::apply_to_parts`]).
+    pub fault: Option<Fault>,
 }
 
 impl Nonlinear {
@@ -538,6 +541,7 @@ impl Default for Nonlinear {
             atol: 1e-12,
             wheel_inertia: 0.0,
             parts: None,
+            fault: None,
         }
     }
 }
@@ -552,14 +556,23 @@ pub(crate) const ENTRY: Entry = Entry {
     settings: registry::read::<NonlinearSettings>,
 };
 
-/// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`].
+/// The nonlinear build has no scenario table: it always runs [`Nonlinear::matching_multibody`]
+/// (with the self-test fault of the overrides when it names this build).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct NonlinearSettings {}
 
 impl BuildSettings for NonlinearSettings {
-    fn engine(&self, _: &str, _: &Path, _: &Overrides) -> Result<Box<dyn Engine>, BuildError> {
-        Ok(Box::new(Nonlinear::matching_multibody()))
+    fn engine(
+        &self,
+        _: &str,
+        _: &Path,
+        overrides: &Overrides,
+    ) -> Result<Box<dyn Engine>, BuildError> {
+        Ok(Box::new(Nonlinear {
+            fault: overrides.fault.filter(|f| f.build() == NAME),
+            ..Nonlinear::matching_multibody()
+        }))
     }
 
     fn clone_box(&self) -> Box<dyn BuildSettings> {
@@ -794,6 +807,10 @@ impl Engine for Nonlinear {
         let parts = match &self.parts {
             Some(parts) => parts.clone(),
             None => vehicle.parts(),
+        };
+        let parts = match self.fault {
+            Some(fault) => fault.apply_to_parts(parts),
+            None => parts,
         };
         let car = Car::with_parts(vehicle, &preload, self.wheel_inertia, &parts);
         let mut traces = Traces::with_capacity(inputs.len());

@@ -16,7 +16,8 @@ use toml::Spanned;
 /// Settings that override what scenario files say, for studies that vary one thing.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Overrides {
-    /// A deliberate fault in the analytic build (the mutation self-test).
+    /// A deliberate fault (the mutation self-test), taken by the build it names
+    /// ([`Fault::build`]) and ignored by the others.
     pub fault: Option<Fault>,
     /// The multibody build's substeps per physics step (convergence studies).
     pub substeps: Option<usize>,
