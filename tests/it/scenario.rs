@@ -95,3 +95,51 @@ fn the_shipped_scenarios_all_load() {
         Scenario::load(&f.path).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+/// The shipped cars carry their parts, and each damper curve's slope at rest is the `damping`
+/// the car had before it had curves (sedan 1500/1300, SUV 2600/2700, truck 3500/4500 N s/m):
+/// the linearised car is that car plus its bars, so the linear scenarios move by the bars alone.
+#[test]
+fn the_shipped_cars_linearise_to_their_viscous_rates_plus_the_bars() {
+    use twincar::vehicle::{Corner, Vehicle};
+    for (file, rates) in [
+        ("sedan", [1500.0, 1300.0]),
+        ("suv", [2600.0, 2700.0]),
+        ("truck", [3500.0, 4500.0]),
+    ] {
+        let car = Vehicle::load(format!("scenarios/vehicles/{file}.toml")).unwrap();
+        assert!(!car.is_linear() && car.tyre_lift_off, "{file}");
+        let linear = car.linearised();
+        for (corner, rate) in [(Corner::FrontLeft, rates[0]), (Corner::RearLeft, rates[1])] {
+            let c = car.corner(corner);
+            let curve = c.damper.as_ref().expect("a damper curve");
+            assert!((curve.slope_at_zero() - rate).abs() < 1e-9 * rate, "{file}");
+            // Rebound stiffer than bump, digressive past the knee.
+            assert!(-curve.force(-0.05) > 1.5 * curve.force(0.05), "{file}");
+            assert!(
+                curve.force(0.5) - curve.force(0.25) < 0.25 * 0.5 * rate,
+                "{file}"
+            );
+            assert!(c.bump_stop.is_some() && c.rebound_stop.is_some(), "{file}");
+            assert_eq!(linear.corner(corner).damping, rate, "{file}");
+        }
+        assert!(car.anti_roll()[0].stiffness > 0.0, "{file}: a front bar");
+        assert_eq!(linear.anti_roll(), car.anti_roll(), "{file}");
+    }
+}
+
+/// Every shipped scenario either checks the linear equations (`linearise`) or runs the full car
+/// with the nonlinear and multibody builds, the equation check of the parts.
+#[test]
+fn every_shipped_scenario_is_a_linear_check_or_compares_the_parts_builds() {
+    for found in discover(&["scenarios".into()]).unwrap() {
+        let s = Scenario::load(&found.path).unwrap();
+        let car = s.load_vehicle().unwrap();
+        let has = |b: &str| s.builds.iter().any(|x| x == b);
+        assert!(
+            car.is_linear() || (has("nonlinear") && has("multibody")),
+            "{}",
+            s.name
+        );
+    }
+}

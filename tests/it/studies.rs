@@ -87,7 +87,8 @@ fn levels_near_the_floor_are_not_judged() {
 }
 
 /// The shipped bump (0.05 m × 0.5 m half-cosine under the left wheels) 2 m after the start, so a
-/// 1.5 s run covers both axles crossing it and the response after.
+/// 1.5 s run covers both axles crossing it and the response after; the car linearised, so that
+/// the multibody build converges to the analytic one.
 fn short_bump_text(vehicle: &str) -> String {
     format!(
         r#"
@@ -95,6 +96,7 @@ vehicle = {vehicle:?}
 speed = "10 m/s"
 duration = 1.5
 builds = ["analytic", "multibody"]
+linearise = true
 
 [road]
 lead_in = 2.0
@@ -157,7 +159,10 @@ fn selftest_catches_every_fault_and_passes_the_correct_model() {
     ]));
     assert_eq!(scenarios.len(), 2);
     assert_eq!(skipped.len(), 1, "the external-only scenario is left out");
-    let result = study::selftest(&scenarios, &FAULTS, || {}).expect("self-test runs");
+    // The linear car's equation faults; those of the parts need the scenarios that exercise the
+    // parts (selftest_catches_each_parts_fault_where_its_part_acts).
+    let faults = &FAULTS[..5];
+    let result = study::selftest(&scenarios, faults, || {}).expect("self-test runs");
     for j in &result.correct.judgements {
         assert!(
             j.passed,
@@ -165,7 +170,7 @@ fn selftest_catches_every_fault_and_passes_the_correct_model() {
             j.scenario, j.failed
         );
     }
-    assert_eq!(result.faults.len(), FAULTS.len());
+    assert_eq!(result.faults.len(), faults.len());
     for f in &result.faults {
         assert!(f.caught(), "{:?} not caught", f.fault);
     }
@@ -189,6 +194,67 @@ fn selftest_catches_every_fault_and_passes_the_correct_model() {
     assert!(swapped
         .caught_by()
         .all(|j| j.failed.iter().any(|c| c == "pitch")));
+}
+
+/// Each fault in the parts is caught by the scenario whose physics reaches it, and only there:
+/// the bar's sign by the linearised roll sine (analytic against the other builds), the mirrored
+/// damper curves by the full-car pothole and bump (nonlinear against multibody), the exchanged
+/// stops by the bump that reaches the bump stops and not by the pothole, whose travel (+39 mm,
+/// −36 mm at the front) stays short of every clearance (60 mm bump, 80 mm rebound). The
+/// linearised car carries no curve and no stop, so the faults in them change nothing there.
+#[test]
+fn selftest_catches_each_parts_fault_where_its_part_acts() {
+    let (scenarios, skipped) = study::selftest_scenarios(shipped(&[
+        "sedan-sine-roll.toml",
+        "sedan-pothole.toml",
+        "sedan-bump-stop.toml",
+    ]));
+    assert!(skipped.is_empty(), "{skipped:?}");
+    let faults = [
+        Fault::AntiRollSign,
+        Fault::BumpReboundSwapped,
+        Fault::StopClearanceSign,
+    ];
+    assert_eq!(
+        FAULTS[5..],
+        faults,
+        "every fault `twincar selftest` injects is tested"
+    );
+    let result = study::selftest(&scenarios, &faults, || {}).expect("self-test runs");
+    for j in &result.correct.judgements {
+        assert!(
+            j.passed,
+            "correct builds fail {}: {:?}",
+            j.scenario, j.failed
+        );
+    }
+    let caught_by = |fault: Fault| -> Vec<String> {
+        let f = result
+            .faults
+            .iter()
+            .find(|f| f.fault == Some(fault))
+            .unwrap();
+        f.caught_by().map(|j| j.scenario.clone()).collect()
+    };
+    assert_eq!(caught_by(Fault::AntiRollSign), ["sedan-sine-roll"]);
+    assert_eq!(
+        caught_by(Fault::BumpReboundSwapped),
+        ["sedan-pothole", "sedan-bump-stop"]
+    );
+    assert_eq!(caught_by(Fault::StopClearanceSign), ["sedan-bump-stop"]);
+    // A fault is judged only where its build runs: the bar's in the one scenario with the
+    // analytic build, the parts' in all three (each runs the nonlinear build).
+    let judged = |fault: Fault| {
+        let f = result
+            .faults
+            .iter()
+            .find(|f| f.fault == Some(fault))
+            .unwrap();
+        f.judgements.len()
+    };
+    assert_eq!(judged(Fault::AntiRollSign), 1);
+    assert_eq!(judged(Fault::StopClearanceSign), 3);
+    assert!(result.passed());
 }
 
 struct Ramp;
