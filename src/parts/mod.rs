@@ -269,9 +269,7 @@ mod tests {
             let cp = &p.corners[c.index()];
             assert_eq!(cp.force(0.01, 0.2), v.corner(c).damping * 0.2);
         }
-        // The bars are linear: the linear parts keep the shipped sedan's.
-        assert_eq!(p.anti_roll, v.anti_roll());
-        assert!(p.anti_roll.iter().all(|bar| !bar.is_none()));
+        assert!(p.anti_roll.iter().all(AntiRoll::is_none));
         assert!(matches!(
             p.with_anti_roll(-1.0, 0.0),
             Err(PartsError::BadAntiRoll(_))

@@ -199,15 +199,15 @@ fn selftest_catches_every_fault_and_passes_the_correct_model() {
 /// Each fault in the parts is caught by the scenario whose physics reaches it, and only there:
 /// the bar's sign by the linearised roll sine (analytic against the other builds), the mirrored
 /// damper curves by the full-car pothole and bump (nonlinear against multibody), the exchanged
-/// stops by the bump that reaches the bump stops and not by the pothole, whose travel (+39 mm,
-/// −36 mm at the front) stays short of every clearance (60 mm bump, 80 mm rebound). The
-/// linearised car carries no curve and no stop, so the faults in them change nothing there.
+/// stops by the bump that reaches the bump stops and not by the pothole, whose travel (±34 mm at
+/// the front) stays short of every clearance (70 mm bump, 90 mm rebound). The linearised car
+/// carries no curve and no stop, so the faults in them change nothing there.
 #[test]
 fn selftest_catches_each_parts_fault_where_its_part_acts() {
     let (scenarios, skipped) = study::selftest_scenarios(shipped(&[
-        "sedan-sine-roll.toml",
-        "sedan-pothole.toml",
-        "sedan-bump-stop.toml",
+        "suv-sine-roll.toml",
+        "suv-pothole.toml",
+        "suv-bump-stop.toml",
     ]));
     assert!(skipped.is_empty(), "{skipped:?}");
     let faults = [
@@ -236,12 +236,12 @@ fn selftest_catches_each_parts_fault_where_its_part_acts() {
             .unwrap();
         f.caught_by().map(|j| j.scenario.clone()).collect()
     };
-    assert_eq!(caught_by(Fault::AntiRollSign), ["sedan-sine-roll"]);
+    assert_eq!(caught_by(Fault::AntiRollSign), ["suv-sine-roll"]);
     assert_eq!(
         caught_by(Fault::BumpReboundSwapped),
-        ["sedan-pothole", "sedan-bump-stop"]
+        ["suv-pothole", "suv-bump-stop"]
     );
-    assert_eq!(caught_by(Fault::StopClearanceSign), ["sedan-bump-stop"]);
+    assert_eq!(caught_by(Fault::StopClearanceSign), ["suv-bump-stop"]);
     // A fault is judged only where its build runs: the bar's in the one scenario with the
     // analytic build, the parts' in all three (each runs the nonlinear build).
     let judged = |fault: Fault| {
