@@ -512,7 +512,9 @@ pub fn selftest(
             .iter()
             .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
         {
-            match &v.status {
+            // As the run's exit code reads it: a linearisation check that departs is the car's
+            // physics, so it neither catches a fault nor raises a false alarm.
+            match &v.gate() {
                 Status::Pass => {}
                 Status::Error(message) => failed.push(format!("error: {message}")),
                 Status::Fail => failed.extend(
@@ -525,7 +527,7 @@ pub fn selftest(
         }
         Judgement {
             scenario: s.name.clone(),
-            passed: verdicts.iter().all(|v| v.status == Status::Pass),
+            passed: verdicts.iter().all(|v| v.gate() == Status::Pass),
             failed,
         }
     };
