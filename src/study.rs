@@ -15,6 +15,8 @@ use crate::scenario::Scenario;
 use crate::vehicle::{Corner, Vehicle};
 use rayon::prelude::*;
 
+pub mod events;
+
 /// The body channels whose worst NRMSE is a study's aggregate error: the motions a ride engineer
 /// reads first, and the ones both builds compute without a model of the tyre contact.
 /// The first six of [`channels::NAMES`].
@@ -499,38 +501,40 @@ pub fn selftest(
         })
         .collect::<Result<_, StudyError>>()?;
     // The pairs judged are those with `build` in them, or every pair for `None`.
-    let judge =
-        |s: &Scenario, runs: &[(String, Result<Traces, BuildError>)], build: Option<&str>| {
-            let overrides = Overrides::default();
-            let verdicts = harness::compare_runs(s, runs, harness::h_sub(s, &overrides));
-            let mut failed = Vec::new();
-            for v in verdicts
-                .iter()
-                .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
-            {
-                match &v.status {
-                    Status::Pass => {}
-                    Status::Error(message) => failed.push(format!("error: {message}")),
-                    Status::Fail => failed.extend(
-                        v.channels
-                            .iter()
-                            .filter(|c| c.status != Status::Pass)
-                            .map(|c| c.channel.clone()),
-                    ),
-                }
+    let judge = |s: &Scenario,
+                 vehicle: &Vehicle,
+                 runs: &[(String, Result<Traces, BuildError>)],
+                 build: Option<&str>| {
+        let overrides = Overrides::default();
+        let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
+        let mut failed = Vec::new();
+        for v in verdicts
+            .iter()
+            .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
+        {
+            match &v.status {
+                Status::Pass => {}
+                Status::Error(message) => failed.push(format!("error: {message}")),
+                Status::Fail => failed.extend(
+                    v.channels
+                        .iter()
+                        .filter(|c| c.status != Status::Pass)
+                        .map(|c| c.channel.clone()),
+                ),
             }
-            Judgement {
-                scenario: s.name.clone(),
-                passed: verdicts.iter().all(|v| v.status == Status::Pass),
-                failed,
-            }
-        };
+        }
+        Judgement {
+            scenario: s.name.clone(),
+            passed: verdicts.iter().all(|v| v.status == Status::Pass),
+            failed,
+        }
+    };
     let correct = FaultResult {
         fault: None,
         judgements: scenarios
             .iter()
             .zip(&prepared)
-            .map(|(s, p)| judge(s, &p.runs, None))
+            .map(|(s, p)| judge(s, &p.vehicle, &p.runs, None))
             .collect(),
     };
     let cases: Vec<(usize, usize)> = (0..faults.len())
@@ -547,7 +551,7 @@ pub fn selftest(
                 };
                 let mut runs = p.runs.clone();
                 runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
-                judge(s, &runs, Some(build))
+                judge(s, &p.vehicle, &runs, Some(build))
             });
             tick();
             judgement
@@ -607,6 +611,9 @@ pub struct EnvelopePoint {
     pub analytic: Agreement,
     /// The nonlinear build against the multibody build.
     pub nonlinear: Agreement,
+    /// How near the nonlinear build's run came to each event of the car's nonlinear parts
+    /// (none for a linear car).
+    pub reaches: Vec<events::Reach>,
 }
 
 /// How the linear builds' agreement with the multibody build changes with road amplitude.
@@ -620,6 +627,9 @@ pub struct Envelope {
     pub points: Vec<EnvelopePoint>,
     /// The amplitude at which the analytic-vs-multibody aggregate error reaches the tolerance.
     pub limit: Crossing,
+    /// Where the car's nonlinear parts first act: the first stop contact, lift-off and damper
+    /// knee, each with its amplitude (none for a linear car).
+    pub events: Vec<events::FirstEvent>,
 }
 
 /// Where a rising error passes a tolerance among sampled amplitudes.
@@ -649,7 +659,8 @@ pub fn crossing(amplitudes: &[f64], errors: &[f64], tolerance: f64) -> Crossing 
 
 /// Drives the analytic, multibody and nonlinear builds over the scenario's road scaled to each
 /// peak input amplitude (m, increasing) and measures the analytic and nonlinear builds against
-/// the multibody one. `substeps` overrides the scenario's multibody substeps. `tick` is called
+/// the multibody one, and where the car's nonlinear parts first act on the nonlinear build's
+/// runs (the build that carries every part exactly, events located by its integrator). `substeps` overrides the scenario's multibody substeps. `tick` is called
 /// after each amplitude's three runs (a progress bar).
 pub fn envelope(
     scenario: &Scenario,
@@ -694,20 +705,24 @@ pub fn envelope(
             let run = |b| run_build(scenario, b, &overrides, &vehicle, &inputs);
             let multibody = run(multibody::NAME)?;
             let (channels, tol) = (&scenario.channels, &scenario.tolerance);
+            let exact = run(nonlinear::NAME)?;
             let point = EnvelopePoint {
                 amplitude,
                 analytic: agreement(&multibody, &run(analytic::NAME)?, channels, tol)?,
-                nonlinear: agreement(&multibody, &run(nonlinear::NAME)?, channels, tol)?,
+                nonlinear: agreement(&multibody, &exact, channels, tol)?,
+                reaches: events::reaches(&vehicle, &exact),
             };
             tick();
             Ok(point)
         })
         .collect::<Result<_, StudyError>>()?;
     let errors: Vec<f64> = points.iter().map(|p| p.analytic.aggregate).collect();
+    let reaches: Vec<Vec<events::Reach>> = points.iter().map(|p| p.reaches.clone()).collect();
     Ok(Envelope {
         native_amplitude: native,
         h_sub: scenario.catalogue.step(multibody::NAME, &overrides),
         limit: crossing(amplitudes, &errors, tolerance),
+        events: events::first_events(amplitudes, &reaches),
         points,
     })
 }
