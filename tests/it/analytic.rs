@@ -588,9 +588,9 @@ fn an_unstable_model_is_reported_as_diverged() {
     }
 }
 
-/// The same linear car (the SUV linearised) written independently (scenarios/external/linear7dof.py: corner forces by
-/// Newton–Euler, static equilibrium from a numerical Jacobian, RK4 at ≤ 0.1 ms), driven through the
-/// external-build contract: an independent check of every sign and of the static offsets.
+/// The same linear car (the SUV linearised) written independently (scenarios/external/linear7dof.py:
+/// corner forces by Newton–Euler, static equilibrium from a numerical Jacobian, RK4 at ≤ 0.1 ms),
+/// driven through the external-build contract: an independent check of every sign and of the static offsets.
 #[test]
 fn analytic_agrees_with_the_independent_python_build() {
     let car = vehicle("suv").linearised();
