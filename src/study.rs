@@ -502,11 +502,11 @@ pub fn selftest(
         .collect::<Result<_, StudyError>>()?;
     // The pairs judged are those with `build` in them, or every pair for `None`.
     let judge = |s: &Scenario,
-                 p: &Prepared,
+                 vehicle: &Vehicle,
                  runs: &[(String, Result<Traces, BuildError>)],
                  build: Option<&str>| {
         let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, &p.vehicle, runs, harness::h_sub(s, &overrides));
+        let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
         let mut failed = Vec::new();
         for v in verdicts
             .iter()
@@ -536,7 +536,7 @@ pub fn selftest(
         judgements: scenarios
             .iter()
             .zip(&prepared)
-            .map(|(s, p)| judge(s, p, &p.runs, None))
+            .map(|(s, p)| judge(s, &p.vehicle, &p.runs, None))
             .collect(),
     };
     let cases: Vec<(usize, usize)> = (0..faults.len())
@@ -553,7 +553,7 @@ pub fn selftest(
                 };
                 let mut runs = p.runs.clone();
                 runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
-                judge(s, p, &runs, Some(build))
+                judge(s, &p.vehicle, &runs, Some(build))
             });
             tick();
             judgement
