@@ -822,3 +822,22 @@ fn the_example_carries_every_part_as_the_nonlinear_build_does() {
         "the parts matter: {parts:.3e} vs {gap:.3e}"
     );
 }
+
+/// With the bar alone the car is linear, so the example and the analytic build (the bar in its
+/// stiffness matrix) are the same equations and agree to rounding, as on the textbook car
+/// (1.2e-11 in the shipped scenario): any sign or track error in either bar would show at the
+/// bar's share of the roll stiffness, here two fifths (28 of 70.75 kN m/rad).
+#[test]
+fn with_the_bars_alone_the_example_agrees_with_the_analytic_build_to_rounding() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = python_scenario(dir.path(), &["analytic", "python"]);
+    let (_, road) = harness::load_inputs(&scenario).unwrap();
+    let mut car = crate::common::sedan().linearised();
+    for c in twincar::Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 20000.0 } else { 8000.0 };
+    }
+    let outcome =
+        harness::run_vehicle(&scenario, &car, road.as_ref(), &Overrides::default()).unwrap();
+    let (gap, channel) = worst_nrmse(traces(&outcome, "python"), traces(&outcome, "analytic"));
+    assert!(gap < 1e-9, "{gap:.3e} at {channel}");
+}
