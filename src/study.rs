@@ -233,13 +233,16 @@ impl ChannelOrder {
 /// How the multibody build's error against the analytic build falls as its substep shrinks.
 #[derive(Debug, Clone)]
 pub struct Convergence {
+    /// The build the multibody runs are measured against: analytic for a linear car, nonlinear
+    /// for a car with nonlinear parts.
+    pub reference: &'static str,
     /// One per substep count, coarsest first.
     pub levels: Vec<Level>,
     /// Observed order of the aggregate error between level k and k+1.
     pub pair_orders: Vec<f64>,
     /// Least-squares order of the aggregate error over all levels.
     pub fitted_order: f64,
-    /// The first-order Richardson trace from the two finest levels against the analytic build:
+    /// The first-order Richardson trace from the two finest levels against the reference:
     /// what is left is not first order in h_sub (the geometric floor).
     pub extrapolated: Agreement,
     /// Each body channel's order above its own floor. The order is judged per channel because
@@ -288,9 +291,18 @@ pub fn converge(
         )));
     }
     let (vehicle, inputs) = prepare(scenario)?;
+    // The exact solution of the car's own equations: the linear model's for a linear car; for
+    // a car with nonlinear parts the analytic build runs its linearisation, whose departure
+    // does not shrink with h_sub (an SUV lift-off run read 0.24 at every level), so the
+    // nonlinear build, which carries the parts exactly, is the reference.
+    let reference_build = if vehicle.is_linear() {
+        analytic::NAME
+    } else {
+        nonlinear::NAME
+    };
     let reference = run_build(
         scenario,
-        analytic::NAME,
+        reference_build,
         &Overrides::default(),
         &vehicle,
         &inputs,
@@ -360,6 +372,7 @@ pub fn converge(
         })
         .collect();
     Ok(Convergence {
+        reference: reference_build,
         pair_orders: pair_orders(&h, &e),
         fitted_order: fitted_order(&h, &e),
         extrapolated,

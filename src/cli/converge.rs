@@ -1,5 +1,7 @@
-//! `twincar converge SCENARIO`: the multibody build's error against the analytic build as h_sub
-//! halves, its observed order, and the floor left after Richardson extrapolation.
+//! `twincar converge SCENARIO`: the multibody build's error against the exact solution of the
+//! car's equations (the analytic build for a linear car, the nonlinear build for a car with
+//! nonlinear parts) as h_sub halves, its observed order, and the floor left after Richardson
+//! extrapolation.
 
 use super::Outcome;
 use crate::compare::format_value;
@@ -137,8 +139,8 @@ pub fn summary(scenario: &Scenario, c: &Convergence) -> String {
 
     let n = c.levels.len();
     let mut out = format!(
-        "{}: multibody against analytic, NRMSE of the body channels (aggregate = worst)\n",
-        scenario.name
+        "{}: multibody against {}, NRMSE of the body channels (aggregate = worst)\n",
+        scenario.name, c.reference
     );
     out.push_str(&table(&rows));
     out.push_str(&format!(
@@ -202,7 +204,8 @@ fn write(
     let (h_max, e_max) = (h[h.len() - 1], e[e.len() - 1]);
     let slope_one: Vec<f64> = h.iter().map(|x| e_max * x / h_max).collect();
     let floor = vec![c.extrapolated.aggregate; h.len()];
-    let title = format!("{}: multibody vs analytic", scenario.name);
+    let label = format!("multibody vs {}", c.reference);
+    let title = format!("{}: {label}", scenario.name);
     let svg = plot::line_chart(
         &plot::Axes {
             title: &title,
@@ -213,7 +216,7 @@ fn write(
         },
         &[
             plot::Series {
-                label: "multibody vs analytic",
+                label: &label,
                 x: &h,
                 y: &e,
             },

@@ -122,10 +122,28 @@ fn short_bump() -> Scenario {
     .expect("scenario parses")
 }
 
+/// The shipped SUV, whose parts act over the lift-off scenario's bump: the left tyres leave the
+/// road and land.
+#[test]
+fn on_a_car_with_nonlinear_parts_the_multibody_build_converges_to_the_nonlinear_one() {
+    let scenario = Scenario::load(root().join("scenarios/suv-lift-off.toml")).unwrap();
+    let c = study::converge(&scenario, &[10, 20, 40], || {}).expect("study runs");
+    // Against the analytic build, the linearisation, the error read 0.24 at every level: a
+    // floor no step removes. Against the exact solution of the same parts it halves with h_sub.
+    assert_eq!(c.reference, "nonlinear");
+    assert!(
+        (0.8..=1.2).contains(&c.pair_orders[0]),
+        "order {:?}",
+        c.pair_orders
+    );
+    assert!(c.levels[0].agreement.aggregate < 5e-3);
+}
+
 #[test]
 fn multibody_over_the_bump_converges_at_first_order() {
     let scenario = short_bump();
     let c = study::converge(&scenario, &[1, 2, 4, 8], || {}).expect("study runs");
+    assert_eq!(c.reference, "analytic");
     // Rapier's implicit joint motors add numerical damping ω·h_sub/2: first order in h_sub
     // (docs/multibody.md). At these coarse steps the error is well above the geometric floor.
     assert!(
