@@ -339,7 +339,7 @@ impl Analytic {
     /// Runs over `n` samples of the road under the wheels without holding them: each sample's
     /// channels go to `sink` as they are computed (it returns false to stop), so memory does not
     /// grow with the run. Returns the warnings a stored run would carry: lift-off, and where the
-    /// run leaves the region of its linearisation ([`Region`]).
+    /// run leaves the region of its linearisation (`Region`).
     pub fn stream(
         &self,
         vehicle: &Vehicle,
