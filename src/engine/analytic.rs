@@ -253,12 +253,10 @@ impl BuildSettings for AnalyticSettings {
         overrides: &Overrides,
     ) -> Result<Box<dyn Engine>, BuildError> {
         let build = Analytic::new(self.integrator);
-        Ok(Box::new(
-            match overrides.fault.filter(|f| f.build() == NAME) {
-                Some(f) => build.with_fault(f),
-                None => build,
-            },
-        ))
+        Ok(Box::new(match overrides.fault_for(NAME) {
+            Some(f) => build.with_fault(f),
+            None => build,
+        }))
     }
 
     fn json(&self) -> serde_json::Value {
@@ -503,12 +501,12 @@ impl<'m> Region<'m> {
                     Box::new(move |s| -s > c),
                 );
             }
-            let knots = p.damper.curve().knots();
-            if let Some(&knee) = knots.iter().find(|&&v| v > 0.0) {
+            let (bump, rebound) = p.damper.first_knees();
+            if let Some(knee) = bump {
                 let kind = WarningKind::DamperBumpKnee;
                 limit(kind, Quantity::CompressionRate, Box::new(move |v| v > knee));
             }
-            if let Some(&knee) = knots.iter().rev().find(|&&v| v < 0.0) {
+            if let Some(knee) = rebound {
                 let kind = WarningKind::DamperReboundKnee;
                 limit(kind, Quantity::CompressionRate, Box::new(move |v| v < knee));
             }

@@ -571,7 +571,7 @@ impl BuildSettings for NonlinearSettings {
         overrides: &Overrides,
     ) -> Result<Box<dyn Engine>, BuildError> {
         Ok(Box::new(Nonlinear {
-            fault: overrides.fault.filter(|f| f.build() == NAME),
+            fault: overrides.fault_for(NAME),
             ..Nonlinear::matching_multibody()
         }))
     }

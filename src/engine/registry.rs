@@ -23,6 +23,13 @@ pub struct Overrides {
     pub substeps: Option<usize>,
 }
 
+impl Overrides {
+    /// The fault the build `name` takes: the overrides' fault if it names that build.
+    pub fn fault_for(&self, name: &str) -> Option<Fault> {
+        self.fault.filter(|f| f.build() == name)
+    }
+}
+
 /// Where a kind of build is configured in a scenario file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Table {

@@ -124,6 +124,17 @@ impl Damper {
         self.table.slope_at(0.0)
     }
 
+    /// The first knee of the curve in bump (above 0 m/s) and in rebound (below): where a run at
+    /// small velocities first leaves the slope at rest that linearises it. A knee at rest itself
+    /// is not one of them: [`Self::slope_at_zero`] averages over it.
+    pub fn first_knees(&self) -> (Option<f64>, Option<f64>) {
+        let knots = self.table.knots();
+        (
+            knots.iter().copied().find(|&v| v > 0.0),
+            knots.iter().copied().rev().find(|&v| v < 0.0),
+        )
+    }
+
     /// The curve's pieces and knots, for builds that hold a piece fixed over a step.
     pub fn curve(&self) -> &Table {
         &self.table
@@ -153,6 +164,8 @@ mod tests {
         assert_eq!(d.force(1.5), 800.0 + 1000.0 * 1.0);
         assert_eq!(d.force(-1.5), -2000.0 - 3000.0 * 1.0);
         assert_eq!(d.curve().knots(), &[-0.1, 0.0, 0.1]);
+        assert_eq!(d.first_knees(), (Some(0.1), Some(-0.1)));
+        assert_eq!(Damper::linear(1500.0).first_knees(), (None, None));
     }
 
     #[test]

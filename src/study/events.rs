@@ -108,9 +108,7 @@ pub fn reaches(vehicle: &Vehicle, traces: &Traces) -> Vec<Reach> {
                 static_load,
             );
         }
-        let knots = p.damper.curve().knots();
-        let bump = knots.iter().copied().find(|&v| v > 0.0);
-        let rebound = knots.iter().copied().rev().find(|&v| v < 0.0);
+        let (bump, rebound) = p.damper.first_knees();
         if bump.is_some() || rebound.is_some() {
             let rate = rate(time, s);
             if let Some(k) = bump {
