@@ -18,6 +18,7 @@ pub mod cli;
 pub mod compare;
 pub mod engine;
 pub mod error;
+pub mod export;
 pub mod frf;
 pub mod harness;
 pub mod indices;

@@ -1000,7 +1000,7 @@ pub(crate) fn varied_columns(table: &Table) -> usize {
 }
 
 /// SHA-256 over the parts, each followed by its length so that part boundaries count, as hex.
-fn sha256_of_parts(parts: &[Vec<u8>]) -> String {
+pub(crate) fn sha256_of_parts(parts: &[Vec<u8>]) -> String {
     let mut h = Sha256::new();
     for p in parts {
         h.update(p);

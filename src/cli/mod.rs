@@ -7,6 +7,7 @@ mod check;
 mod columns;
 mod converge;
 mod envelope;
+mod export;
 mod frf;
 mod iri;
 mod modes;
@@ -65,6 +66,8 @@ enum Command {
     Ride(ride::Args),
     /// IRI per reporting interval of one or both wheel paths.
     Iri(iri::Args),
+    /// Export the verified car: `twincar export fmu VEHICLE.toml --out car.fmu [--fmi 2|3]`.
+    Export(export::Args),
 }
 
 /// What a command concluded when it ran to the end.
@@ -110,6 +113,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Ride(args) => ride::run(args),
         Command::Iri(args) => iri::run(args),
+        Command::Export(args) => export::run(args),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -221,7 +221,8 @@ fn state_name(j: usize) -> String {
 /// What the build runs for a car with nonlinear parts, as its settings state it in every report:
 /// the linear model is exact for a car without damper curves, stops or lift-off, and the
 /// linearisation of any other; [`Region`] warns when a run leaves where that holds.
-const LINEARISATION: &str = "linearised at static equilibrium: damper slope at rest, stops \
+pub(crate) const LINEARISATION: &str =
+    "linearised at static equilibrium: damper slope at rest, stops \
                              inactive, tyres bilateral (exact for a car without damper curves, \
                              stops or lift-off)";
 

@@ -3,7 +3,7 @@
 
 use super::StateSpace;
 use crate::model::{MatX, MatXW, NX};
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 /// Rows of the packed recurrence: NX padded to a multiple of four f64 (one AVX register).
 pub(super) const ROWS: usize = 16;
@@ -65,5 +65,16 @@ impl Discretisation {
             gamma1,
             packed,
         }
+    }
+
+    /// One step of the recurrence from state deviation `x`, road-height deviations `d0` at the
+    /// step's start and `d1` at its end: Φ x + Γ₀ d₀ + Γ₁ d₁. The streaming [`super::Stepper`]
+    /// carries d from step to step; a caller whose input may jump between steps (an FMU's
+    /// importer) gives both ends.
+    pub fn advance(&self, x: &[f64; NX], d0: &[f64; 4], d1: &[f64; 4]) -> [f64; NX] {
+        let x = self.phi * SVector::from(*x)
+            + self.gamma0 * SVector::from(*d0)
+            + self.gamma1 * SVector::from(*d1);
+        x.into()
     }
 }

@@ -1,0 +1,239 @@
+//! The shared library of the FMUs `twincar export fmu` writes: the FMI 2.0 and FMI 3.0
+//! Co-Simulation C interface over [`twincar::export::Car`], which holds the model. Each function
+//! here only checks its arguments, converts them and logs what the model refuses through the
+//! importer's logger. The two versions' functions have distinct names, so one library serves both.
+//! A function the FMU does not offer (states, directional derivatives, Model Exchange) returns
+//! an error status and logs that it is not supported.
+
+#![allow(non_snake_case)]
+
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::PathBuf;
+use twincar::export::{self, Car, CarError, Fmi};
+use twincar::Vehicle;
+
+/// FMI status codes, the same numbers in both versions.
+const OK: c_int = 0;
+const ERROR: c_int = 3;
+
+type Fmi2Logger =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+/// fmi2CallbackFunctions.
+#[repr(C)]
+pub struct Fmi2Callbacks {
+    logger: Option<Fmi2Logger>,
+    allocate_memory: *const c_void,
+    free_memory: *const c_void,
+    step_finished: *const c_void,
+    environment: *mut c_void,
+}
+
+type Fmi3Logger = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+
+enum Logger {
+    Fmi2(Option<Fmi2Logger>, *mut c_void),
+    Fmi3(Option<Fmi3Logger>, *mut c_void),
+}
+
+/// One instance: the model, the vehicle it started from (for reset) and the importer's logger.
+struct Instance {
+    car: Car,
+    vehicle: Vehicle,
+    name: CString,
+    logger: Logger,
+    start_time: f64,
+}
+
+impl Logger {
+    /// Passes `message` to the importer's logger (errors only: FMI leaves the rest to the
+    /// debug-logging switch, and this FMU has nothing else to say).
+    fn log(&self, instance: &CStr, status: c_int, message: &str) {
+        let text = CString::new(message.replace('\0', " ")).expect("no NUL left");
+        let category = c"logStatusError";
+        // SAFETY: the importer gave these callbacks for the instance's lifetime; the strings
+        // live until the call returns. The FMI 2.0 logger formats its message: "%s" keeps a `%`
+        // in ours literal.
+        unsafe {
+            match *self {
+                Logger::Fmi2(Some(f), env) => f(
+                    env,
+                    instance.as_ptr(),
+                    status,
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    text.as_ptr(),
+                ),
+                Logger::Fmi3(Some(f), env) => f(env, status, category.as_ptr(), text.as_ptr()),
+                _ => {}
+            }
+        }
+    }
+}
+
+impl Instance {
+    fn log(&self, status: c_int, message: &str) {
+        self.logger.log(&self.name, status, message);
+    }
+
+    /// The status of a model call, logging a refusal.
+    fn status(&self, result: Result<(), CarError>) -> c_int {
+        match result {
+            Ok(()) => OK,
+            Err(e) => {
+                self.log(ERROR, &e.to_string());
+                ERROR
+            }
+        }
+    }
+}
+
+/// The instance behind an FMI pointer.
+///
+/// # Safety
+/// `p` is null or a pointer an instantiate function of this library returned and that has not
+/// been freed.
+unsafe fn instance<'a>(p: *mut c_void) -> Option<&'a mut Instance> {
+    (p as *mut Instance).as_mut()
+}
+
+/// A C string argument as text ("" for null).
+///
+/// # Safety
+/// `s` is null or a NUL-terminated string.
+unsafe fn text(s: *const c_char) -> String {
+    if s.is_null() {
+        String::new()
+    } else {
+        CStr::from_ptr(s).to_string_lossy().into_owned()
+    }
+}
+
+/// The folder of FMI 2.0's `fmuResourceLocation`, a file URI (`file:///…`, `file:/…`).
+fn resource_folder(uri: &str) -> PathBuf {
+    let path = uri
+        .strip_prefix("file://localhost")
+        .or_else(|| uri.strip_prefix("file://"))
+        .or_else(|| uri.strip_prefix("file:"))
+        .unwrap_or(uri);
+    let bytes = path.as_bytes();
+    let mut decoded = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (bytes[i], hex) {
+            (b'%', Some(b)) => {
+                decoded.push(b);
+                i += 3;
+            }
+            (b, _) => {
+                decoded.push(b);
+                i += 1;
+            }
+        }
+    }
+    PathBuf::from(String::from_utf8_lossy(&decoded).into_owned())
+}
+
+/// A new instance of the FMU whose resources are in `resources`, if its token is `token`;
+/// otherwise null, the reason logged.
+fn instantiate(
+    name: String,
+    token: &str,
+    resources: PathBuf,
+    fmi: Fmi,
+    logger: Logger,
+) -> *mut c_void {
+    let name = CString::new(name.replace('\0', " ")).expect("no NUL left");
+    let file = resources.join(export::VEHICLE_RESOURCE);
+    let loaded = std::fs::read_to_string(&file)
+        .map_err(|e| format!("{}: {e}", file.display()))
+        .and_then(|text| {
+            let own = export::token(&text, fmi);
+            if own != token {
+                return Err(format!(
+                    "the instantiation token {token} is not this FMU's ({own}): the model \
+                     description and the library come from different exports"
+                ));
+            }
+            Vehicle::from_toml(&text, &file).map_err(|e| e.to_string())
+        });
+    match loaded {
+        Ok(vehicle) => Box::into_raw(Box::new(Instance {
+            car: Car::new(vehicle.clone()),
+            vehicle,
+            name,
+            logger,
+            start_time: 0.0,
+        })) as *mut c_void,
+        Err(message) => {
+            logger.log(&name, ERROR, &message);
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// Gets `n` values through `get` into `values`.
+///
+/// # Safety
+/// `vr` and `values` point to `n` elements each (or `n` is 0).
+unsafe fn get_reals(i: &Instance, vr: *const u32, n: usize, values: *mut f64) -> c_int {
+    for k in 0..n {
+        match i.car.get(*vr.add(k)) {
+            Ok(v) => *values.add(k) = v,
+            Err(e) => return i.status(Err(e)),
+        }
+    }
+    OK
+}
+
+/// Sets `n` values.
+///
+/// # Safety
+/// As [`get_reals`].
+unsafe fn set_reals(i: &mut Instance, vr: *const u32, n: usize, values: *const f64) -> c_int {
+    for k in 0..n {
+        let result = i.car.set(*vr.add(k), *values.add(k));
+        if result.is_err() {
+            return i.status(result);
+        }
+    }
+    OK
+}
+
+/// Declares functions of the interface this FMU does not offer: each logs so and returns an
+/// error status (FMI gives them the instance first, or none for a null-returning instantiate).
+macro_rules! unsupported {
+    ($($name:ident),* $(,)?) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(p: *mut c_void) -> c_int {
+            if let Some(i) = instance(p) {
+                i.log(ERROR, concat!(stringify!($name), " is not supported by this FMU"));
+            }
+            ERROR
+        }
+    )*};
+}
+
+/// Declares getters and setters of variable types the FMU has none of: fine for no variable.
+macro_rules! no_variables {
+    ($($name:ident),* $(,)?) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(p: *mut c_void, _vr: *const u32, n: usize) -> c_int {
+            match (instance(p), n) {
+                (Some(_), 0) => OK,
+                (Some(i), _) => {
+                    i.log(ERROR, concat!(stringify!($name), ": this FMU has no variable of the type"));
+                    ERROR
+                }
+                (None, _) => ERROR,
+            }
+        }
+    )*};
+}
+
+mod fmi2;
+mod fmi3;
