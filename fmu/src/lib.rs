@@ -235,5 +235,5 @@ macro_rules! no_variables {
     )*};
 }
 
-mod fmi2;
-mod fmi3;
+pub mod fmi2;
+pub mod fmi3;

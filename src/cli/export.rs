@@ -28,9 +28,7 @@ enum What {
 
 pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let What::Fmu { vehicle, out, fmi } = args.what;
-    // `cargo build` writes the FMU's shared library beside the twincar executable.
-    let exe = std::env::current_exe()?;
-    let library = exe.with_file_name(export::LIBRARY);
+    let library = export::library_for(&std::env::current_exe()?);
     export::write_fmu(&vehicle, &out, fmi, &library)?;
     println!(
         "{}: FMI {} Co-Simulation FMU of {}",

@@ -49,6 +49,20 @@ pub const MODEL_IDENTIFIER: &str = "twincar_car";
 /// The shared library `cargo build` writes for the FMU, by its file name.
 pub const LIBRARY: &str = "libtwincar_car.so";
 
+/// The FMU's shared library for a `twincar` executable at `exe`: in a cargo build tree, in the
+/// `deps` folder beside it, where cargo writes it on `cargo build` and on `cargo test` (which,
+/// unlike `cargo build`, does not copy it up beside the executable); else beside the executable
+/// (an installed copy). The path returned is the one to name in an error when neither exists.
+pub fn library_for(exe: &Path) -> PathBuf {
+    let beside = exe.with_file_name(LIBRARY);
+    let built = exe.with_file_name("deps").join(LIBRARY);
+    if built.is_file() {
+        built
+    } else {
+        beside
+    }
+}
+
 /// Where the vehicle file travels inside the FMU: the shared library reads it at instantiation.
 pub const VEHICLE_RESOURCE: &str = "vehicle.toml";
 

@@ -13,6 +13,7 @@ mod compare;
 mod docs;
 mod domains;
 mod external;
+mod fmi_export;
 mod fuzz;
 mod iri;
 mod linearisation;
