@@ -49,9 +49,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `p` is an instance of this library, freed once.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(p: *mut c_void) {
-    if !p.is_null() {
-        drop(Box::from_raw(p as *mut Instance));
-    }
+    free(p)
 }
 
 /// # Safety
@@ -63,11 +61,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     _n: usize,
     _categories: *const *const c_char,
 ) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
@@ -81,62 +75,35 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stop_defined: c_int,
     _stop: f64,
 ) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            i.start_time = start;
-            OK
-        }
-        None => ERROR,
-    }
+    set_start(p, start)
 }
 
 /// # Safety
 /// As [`fmi2SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(p: *mut c_void) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
 /// As [`fmi2SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(p: *mut c_void) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            let result = i.car.start(i.start_time);
-            i.status(result)
-        }
-        None => ERROR,
-    }
+    exit_initialization(p)
 }
 
 /// # Safety
 /// As [`fmi2SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(p: *mut c_void) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
 /// As [`fmi2SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(p: *mut c_void) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            i.car = Car::new(i.vehicle.clone());
-            i.start_time = 0.0;
-            OK
-        }
-        None => ERROR,
-    }
+    reset(p)
 }
 
 /// # Safety
@@ -227,7 +194,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 pub unsafe extern "C" fn fmi2GetRealStatus(p: *mut c_void, kind: c_int, value: *mut f64) -> c_int {
     match instance(p) {
         Some(i) if kind == LAST_SUCCESSFUL_TIME => {
-            *value = i.car.get(0).unwrap_or(f64::NAN);
+            *value = i.car.time();
             OK
         }
         _ => ERROR,

@@ -46,9 +46,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution() -> *mut c_void {
 /// `p` is an instance of this library, freed once.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(p: *mut c_void) {
-    if !p.is_null() {
-        drop(Box::from_raw(p as *mut Instance));
-    }
+    free(p)
 }
 
 /// # Safety
@@ -60,11 +58,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     _n: usize,
     _categories: *const *const c_char,
 ) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
@@ -78,26 +72,14 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _stop_defined: bool,
     _stop: f64,
 ) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            i.start_time = start;
-            OK
-        }
-        None => ERROR,
-    }
+    set_start(p, start)
 }
 
 /// # Safety
 /// As [`fmi3SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(p: *mut c_void) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            let result = i.car.start(i.start_time);
-            i.status(result)
-        }
-        None => ERROR,
-    }
+    exit_initialization(p)
 }
 
 /// Step mode needs nothing: the FMU has no events.
@@ -106,36 +88,21 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(p: *mut c_void) -> c_int {
 /// As [`fmi3SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterStepMode(p: *mut c_void) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
 /// As [`fmi3SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(p: *mut c_void) -> c_int {
-    if instance(p).is_some() {
-        OK
-    } else {
-        ERROR
-    }
+    nothing_to_do(p)
 }
 
 /// # Safety
 /// As [`fmi3SetDebugLogging`].
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(p: *mut c_void) -> c_int {
-    match instance(p) {
-        Some(i) => {
-            i.car = Car::new(i.vehicle.clone());
-            i.start_time = 0.0;
-            OK
-        }
-        None => ERROR,
-    }
+    reset(p)
 }
 
 /// # Safety
@@ -203,7 +170,7 @@ pub unsafe extern "C" fn fmi3DoStep(
     *event_handling_needed = false;
     *terminate = false;
     *early_return = false;
-    *last_successful_time = i.car.get(0).unwrap_or(f64::NAN);
+    *last_successful_time = i.car.time();
     i.status(result)
 }
 

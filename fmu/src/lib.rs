@@ -176,18 +176,19 @@ fn instantiate(
     }
 }
 
-/// Gets `n` values through `get` into `values`.
+/// Gets `n` values into `values`.
 ///
 /// # Safety
 /// `vr` and `values` point to `n` elements each (or `n` is 0).
 unsafe fn get_reals(i: &Instance, vr: *const u32, n: usize, values: *mut f64) -> c_int {
-    for k in 0..n {
-        match i.car.get(*vr.add(k)) {
-            Ok(v) => *values.add(k) = v,
-            Err(e) => return i.status(Err(e)),
-        }
+    if n == 0 {
+        return OK;
     }
-    OK
+    let (vr, values) = (
+        std::slice::from_raw_parts(vr, n),
+        std::slice::from_raw_parts_mut(values, n),
+    );
+    i.status(i.car.get(vr, values))
 }
 
 /// Sets `n` values.
@@ -202,6 +203,71 @@ unsafe fn set_reals(i: &mut Instance, vr: *const u32, n: usize, values: *const f
         }
     }
     OK
+}
+
+/// The bodies both versions share, one each.
+///
+/// # Safety
+/// `p` is null or a live instance of this library (freed once, by [`free`]).
+unsafe fn free(p: *mut c_void) {
+    if !p.is_null() {
+        drop(Box::from_raw(p as *mut Instance));
+    }
+}
+
+/// A call with nothing to do: OK for an instance.
+///
+/// # Safety
+/// As [`free`].
+unsafe fn nothing_to_do(p: *mut c_void) -> c_int {
+    if instance(p).is_some() {
+        OK
+    } else {
+        ERROR
+    }
+}
+
+/// Records the start time (setup or initialisation).
+///
+/// # Safety
+/// As [`free`].
+unsafe fn set_start(p: *mut c_void, start: f64) -> c_int {
+    match instance(p) {
+        Some(i) => {
+            i.start_time = start;
+            OK
+        }
+        None => ERROR,
+    }
+}
+
+/// Ends initialisation: the model is built.
+///
+/// # Safety
+/// As [`free`].
+unsafe fn exit_initialization(p: *mut c_void) -> c_int {
+    match instance(p) {
+        Some(i) => {
+            let result = i.car.start(i.start_time);
+            i.status(result)
+        }
+        None => ERROR,
+    }
+}
+
+/// Back to the state after instantiation.
+///
+/// # Safety
+/// As [`free`].
+unsafe fn reset(p: *mut c_void) -> c_int {
+    match instance(p) {
+        Some(i) => {
+            i.car = Car::new(i.vehicle.clone());
+            i.start_time = 0.0;
+            OK
+        }
+        None => ERROR,
+    }
 }
 
 /// Declares functions of the interface this FMU does not offer: each logs so and returns an

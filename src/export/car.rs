@@ -86,15 +86,31 @@ impl Car {
         }
     }
 
-    /// The value of a variable: outputs are evaluated at the current state and inputs.
-    pub fn get(&self, vr: u32) -> Result<f64, CarError> {
-        Ok(match Variable::of(vr, self.parameters.len())? {
-            Variable::Time => self.time,
-            Variable::Height(i) => self.heights[i],
-            Variable::Slope(i) => self.slopes[i],
-            Variable::Parameter(i) => self.values[i],
-            Variable::Output(c) => self.sample()?[c],
-        })
+    /// The values of the variables `vrs` into `values`: outputs are evaluated at the current
+    /// state and inputs, once for all of them.
+    pub fn get(&self, vrs: &[u32], values: &mut [f64]) -> Result<(), CarError> {
+        let mut sample = None;
+        for (vr, value) in vrs.iter().zip(values) {
+            *value = match Variable::of(*vr, self.parameters.len())? {
+                Variable::Time => self.time,
+                Variable::Height(i) => self.heights[i],
+                Variable::Slope(i) => self.slopes[i],
+                Variable::Parameter(i) => self.values[i],
+                Variable::Output(c) => {
+                    let y = match &sample {
+                        Some(y) => y,
+                        None => sample.insert(self.sample()?),
+                    };
+                    y[c]
+                }
+            };
+        }
+        Ok(())
+    }
+
+    /// The current time, s.
+    pub fn time(&self) -> f64 {
+        self.time
     }
 
     /// Sets an input, a slope or (before initialisation ends) a parameter.

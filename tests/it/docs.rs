@@ -273,10 +273,11 @@ fn check_page(page: &str) {
 
 /// The pages that show commands: a new page with examples must be listed here, which the
 /// `every_page_with_examples_is_checked` test enforces.
-const PAGES: [&str; 5] = [
+const PAGES: [&str; 6] = [
     "README.md",
     "docs/baseline.md",
     "docs/external.md",
+    "docs/fmi.md",
     "docs/studies.md",
     "docs/sweeps.md",
 ];
@@ -381,4 +382,9 @@ fn docs_studies() {
 #[test]
 fn docs_sweeps() {
     check_page("docs/sweeps.md");
+}
+
+#[test]
+fn docs_fmi() {
+    check_page("docs/fmi.md");
 }
