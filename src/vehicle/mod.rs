@@ -204,15 +204,15 @@ impl Vehicle {
     }
 }
 
-/// The shipped sedan, the reference car of the unit tests (the integration tests have their own,
-/// in `tests/it/common/`).
+/// The textbook sedan (the shipped sedan without its parts), the linear reference car of the unit
+/// tests and, through `tests/it/common/`, of the integration tests.
 #[cfg(test)]
 pub(crate) fn sedan() -> Vehicle {
     Vehicle::from_toml(
-        include_str!("../../scenarios/vehicles/sedan.toml"),
-        "sedan.toml",
+        include_str!("../../tests/fixtures/textbook-sedan.toml"),
+        "textbook-sedan.toml",
     )
-    .expect("the shipped sedan reads")
+    .expect("the textbook sedan reads")
 }
 
 /// A vehicle file as written: `O` is a corner's override as read (a table of some of the corner

@@ -20,7 +20,7 @@ use twincar::vehicle::{Corner, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-use common::vehicle;
+use common::{sedan, sedan_path, vehicle};
 
 /// Inputs whose heights are given per wheel as functions of time; the rates are the chord slopes
 /// of the piecewise-linear road the samples define (what a profile sampled at its own spacing gives).
@@ -171,7 +171,7 @@ fn peak(traces: &Traces, channel: &str) -> f64 {
 
 #[test]
 fn symmetric_car_separates_in_phase_and_anti_phase_motion() {
-    let car = vehicle("sedan");
+    let car = sedan();
     let build = Analytic::default();
     let in_phase = build.run(&car, &paired_road(1.0)).unwrap();
     let anti_phase = build.run(&car, &paired_road(-1.0)).unwrap();
@@ -334,7 +334,7 @@ fn a_car_parked_on_a_warped_road_stays_in_its_static_equilibrium() {
 
 #[test]
 fn every_injected_fault_changes_the_body_response() {
-    let car = vehicle("sedan");
+    let car = sedan();
     let inputs = left_bump(&car, 180.0);
     let truth = Analytic::default().run(&car, &inputs).unwrap();
     for fault in [
@@ -373,13 +373,6 @@ fn twincar(args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-fn sedan_path() -> String {
-    format!(
-        "{}/scenarios/vehicles/sedan.toml",
-        env!("CARGO_MANIFEST_DIR")
-    )
 }
 
 /// A 100 m flat profile at 5 m spacing, with a 0.04 m step-ramp between 40 and 45 m on the left.
@@ -440,7 +433,7 @@ fn simulate_writes_every_channel_on_the_profile_grid() {
         .collect();
     assert_eq!(rows.len(), 21);
     assert_eq!(rows[20][0], 20.0);
-    let car = vehicle("sedan");
+    let car = sedan();
     let statics = StaticState::solve(&car, &Model::new(&car), [0.0; 4]).tyre_loads();
     for (i, load) in statics.iter().enumerate() {
         assert!((rows[0][15 + i] - load).abs() < 1e-9 * load);
@@ -569,7 +562,7 @@ fn frf_writes_every_pair_and_plots() {
 fn an_unstable_model_is_reported_as_diverged() {
     // Dampers that feed energy in (impossible in a validated file, built here directly) make the
     // wheels' motion grow like e^{cs t/m_u}: past f64's range within a few seconds.
-    let mut car = vehicle("sedan");
+    let mut car = sedan();
     for c in &mut car.corners {
         c.damping = -15000.0;
     }
@@ -692,7 +685,7 @@ fn the_modal_stepper_is_the_exact_recurrence_for_the_shipped_vehicles() {
 /// of real eigenvalues, which share the modal blocks.
 #[test]
 fn the_modal_stepper_handles_real_eigenvalues() {
-    let mut car = vehicle("sedan");
+    let mut car = sedan();
     for c in &mut car.corners {
         c.damping = 30000.0;
     }
@@ -735,7 +728,7 @@ fn a_defective_model_falls_back_to_the_dense_recurrence() {
 /// the exact recurrence over 3000 steps at 1e-4 s; such a basis is now refused for the dense form.
 #[test]
 fn an_ill_conditioned_eigenbasis_takes_the_dense_form_and_stays_exact() {
-    let mut car = vehicle("sedan");
+    let mut car = sedan();
     car.body.mass = 2934.2806290870144;
     car.body.roll_inertia = 836.3498998291795;
     car.body.pitch_inertia = 5661.574806023185;
@@ -797,7 +790,7 @@ proptest! {
 
 /// The sedan with anti-roll bars of 30 kN·m/rad front and 12 kN·m/rad rear.
 fn sedan_with_bars() -> Vehicle {
-    let mut car = vehicle("sedan");
+    let mut car = sedan();
     for c in Corner::ALL {
         car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
     }
@@ -841,7 +834,7 @@ fn with_bars_the_analytic_build_agrees_with_the_exact_one_to_the_finite_rotation
     // bar rate or sign would leave an error that does not shrink.
     // Measured, worst channel: 1.43e-3 (susp_fl) without bars, 1.83e-3 (susp_fr) with them, each
     // halving with the amplitude to within 0.3 %.
-    for (car, floor) in [(vehicle("sedan"), 1.5e-3), (sedan_with_bars(), 2e-3)] {
+    for (car, floor) in [(sedan(), 1.5e-3), (sedan_with_bars(), 2e-3)] {
         let (full, name) = anti_phase_nrmse(&car, 0.01);
         let (half, _) = anti_phase_nrmse(&car, 0.005);
         assert!(full < floor, "{:?}: {full} on {name}", car.anti_roll());

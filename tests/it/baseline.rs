@@ -141,7 +141,7 @@ fn the_command_exits_0_unchanged_1_moved_2_missing() {
     let dir = tempfile::tempdir().unwrap();
     let root = std::fs::canonicalize("scenarios").unwrap();
     let vehicle = dir.path().join("sedan.toml");
-    std::fs::copy(root.join("vehicles/sedan.toml"), &vehicle).unwrap();
+    std::fs::copy(crate::common::sedan_path(), &vehicle).unwrap();
     let scenario = dir.path().join("bump.toml");
     std::fs::write(
         &scenario,

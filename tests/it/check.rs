@@ -17,7 +17,7 @@ fn scenario(dir: &Path, name: &str, body: &str) -> PathBuf {
     let r = root().join("scenarios");
     let text = format!(
         "vehicle = {:?}\nspeed = \"10 m/s\"\n{body}\n",
-        r.join("vehicles/sedan.toml")
+        crate::common::sedan_path()
     )
     .replace("ROADS", &r.join("roads").to_string_lossy());
     let path = dir.join(format!("{name}.toml"));
@@ -438,10 +438,10 @@ fn terminal_index_summary_and_junit_give_the_same_counts() {
     assert_eq!(scenarios, ["lift", "three"]);
 }
 
-/// The shipped sedan with a bump stop at the front wheels 10 mm from static equilibrium: the
+/// The textbook sedan with a bump stop at the front wheels 10 mm from static equilibrium: the
 /// 5 cm bump compresses the front left suspension well past it (the linear car reaches ~3 cm).
 fn sedan_with_bump_stop(dir: &Path) -> PathBuf {
-    let sedan = std::fs::read_to_string(root().join("scenarios/vehicles/sedan.toml")).unwrap();
+    let sedan = crate::common::SEDAN;
     let path = dir.join("sedan-stop.toml");
     let stop = "\n[front.bump_stop]\nclearance = 0.01\nstiffness = 100000.0\n";
     std::fs::write(&path, format!("{sedan}{stop}")).unwrap();

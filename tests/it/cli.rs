@@ -21,7 +21,7 @@ fn short_scenario(dir: &Path) -> PathBuf {
             "vehicle = {:?}\nspeed = \"10 m/s\"\nduration = 0.6\nbuilds = [\"analytic\", \"multibody\"]\n\
              [road]\nlead_in = 1.0\nlead_out = 5.0\n[[road.layer]]\nkind = \"bump\"\n\
              shape = \"half-cosine\"\nheight = 0.01\nlength = 0.5\npath = \"left\"\n",
-            shipped("scenarios/vehicles/sedan.toml")
+            crate::common::sedan_path()
         ),
     )
     .unwrap();
@@ -44,7 +44,7 @@ fn every_printing_command_ends_quietly_when_its_reader_closes() {
     )
     .unwrap();
     let sweep = sweep.to_string_lossy().into_owned();
-    let sedan = shipped("scenarios/vehicles/sedan.toml");
+    let sedan = crate::common::sedan_path();
     let bump = shipped("scenarios/sedan-bump-left.toml");
     let baselines = shipped("scenarios/baselines");
     let measured = shipped("scenarios/roads/sorel-544m/profile_1.txt");

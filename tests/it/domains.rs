@@ -49,7 +49,7 @@ fn check_scenario(body: &str, extra: &[(&str, &str)]) -> (i32, String, bool) {
         std::fs::write(dir.path().join(name), text).unwrap();
     }
     let text = body
-        .replace("SEDAN", &shipped("vehicles/sedan.toml").to_string_lossy())
+        .replace("SEDAN", &crate::common::sedan_path())
         .replace("ROADS", &shipped("roads").to_string_lossy());
     let file = dir.path().join("case.toml");
     std::fs::write(&file, text).unwrap();
@@ -278,7 +278,7 @@ fn ride_min_rate_beyond_its_range_is_refused() {
             .to_str()
             .unwrap(),
         "--vehicle",
-        shipped("vehicles/sedan.toml").to_str().unwrap(),
+        &crate::common::sedan_path(),
         "--speed",
         "10 m/s",
         "--min-rate",
@@ -326,7 +326,7 @@ fn simulate_bump_csv(vehicle: &Path, extra: &[&str]) -> (i32, String, Option<Str
 
 #[test]
 fn simulate_refuses_a_run_beyond_the_streamed_limit_without_writing() {
-    let sedan = shipped("vehicles/sedan.toml");
+    let sedan = PathBuf::from(crate::common::sedan_path());
     let (code, err, written) = simulate_bump(&sedan, &["--duration", "1e7", "--dt", "1e-3"]);
     assert_eq!(code, 2, "{err}");
     assert!(
@@ -338,7 +338,7 @@ fn simulate_refuses_a_run_beyond_the_streamed_limit_without_writing() {
 
 #[test]
 fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
-    let sedan = shipped("vehicles/sedan.toml");
+    let sedan = PathBuf::from(crate::common::sedan_path());
     let (code, err, written) =
         simulate_bump(&sedan, &["--engine", "multibody", "--duration", "1e5"]);
     assert_eq!(code, 2, "{err}");
@@ -354,7 +354,7 @@ fn simulate_refuses_a_held_run_beyond_the_sample_limit() {
 fn simulate_and_check_give_a_run_the_same_samples() {
     let (duration, dt) = ("4.999999999997", "1e-3");
     let (vehicle, road) = (
-        shipped("vehicles/sedan.toml"),
+        PathBuf::from(crate::common::sedan_path()),
         shipped("roads/bump-left.toml"),
     );
     let (code, err, csv) = simulate_bump_csv(&vehicle, &["--duration", duration, "--dt", dt]);

@@ -30,14 +30,14 @@ fn text(output: &Output) -> (i32, String, String) {
     )
 }
 
-/// A short scenario over the shipped sedan and left bump whose second build is `[external.ext]`
+/// A short scenario over the textbook sedan and left bump whose second build is `[external.ext]`
 /// with the given settings lines.
 fn scenario(dir: &Path, name: &str, external: &str) -> PathBuf {
     let r = root().join("scenarios");
     let text = format!(
         "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
          builds = [\"analytic\", \"ext\"]\n[external.ext]\n{external}\n",
-        r.join("vehicles/sedan.toml"),
+        crate::common::sedan_path(),
         r.join("roads/bump-left.toml"),
     );
     std::fs::create_dir_all(dir).unwrap();
@@ -148,7 +148,7 @@ fn vendored_tree(dir: &Path) -> (PathBuf, PathBuf, Vec<PathBuf>) {
         format!(
             "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
              builds = [\"analytic\", \"nonlinear\"]\n",
-            r.join("vehicles/sedan.toml"),
+            crate::common::sedan_path(),
             r.join("roads/bump-left.toml")
         ),
     )
@@ -726,7 +726,7 @@ fn python_scenario(dir: &Path, builds: &[&str]) -> Scenario {
     let text = format!(
         "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 3.0\nbuilds = {}\n\
          [external.python]\ncommand = {}\n",
-        r.join("vehicles/sedan.toml"),
+        crate::common::sedan_path(),
         r.join("roads/bump-left.toml"),
         array(builds),
         array(&[&python_script()]),

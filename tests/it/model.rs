@@ -11,18 +11,18 @@ use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-use common::vehicle;
+use common::sedan;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs())
 }
 
-/// The undamped frequencies of scenarios/vehicles/sedan.toml, measured independently (a separate
+/// The undamped frequencies of the textbook sedan (tests/fixtures/textbook-sedan.toml), measured independently (a separate
 /// eigen-analysis recorded with the multibody study in /work/shared/notes/rapier.md for the same car:
 /// unsprung 40/35 kg, ks 20000/18000 N/m), three decimals.
 #[test]
 fn sedan_modes_match_the_independent_measurement() {
-    let car = vehicle("sedan");
+    let car = sedan();
     let found = modes(&Model::new(&car)).expect("the sedan is analysable");
     let expected = [
         ("bounce", 1.189),
@@ -80,7 +80,7 @@ fn body(a: f64, b: f64, track_front: f64, track_rear: f64) -> Body {
 
 #[test]
 fn symmetric_car_splits_its_weight_by_the_lever_rule() {
-    let car = vehicle("sedan");
+    let car = sedan();
     let s = StaticState::solve(&car, &Model::new(&car), [0.0; 4]);
     let (m, g) = (car.body.mass, car.gravity);
     let (a, b) = (car.body.cg_to_front_axle, car.body.cg_to_rear_axle);
@@ -266,7 +266,7 @@ proptest! {
 #[test]
 fn overdamped_modes_are_pairs_of_real_eigenvalues() {
     // Dampers far beyond critical: ζ ≈ cs/(2√(ks·m_s)) ≈ 6 for the body on its springs.
-    let mut car = vehicle("sedan");
+    let mut car = sedan();
     for c in &mut car.corners {
         c.damping = 30000.0;
     }
@@ -329,7 +329,7 @@ fn axle_roll_stiffness(car: &Vehicle, bar: f64, left: Corner) -> (f64, f64) {
 
 #[test]
 fn a_bar_enters_k_on_roll_and_its_wheels_only() {
-    let plain = vehicle("sedan");
+    let plain = sedan();
     let (k0, k) = (
         Model::new(&plain).stiffness,
         Model::new(&with_bars(plain.clone())).stiffness,
@@ -364,7 +364,7 @@ fn a_bar_enters_k_on_roll_and_its_wheels_only() {
 fn the_bars_add_their_rates_to_the_static_roll_stiffness() {
     // A pure roll moment on the body of the (left–right symmetric) sedan, heave and pitch free:
     // the roll stiffness is 1/(K⁻¹)φφ over the coordinates that move.
-    let car = with_bars(vehicle("sedan"));
+    let car = with_bars(sedan());
     let k = Model::new(&car).stiffness;
     let axles = [
         axle_roll_stiffness(&car, BARS[0], Corner::FrontLeft),

@@ -30,7 +30,7 @@ fn shipped(path: &str) -> String {
         .into_owned()
 }
 
-/// A scenario over the shipped sedan and left bump, `duration` s, with `builds`; `extra` is
+/// A scenario over the textbook sedan and left bump, `duration` s, with `builds`; `extra` is
 /// appended.
 fn scenario(dir: &Path, name: &str, duration: f64, builds: &str, extra: &str) -> String {
     let path = dir.join(format!("{name}.toml"));
@@ -39,7 +39,7 @@ fn scenario(dir: &Path, name: &str, duration: f64, builds: &str, extra: &str) ->
         format!(
             "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = {duration}\n\
              builds = {builds}\n{extra}\n",
-            shipped("vehicles/sedan.toml"),
+            crate::common::sedan_path(),
             shipped("roads/bump-left.toml"),
         ),
     )
@@ -321,7 +321,7 @@ fn sigterm_during_the_builds_or_the_write_leaves_the_old_report_and_no_litter() 
 #[test]
 fn simulate_refuses_a_folder_replaces_its_file_and_says_what_it_wrote() {
     let dir = tempfile::tempdir().unwrap();
-    let vehicle = shipped("vehicles/sedan.toml");
+    let vehicle = crate::common::sedan_path();
     let road = shipped("roads/bump-left.toml");
     let base = [
         "simulate",
@@ -396,7 +396,7 @@ fn iri_and_frf_print_to_stdout_without_out() {
         stdout
     );
 
-    let vehicle = shipped("vehicles/sedan.toml");
+    let vehicle = crate::common::sedan_path();
     let (code, stdout, stderr) = twincar(&["frf", &vehicle], dir.path());
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.starts_with("frequency"), "{}", &stdout[..80]);
@@ -407,7 +407,7 @@ fn iri_and_frf_print_to_stdout_without_out() {
 #[test]
 fn frf_says_what_it_wrote_and_writes_nothing_when_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let vehicle = shipped("vehicles/sedan.toml");
+    let vehicle = crate::common::sedan_path();
     let (code, stdout, stderr) = twincar(&["frf", &vehicle, "--out", "frf"], dir.path());
     assert_eq!(code, 0, "{stderr}");
     // A magnitude and a phase plot per output.

@@ -14,7 +14,7 @@ use twincar::indices::ride::{self, Pair, RideRow, Settings, Source, STATISTICS};
 use twincar::model::Model;
 use twincar::road::{Profile, WheelInputs};
 
-use crate::common::sedan;
+use crate::common::{sedan, sedan_path};
 
 /// Statistic `t` of signal `s` in an interval's values.
 fn value(i: &ride::RideInterval, s: usize, t: usize) -> f64 {
@@ -342,13 +342,6 @@ fn twincar(args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-fn sedan_path() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/vehicles/sedan.toml")
-        .display()
-        .to_string()
 }
 
 #[test]

@@ -96,13 +96,17 @@ fn the_shipped_scenarios_all_load() {
     }
 }
 
-/// The shipped SUV and truck carry their parts, and each damper curve's slope at rest is the
-/// `damping` the car had before it had curves (SUV 2600/2700, truck 3500/4500 N s/m): the
-/// linearised car is that car plus its bars, so the linear scenarios move by the bars alone.
+/// The shipped cars carry their parts, and each damper curve's slope at rest is the `damping`
+/// the car had before it had curves (sedan 1500/1300, SUV 2600/2700, truck 3500/4500 N s/m):
+/// the linearised car is that car plus its bars, so the linear scenarios move by the bars alone.
 #[test]
 fn the_shipped_cars_linearise_to_their_viscous_rates_plus_the_bars() {
     use twincar::vehicle::{Corner, Vehicle};
-    for (file, rates) in [("suv", [2600.0, 2700.0]), ("truck", [3500.0, 4500.0])] {
+    for (file, rates) in [
+        ("sedan", [1500.0, 1300.0]),
+        ("suv", [2600.0, 2700.0]),
+        ("truck", [3500.0, 4500.0]),
+    ] {
         let car = Vehicle::load(format!("scenarios/vehicles/{file}.toml")).unwrap();
         assert!(!car.is_linear() && car.tyre_lift_off, "{file}");
         let linear = car.linearised();

@@ -116,7 +116,7 @@ path = "left"
 
 fn short_bump() -> Scenario {
     Scenario::from_toml(
-        &short_bump_text("vehicles/sedan.toml"),
+        &short_bump_text(&crate::common::sedan_path()),
         &root().join("scenarios/short-bump.toml"),
     )
     .expect("scenario parses")
@@ -341,10 +341,9 @@ fn twincar(args: &[&str]) -> std::process::Output {
 
 /// A scenario file in a temporary folder with the short bump and the given order band.
 fn short_bump_file(dir: &Path, band: &str) -> PathBuf {
-    let vehicle = root().join("scenarios/vehicles/sedan.toml");
     let text = format!(
         "{}\n[convergence]\norder = {band}\n",
-        short_bump_text(vehicle.to_str().unwrap())
+        short_bump_text(&crate::common::sedan_path())
     );
     let path = dir.join("bump.toml");
     std::fs::write(&path, text).unwrap();
@@ -439,7 +438,7 @@ fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numeric
 /// bump under the left wheels, stopped before the rear wheel reaches it: the front left wheel
 /// alone is raised, slowly.
 fn warp_scenario(dir: &Path) -> PathBuf {
-    let sedan = std::fs::read_to_string(root().join("scenarios/vehicles/sedan.toml")).unwrap();
+    let sedan = crate::common::SEDAN;
     let rear = "[rear]\nunsprung_mass = 40.0\nspring_stiffness = 20000.0\ndamping = 1500.0\n\
                 tyre_stiffness = 200000.0\ntyre_damping = 0.0\n";
     let front_only = &sedan[..sedan.find("[rear]").unwrap()];

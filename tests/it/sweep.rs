@@ -7,9 +7,20 @@ use twincar::modes::modes;
 use twincar::sweep::{self, apply, Combine, Level, MergeError, Shard, Sweep, Table};
 use twincar::vehicle::Corner;
 
-/// A sweep file in a fresh folder that points at the shipped left-bump scenario.
+/// A sweep file in a fresh folder over the shipped left-bump scenario's road, speed and builds
+/// on the textbook sedan.
 fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let scenario = std::fs::canonicalize("scenarios/sedan-bump-left.toml").unwrap();
+    let scenario = dir.join("bump-left.toml");
+    let road = std::fs::canonicalize("scenarios/roads/bump-left.toml").unwrap();
+    std::fs::write(
+        &scenario,
+        format!(
+            "vehicle = {:?}\nroad = {road:?}\nspeed = \"10 m/s\"\n\
+             builds = [\"analytic\", \"multibody\"]\n",
+            crate::common::sedan_path()
+        ),
+    )
+    .unwrap();
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, format!("scenario = {:?}\n{body}", scenario)).unwrap();
     path

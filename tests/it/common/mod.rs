@@ -4,12 +4,23 @@ use proptest::prelude::*;
 use twincar::road::WheelInputs;
 use twincar::vehicle::{Body, Corner, CornerParams, Vehicle};
 
-/// The text of the shipped sedan, the reference car of the tests.
-pub const SEDAN: &str = include_str!("../../../scenarios/vehicles/sedan.toml");
+/// The text of the textbook sedan, the linear reference car of the tests: the shipped sedan's
+/// masses, geometry, springs and viscous dampers without its parts (bars, damper curves, stops,
+/// lift-off), so that the tests of the linear equations do not move with the shipped car.
+pub const SEDAN: &str = include_str!("../../fixtures/textbook-sedan.toml");
 
-/// The shipped sedan: tests that mean "the sedan" load the file, so they cannot drift from it.
+/// The textbook sedan's file, for tests that name it in a scenario or on a command line.
+pub fn sedan_path() -> String {
+    concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/textbook-sedan.toml"
+    )
+    .to_string()
+}
+
+/// The textbook sedan: tests that mean "the sedan" load the file, so they cannot drift from it.
 pub fn sedan() -> Vehicle {
-    vehicle("sedan")
+    Vehicle::load(sedan_path()).unwrap()
 }
 
 /// A shipped vehicle, `scenarios/vehicles/<name>.toml`.
