@@ -2,7 +2,7 @@
 //! and plots.
 
 use crate::vehicle::Corner;
-use crate::warning::{Scanner, Warning, WarningKind};
+use crate::warning::{Warning, WarningKind};
 
 /// Number of channels besides `time`.
 pub const N_CHANNELS: usize = 18;
@@ -170,38 +170,8 @@ impl Traces {
 }
 
 /// Whether a total tyre load means the wheel has left the road.
-fn lifts_off(load: f64) -> bool {
+pub(crate) fn lifts_off(load: f64) -> bool {
     load < 0.0
-}
-
-/// [`Traces::warn_on_lift_off`] gathered sample by sample, so that a streamed run warns as a
-/// stored one does.
-pub(crate) struct LiftOff {
-    corners: [Scanner; 4],
-}
-
-impl Default for LiftOff {
-    fn default() -> Self {
-        LiftOff {
-            corners: Corner::ALL.map(|c| Scanner::new(WarningKind::LiftOff, NAMES[tyre(c)])),
-        }
-    }
-}
-
-impl LiftOff {
-    pub fn push(&mut self, time: f64, sample: &Sample) {
-        for corner in Corner::ALL {
-            let load = sample[tyre(corner)];
-            self.corners[corner.index()].push(time, load, lifts_off(load));
-        }
-    }
-
-    pub fn warnings(self) -> Vec<Warning> {
-        self.corners
-            .into_iter()
-            .filter_map(Scanner::finish)
-            .collect()
-    }
 }
 
 /// Channel CSV written row by row: `time`, then every channel, a stored run's and a streamed

@@ -7,6 +7,7 @@ use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine, Streaming};
 use crate::linear::{Discretisation, LinearSystem, OutputMap, RungeKuttaStepper, Step, Stepper};
 use crate::model::{wheel_dof, Model, VecQ, NQ, NX};
+use crate::parts::onset::{onsets, EventKind, Quantity};
 use crate::parts::{Curve, Damper, Parts};
 use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
@@ -327,7 +328,6 @@ impl Engine for Analytic {
                 true
             },
         )?;
-        traces.warn_on_lift_off();
         traces.warnings.extend(region);
         Ok(traces)
     }
@@ -336,34 +336,20 @@ impl Engine for Analytic {
 impl Analytic {
     /// Runs over `n` samples of the road under the wheels without holding them: each sample's
     /// channels go to `sink` as they are computed (it returns false to stop), so memory does not
-    /// grow with the run. Returns the warnings a stored run would carry: lift-off, and where the
-    /// run leaves the region of its linearisation (`Region`).
+    /// grow with the run. Returns the warnings a stored run would carry (`Region`).
     pub fn stream(
         &self,
         vehicle: &Vehicle,
         road: &RoadUnderWheels,
         n: usize,
-        mut sink: impl FnMut(f64, &Sample) -> bool,
+        sink: impl FnMut(f64, &Sample) -> bool,
     ) -> Result<Vec<Warning>, BuildError> {
-        let mut lift_off = channels::LiftOff::default();
-        let region = self.drive(
-            vehicle,
-            road.dt(),
-            n,
-            |k| road.sample(k),
-            |t, sample| {
-                lift_off.push(t, sample);
-                sink(t, sample)
-            },
-        )?;
-        let mut warnings = lift_off.warnings();
-        warnings.extend(region);
-        Ok(warnings)
+        self.drive(vehicle, road.dt(), n, |k| road.sample(k), sink)
     }
 
     /// Steps the model over `n` samples at `dt`, `at(k)` giving the road's heights and rates,
-    /// handing every sample (from t = 0) to `sink` until it returns false. Returns where the run
-    /// left the region of the linearisation ([`Region`]).
+    /// handing every sample (from t = 0) to `sink` until it returns false. Returns its warnings
+    /// ([`Region`]).
     fn drive(
         &self,
         vehicle: &Vehicle,
@@ -437,10 +423,12 @@ impl Analytic {
 }
 
 /// Where the linearisation at static equilibrium holds for a car with nonlinear parts, and the
-/// run's first excursions out of it, one scanner per limit and corner: each stop's clearance,
-/// the first knee of each damper curve either side of rest (a knee at rest itself is what the
-/// slope at rest averages over, `Damper::slope_at_zero`), and, on a car whose tyres lift off, a
-/// total tyre load at or below zero. A linear car has no limit, so a run of it costs nothing.
+/// run's first excursions out of it: one scanner per onset of the car's parts (`parts::onset`: a
+/// stop's clearance, a damper curve's first knee either side of rest, a tyre that can lift
+/// reaching zero load). On a car whose tyres are bilateral the tyre's limit is the lift-off every
+/// build warns of instead: one fact, one warning — "tyre unloaded" where the file's tyres can
+/// lift (the linearisation's bilateral tyre departs from the car), "lift-off" where they cannot
+/// (the car itself departs from a real one).
 struct Region<'m> {
     limits: Vec<Limit>,
     /// The model, to read the compression rate off the state.
@@ -456,65 +444,39 @@ struct Limit {
     scanner: Scanner,
 }
 
-/// What a [`Limit`] bounds.
-#[derive(Clone, Copy)]
-enum Quantity {
-    /// Suspension compression from static, m.
-    Compression,
-    /// Its rate, m/s: the damper's velocity.
-    CompressionRate,
-    /// Total tyre load, N.
-    TyreLoad,
-}
-
 impl<'m> Region<'m> {
     fn new(vehicle: &Vehicle, model: &'m Model) -> Region<'m> {
         let parts = vehicle.parts();
-        let mut limits = Vec::new();
-        for corner in Corner::ALL {
-            let p = &parts.corners[corner.index()];
-            let mut limit = |kind, quantity, outside: Box<dyn Fn(f64) -> bool>| {
-                let channel = match quantity {
-                    Quantity::TyreLoad => channels::tyre(corner),
-                    _ => channels::susp(corner),
-                };
-                limits.push(Limit {
-                    corner,
-                    quantity,
-                    outside,
-                    scanner: Scanner::new(kind, channels::NAMES[channel]),
-                });
+        let limit = |kind, corner, quantity, outside: Box<dyn Fn(f64) -> bool>| {
+            let channel = match quantity {
+                Quantity::TyreLoad => channels::tyre(corner),
+                _ => channels::susp(corner),
             };
-            if let Some(stop) = &p.bump_stop {
-                let c = stop.clearance();
-                limit(
-                    WarningKind::BumpStop,
-                    Quantity::Compression,
-                    Box::new(move |s| s > c),
-                );
+            Limit {
+                corner,
+                quantity,
+                outside,
+                scanner: Scanner::new(kind, channels::NAMES[channel]),
             }
-            if let Some(stop) = &p.rebound_stop {
-                let c = stop.clearance();
-                limit(
-                    WarningKind::ReboundStop,
-                    Quantity::Compression,
-                    Box::new(move |s| -s > c),
-                );
-            }
-            let (bump, rebound) = p.damper.first_knees();
-            if let Some(knee) = bump {
-                let kind = WarningKind::DamperBumpKnee;
-                limit(kind, Quantity::CompressionRate, Box::new(move |v| v > knee));
-            }
-            if let Some(knee) = rebound {
-                let kind = WarningKind::DamperReboundKnee;
-                limit(kind, Quantity::CompressionRate, Box::new(move |v| v < knee));
-            }
-            if parts.unilateral_tyres {
-                let kind = WarningKind::TyreUnloaded;
-                limit(kind, Quantity::TyreLoad, Box::new(|load| load <= 0.0));
-            }
+        };
+        let mut limits = Vec::new();
+        if !parts.unilateral_tyres {
+            limits.extend(Corner::ALL.map(|c| {
+                let lifts = Box::new(channels::lifts_off);
+                limit(WarningKind::LiftOff, c, Quantity::TyreLoad, lifts)
+            }));
         }
+        limits.extend(onsets(&parts).into_iter().map(|onset| {
+            let kind = match onset.kind {
+                EventKind::BumpStop => WarningKind::BumpStop,
+                EventKind::ReboundStop => WarningKind::ReboundStop,
+                EventKind::BumpKnee => WarningKind::DamperBumpKnee,
+                EventKind::ReboundKnee => WarningKind::DamperReboundKnee,
+                EventKind::LiftOff => WarningKind::TyreUnloaded,
+            };
+            let past = Box::new(move |v| onset.past(v));
+            limit(kind, onset.corner, onset.quantity, past)
+        }));
         Region { limits, model }
     }
 

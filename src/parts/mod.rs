@@ -5,6 +5,7 @@
 
 pub mod anti_roll;
 pub mod damper;
+pub mod onset;
 pub mod stop;
 pub mod table;
 pub mod tyre;

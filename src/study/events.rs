@@ -1,27 +1,15 @@
 //! Where a car's nonlinear parts act in a run — a stop touched, a tyre lifted off, a damper
 //! driven past its knee — read from the traces of a build that carries the parts exactly (the
-//! nonlinear build), and the road amplitude at which each first happens. This is the one home of
-//! those rules on a trace: the envelope study reads them so that an engineer sees "the linear
-//! model holds up to 31 mm; the bump stop FL first touches at 28 mm".
+//! nonlinear build), and the road amplitude at which each first happens. Each part's limit is
+//! its [`Onset`] (`parts/onset.rs`, the rule the analytic build's warnings read too); the
+//! envelope study reads these so that an engineer sees "the linear model holds up to 31 mm; the
+//! bump stop FL first touches at 28 mm".
 
 use super::Crossing;
 use crate::channels::{self, Traces};
+pub use crate::parts::onset::EventKind;
+use crate::parts::onset::{onsets, Onset, Quantity};
 use crate::vehicle::{Corner, Vehicle};
-
-/// What a nonlinear part does for the first time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum EventKind {
-    /// The compression passes the bump stop's clearance.
-    BumpStop,
-    /// The extension passes the rebound stop's clearance.
-    ReboundStop,
-    /// The total tyre load reaches zero: the wheel leaves the road.
-    LiftOff,
-    /// The compression velocity passes the damper curve's first knot above zero.
-    BumpKnee,
-    /// The extension velocity passes the damper curve's first knot below zero.
-    ReboundKnee,
-}
 
 /// The events reported together: the first stop contact, the first lift-off, the first knee.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,72 +59,47 @@ pub struct Reach {
     pub time: Option<f64>,
 }
 
-/// Every event the parts of `vehicle` can have, and how near the run `traces` came to each. The
-/// quantities are the traces' own: the stops against `susp_*` (compression from static
-/// equilibrium), the tyres against `tyre_*` (total load, its static value the first sample, where
-/// every run starts in equilibrium), the damper knees against the compression velocity, the
-/// central difference of `susp_*` on the output grid (so a knee is located to one output step).
-/// A car without such parts has no events.
+/// Every event the parts of `vehicle` can have ([`onsets`], in their order), and how near the run
+/// `traces` came to each. The quantities are the traces' own: the stops against `susp_*`
+/// (compression from static equilibrium), the tyres against `tyre_*` (total load, its static
+/// value the first sample, where every run starts in equilibrium), the damper knees against the
+/// compression velocity, the central difference of `susp_*` on the output grid (so a knee is
+/// located to one output step). A car without such parts has no events.
 pub fn reaches(vehicle: &Vehicle, traces: &Traces) -> Vec<Reach> {
-    let parts = vehicle.parts();
     let time = &traces.time;
-    let mut out = Vec::new();
-    for corner in Corner::ALL {
-        let p = &parts.corners[corner.index()];
-        let s = &traces.columns[channels::susp(corner)];
-        let mut push = |kind, values: &[f64], past: &dyn Fn(f64) -> bool, limit: f64| {
-            out.push(reach(kind, corner, time, values, past, limit));
-        };
-        if let Some(stop) = &p.bump_stop {
-            let c = stop.clearance();
-            push(EventKind::BumpStop, s, &|x| x > c, c);
-        }
-        if let Some(stop) = &p.rebound_stop {
-            let c = stop.clearance();
-            let extension: Vec<f64> = s.iter().map(|x| -x).collect();
-            push(EventKind::ReboundStop, &extension, &|x| x > c, c);
-        }
-        if parts.unilateral_tyres {
-            let load = &traces.columns[channels::tyre(corner)];
-            let static_load = load.first().copied().unwrap_or(0.0);
-            let unloading: Vec<f64> = load.iter().map(|f| static_load - f).collect();
-            // Lift-off is a load of zero, which a tyre that never pulls reaches and holds.
-            push(
-                EventKind::LiftOff,
-                &unloading,
-                &|x| x >= static_load,
-                static_load,
-            );
-        }
-        let (bump, rebound) = p.damper.first_knees();
-        if bump.is_some() || rebound.is_some() {
-            let rate = rate(time, s);
-            if let Some(k) = bump {
-                push(EventKind::BumpKnee, &rate, &|v| v > k, k);
-            }
-            if let Some(k) = rebound {
-                let extension: Vec<f64> = rate.iter().map(|v| -v).collect();
-                push(EventKind::ReboundKnee, &extension, &|v| v > -k, -k);
-            }
-        }
-    }
-    out
+    let mut rates: [Option<Vec<f64>>; 4] = Default::default();
+    onsets(&vehicle.parts())
+        .iter()
+        .map(|onset| {
+            let c = onset.corner;
+            let values: &[f64] = match onset.quantity {
+                Quantity::Compression => &traces.columns[channels::susp(c)],
+                Quantity::TyreLoad => &traces.columns[channels::tyre(c)],
+                Quantity::CompressionRate => rates[c.index()]
+                    .get_or_insert_with(|| rate(time, &traces.columns[channels::susp(c)])),
+            };
+            reach(onset, time, values)
+        })
+        .collect()
 }
 
-/// The reach of `values` (at `time`) towards `limit` (> 0 for a part that is not engaged at
-/// rest), the event happening at the first sample that is `past` it.
-fn reach(
-    kind: EventKind,
-    corner: Corner,
-    time: &[f64],
-    values: &[f64],
-    past: &dyn Fn(f64) -> bool,
-    limit: f64,
-) -> Reach {
-    let peak = values.iter().copied().fold(0.0, f64::max);
+/// The reach of `values` (at `time`) towards the onset's limit, measured from rest: from 0 for
+/// the travel and its rate (deviations from static equilibrium), from the first sample for a
+/// tyre's total load. The event happens at the first sample past the limit.
+fn reach(onset: &Onset, time: &[f64], values: &[f64]) -> Reach {
+    let rest = match onset.quantity {
+        Quantity::TyreLoad => values.first().map_or(0.0, |&v| onset.toward(v)),
+        Quantity::Compression | Quantity::CompressionRate => 0.0,
+    };
+    // > 0 for a part that is not engaged at rest.
+    let limit = onset.limit - rest;
+    let peak = values
+        .iter()
+        .map(|&v| onset.toward(v) - rest)
+        .fold(0.0, f64::max);
     Reach {
-        kind,
-        corner,
+        kind: onset.kind,
+        corner: onset.corner,
         reach: if limit > 0.0 {
             peak / limit
         } else if peak > 0.0 {
@@ -147,7 +110,7 @@ fn reach(
         time: time
             .iter()
             .zip(values)
-            .find(|(_, &v)| past(v))
+            .find(|(_, &v)| onset.past(v))
             .map(|(&t, _)| t),
     }
 }

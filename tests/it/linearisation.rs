@@ -175,6 +175,31 @@ fn a_tyre_that_can_lift_warns_when_its_load_reaches_zero() {
     assert!(!of_kind(&t, WarningKind::LiftOff).is_empty());
 }
 
+/// The analytic build warned a lifting wheel twice, "lift-off" and "tyre unloaded" on the same
+/// tyre from the same sample (the SUV over the left bump: both at tyre_fl, tyre_rl from 2.040 s,
+/// min -4822 N, 24 samples). One fact is one warning: "tyre unloaded" where the file's tyres can
+/// lift, "lift-off" where they cannot.
+#[test]
+fn a_lifting_wheel_is_one_warning_of_the_analytic_build() {
+    let mut car = square_car();
+    for lifts in [true, false] {
+        car.tyre_lift_off = lifts;
+        let t = run(&car, |t| -0.2 * t);
+        let on_fl: Vec<WarningKind> = t
+            .warnings
+            .iter()
+            .filter(|w| w.channel == "tyre_fl")
+            .map(|w| w.kind)
+            .collect();
+        let want = if lifts {
+            WarningKind::TyreUnloaded
+        } else {
+            WarningKind::LiftOff
+        };
+        assert_eq!(on_fl, [want], "{:?}", t.warnings);
+    }
+}
+
 #[test]
 fn a_linear_car_raises_no_linearisation_warning_however_far_it_goes() {
     let t = run(&square_car(), |t| 0.05 * t * t);
