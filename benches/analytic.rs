@@ -12,10 +12,11 @@ use twincar::vehicle::Vehicle;
 
 const SAMPLES: usize = 100_000;
 
+/// The textbook sedan, the linear car whose speed the figures in the docs track.
 fn sedan() -> Vehicle {
     Vehicle::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
+        "/tests/fixtures/textbook-sedan.toml"
     ))
     .unwrap()
 }

@@ -42,10 +42,11 @@ impl Road for Bump {
 
 const STEPS: usize = 1000;
 
+/// The textbook sedan, the linear car whose speed the figures in the docs track.
 fn sedan() -> Vehicle {
     Vehicle::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
+        "/tests/fixtures/textbook-sedan.toml"
     ))
     .unwrap()
 }

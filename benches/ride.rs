@@ -50,7 +50,7 @@ fn best(mut f: impl FnMut()) -> f64 {
 fn main() {
     let sedan = Vehicle::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/vehicles/sedan.toml"
+        "/tests/fixtures/textbook-sedan.toml"
     ))
     .unwrap();
     let speed = 80.0 / 3.6;
