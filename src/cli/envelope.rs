@@ -3,6 +3,7 @@
 //! where the linear model's error passes a tolerance.
 
 use super::Outcome;
+use crate::channels::column_header;
 use crate::compare::format_value;
 use crate::engine::{analytic, nonlinear};
 use crate::report::text::table;
@@ -186,16 +187,27 @@ fn write(
         .iter()
         .map(|(n, _)| n.as_str())
         .collect();
-    let mut header = vec!["amplitude".to_string()];
+    let mut header = vec![column_header("amplitude", "m")];
     for build in [analytic::NAME, nonlinear::NAME] {
         header.extend(names.iter().map(|n| format!("{build}_{n}")));
         header.push(format!("{build}_aggregate"));
+    }
+    // Per part of the car (none for a linear car), in the nonlinear build's run at each
+    // amplitude: its reach (1 at the event) and the first time of its event, empty without one.
+    for r in &e.points[0].reaches {
+        let part = format!("{}_{}", r.kind.name(), r.corner.suffix());
+        header.push(column_header(&format!("{part}_reach"), ""));
+        header.push(column_header(&format!("{part}_time"), "s"));
     }
     let rows = e.points.iter().map(|p| {
         let mut record = vec![p.amplitude.to_string()];
         for agreement in [&p.analytic, &p.nonlinear] {
             record.extend(agreement.channels.iter().map(|(_, x)| x.to_string()));
             record.push(agreement.aggregate.to_string());
+        }
+        for r in &p.reaches {
+            record.push(r.reach.to_string());
+            record.push(r.time.map_or_else(String::new, |t| t.to_string()));
         }
         record
     });

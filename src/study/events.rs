@@ -32,6 +32,17 @@ impl EventKind {
         }
     }
 
+    /// The part's name in a column header: `bump_stop` (with its corner, `bump_stop_fl`).
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::BumpStop => "bump_stop",
+            EventKind::ReboundStop => "rebound_stop",
+            EventKind::LiftOff => "lift_off",
+            EventKind::BumpKnee => "bump_knee",
+            EventKind::ReboundKnee => "rebound_knee",
+        }
+    }
+
     /// What happens, with the corner: "the bump stop FL first touches".
     pub fn describe(self, corner: Corner) -> String {
         let c = corner.suffix().to_uppercase();

@@ -506,12 +506,16 @@ fn envelope_finds_the_first_bump_stop_contact_where_the_static_warp_puts_it() {
     };
     assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
     assert_eq!(first.seen.map(|(a, _)| a), Some(0.025));
-    // The command says it in words.
+    // The command says it in words, and envelope.csv carries the part's reach and first contact
+    // per amplitude, the figures the amplitude above is found from.
+    let report = dir.path().join("envelope");
     let out = twincar(&[
         "envelope",
         dir.path().join("warp-scenario.toml").to_str().unwrap(),
         "--amplitudes",
         "0.01,0.02,0.025,0.03",
+        "--out",
+        report.to_str().unwrap(),
     ]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}");
@@ -519,6 +523,25 @@ fn envelope_finds_the_first_bump_stop_contact_where_the_static_warp_puts_it() {
         text.contains("nonlinear parts (nonlinear build): the bump stop FL first touches at an amplitude of 0.022"),
         "{text}"
     );
+    let csv = std::fs::read_to_string(report.join("envelope.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let column = |name: &str| rows[0].iter().position(|h| *h == name).expect(name);
+    assert_eq!(rows[0][0], "amplitude [m]");
+    let (reach, time) = (
+        column("bump_stop_fl_reach"),
+        column("bump_stop_fl_time [s]"),
+    );
+    for (k, row) in rows[1..].iter().enumerate() {
+        let r: f64 = row[reach].parse().unwrap();
+        assert!((r - fl(k).reach).abs() <= 1e-12 * r, "{r} vs {:?}", fl(k));
+        match fl(k).time {
+            None => assert_eq!(row[time], "", "{row:?}"),
+            Some(t) => assert!(
+                (row[time].parse::<f64>().unwrap() - t).abs() < 1e-9,
+                "{row:?}"
+            ),
+        }
+    }
 }
 
 #[test]
