@@ -20,7 +20,7 @@ use twincar::vehicle::{Corner, Vehicle};
 use crate::common;
 use common::arb_vehicle;
 
-use common::{sedan, sedan_path, vehicle};
+use common::{peak, sedan, sedan_path, sedan_with_bars, vehicle};
 
 /// Inputs whose heights are given per wheel as functions of time; the rates are the chord slopes
 /// of the piecewise-linear road the samples define (what a profile sampled at its own spacing gives).
@@ -159,14 +159,6 @@ fn paired_road(sign: f64) -> WheelInputs {
             sign * axle
         }
     })
-}
-
-fn peak(traces: &Traces, channel: &str) -> f64 {
-    traces
-        .channel(channel)
-        .unwrap()
-        .iter()
-        .fold(0.0, |m, v| m.max(v.abs()))
 }
 
 #[test]
@@ -789,13 +781,6 @@ proptest! {
 }
 
 /// The sedan with anti-roll bars of 30 kN·m/rad front and 12 kN·m/rad rear.
-fn sedan_with_bars() -> Vehicle {
-    let mut car = sedan();
-    for c in Corner::ALL {
-        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
-    }
-    car
-}
 
 /// The worst NRMSE over the channels of the analytic against the nonlinear build on a 1 Hz sine
 /// of amplitude `a` in anti-phase left and right (the road rolls, loading the bars), 4 s, over the

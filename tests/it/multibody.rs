@@ -450,10 +450,7 @@ fn halving_the_substep_halves_the_error() {
 /// (by about 43 N / 20 kN/m ≈ 2 mm of FL travel).
 #[test]
 fn a_car_with_bars_parked_on_a_warped_road_stays_where_the_static_solution_puts_it() {
-    let mut car = sedan();
-    for c in Corner::ALL {
-        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
-    }
+    let car = crate::common::sedan_with_bars();
     let heights = [0.01, 0.0, 0.0, 0.0];
     let n = 1001;
     let inputs = WheelInputs {
@@ -464,11 +461,7 @@ fn a_car_with_bars_parked_on_a_warped_road_stays_where_the_static_solution_puts_
     };
     let traces = engine(DT, 10).run(&car, &inputs).expect("runs");
     for name in ["heave", "roll", "pitch", "susp_fl", "susp_rr"] {
-        let worst = traces
-            .channel(name)
-            .unwrap()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = crate::common::peak(&traces, name);
         // Measured at 10 substeps: roll 9.5e-10 rad, susp_fl 7.0e-10 m, susp_rr 6.5e-10 m,
         // heave 4e-12 m (the solver's residual, as for the car at rest): 1e-8 is an order above
         // and five below a missing bar preload.

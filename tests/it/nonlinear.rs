@@ -431,10 +431,7 @@ fn a_car_with_bars_parked_on_a_warped_road_stays_where_the_static_solution_puts_
     // the static pose, so the static spring load it is preloaded with must include the bar's
     // share, or the car would settle away from the static solution. 1 cm under FL, bars
     // 30/12 kN·m/rad: the warp loads FL by 75 N, of which the bar carries 43 N.
-    let mut car = sedan();
-    for c in Corner::ALL {
-        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
-    }
+    let car = crate::common::sedan_with_bars();
     let heights = [0.01, 0.0, 0.0, 0.0];
     let statics = StaticState::solve(&car, &Model::new(&car), heights);
     assert!(statics.corners[0].bar_load > 40.0, "{statics:?}");
@@ -442,11 +439,7 @@ fn a_car_with_bars_parked_on_a_warped_road_stays_where_the_static_solution_puts_
         .run(&car, &inputs(1e-3, 1001, |c, _| heights[c.index()]))
         .unwrap();
     for name in ["heave", "roll", "pitch", "susp_fl", "susp_rr"] {
-        let worst = traces
-            .channel(name)
-            .unwrap()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = crate::common::peak(&traces, name);
         assert!(worst < 1e-12, "{name} moved by {worst}");
     }
 }

@@ -23,6 +23,24 @@ pub fn sedan() -> Vehicle {
     Vehicle::load(sedan_path()).unwrap()
 }
 
+/// The textbook sedan with anti-roll bars of 30 kN·m/rad front and 12 kN·m/rad rear.
+pub fn sedan_with_bars() -> Vehicle {
+    let mut car = sedan();
+    for c in Corner::ALL {
+        car.corners[c.index()].anti_roll_stiffness = if c.is_front() { 30000.0 } else { 12000.0 };
+    }
+    car
+}
+
+/// The largest magnitude of the channel `channel` over a run.
+pub fn peak(traces: &twincar::channels::Traces, channel: &str) -> f64 {
+    traces
+        .channel(channel)
+        .unwrap()
+        .iter()
+        .fold(0.0, |m, v| m.max(v.abs()))
+}
+
 /// A shipped vehicle, `scenarios/vehicles/<name>.toml`.
 pub fn vehicle(name: &str) -> Vehicle {
     Vehicle::load(format!(
