@@ -273,6 +273,14 @@ impl Scenario {
             "tolerance": self.tolerance,
         });
         if let Some(map) = json.as_object_mut() {
+            // The car's parameters as the builds run it (the vehicle file's form).
+            let parameters = self
+                .load_vehicle()
+                .ok()
+                .and_then(|v| toml::from_str::<serde_json::Value>(&v.to_toml()).ok());
+            if let Some(parameters) = parameters {
+                map.insert("vehicle_parameters".into(), parameters);
+            }
             map.extend(self.catalogue.json());
         }
         json

@@ -53,11 +53,12 @@ impl Bound {
         }
     }
 
-    /// The limit as a table shows it.
+    /// The limit as a table shows it: exactly, to up to seven significant digits
+    /// ([`format_limit`]), so that 0.99955 never shows as `≥ 1`.
     pub(crate) fn limit_text(self, limit: f64) -> String {
         match self {
-            Bound::AtMost => format!("≤ {}", format_value(limit)),
-            Bound::AtLeast => format!("≥ {}", format_value(limit)),
+            Bound::AtMost => format!("≤ {}", format_limit(limit)),
+            Bound::AtLeast => format!("≥ {}", format_limit(limit)),
         }
     }
 }
@@ -111,6 +112,14 @@ impl Metric {
         } else {
             value
         }
+    }
+
+    /// The value as the report pages show it beside its limit ([`format_against`]), or
+    /// `undefined`.
+    pub fn shown_against(&self, metrics: &Metrics, limits: &Limits) -> String {
+        (self.value)(metrics).map_or("undefined".into(), |v| {
+            format_against(v, (self.limit)(limits))
+        })
     }
 
     /// The value as shown: three significant digits, or `undefined`.
@@ -219,6 +228,59 @@ pub(crate) const METRICS: [Metric; 7] = [
     },
 ];
 
+/// `x` to `digits` significant digits; trailing zeros are dropped only when what remains is `x`
+/// exactly, so that 0.99999 at four digits reads `1.000`, never `1`.
+fn format_sig(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor();
+    let s = if (-3.0..5.0).contains(&magnitude) {
+        let decimals = (digits as f64 - 1.0 - magnitude).max(0.0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.*e}", digits - 1)
+    };
+    let (mantissa, exponent) = s.split_once('e').map_or((s.as_str(), ""), |(m, e)| (m, e));
+    let trimmed = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        mantissa
+    };
+    let short = if exponent.is_empty() {
+        trimmed.to_string()
+    } else {
+        format!("{trimmed}e{exponent}")
+    };
+    if short.parse::<f64>() == Ok(x) {
+        short
+    } else {
+        s
+    }
+}
+
+/// A limit as the report pages show it: the fewest significant digits, from three to seven,
+/// that give it exactly.
+pub fn format_limit(limit: f64) -> String {
+    (3..=7)
+        .map(|d| format_sig(limit, d))
+        .find(|s| s.parse::<f64>() == Ok(limit))
+        .unwrap_or_else(|| format_sig(limit, 7))
+}
+
+/// A metric's value as the report pages show it beside its limit: with the significant digits
+/// that show its distance from the limit to two digits (at least three, at most seven), so that
+/// a correlation of 0.99955 against 0.9995 reads 0.99955, not 1. The one rule every page uses.
+pub fn format_against(value: f64, limit: Option<f64>) -> String {
+    let digits = match limit {
+        Some(l) if value != l && value.is_finite() && l.is_finite() && value != 0.0 => {
+            ((value.abs() / (value - l).abs()).log10().ceil() as i64 + 2).clamp(3, 7) as usize
+        }
+        _ => 3,
+    };
+    format_sig(value, digits)
+}
+
 /// Formats a metric value to three significant digits, as in failure reasons.
 pub fn format_value(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
@@ -234,5 +296,24 @@ pub fn format_value(x: f64) -> String {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_near_its_limit_shows_the_digits_that_tell_them_apart() {
+        // The case a user saw: 0.99955 against a 0.9995 floor showed as "1" and "≥ 1".
+        assert_eq!(format_against(0.99955, Some(0.9995)), "0.99955");
+        assert_eq!(format_limit(0.9995), "0.9995");
+        assert_eq!(Bound::AtLeast.limit_text(0.99955), "≥ 0.99955");
+        // Far from its limit: three digits, zeros dropped only when exact.
+        assert_eq!(format_against(0.012, Some(0.05)), "0.012");
+        assert_eq!(format_against(0.99999, Some(0.99)), "1.000");
+        assert_eq!(format_against(2.5e-7, Some(1e-3)), "2.5e-7");
+        assert_eq!(format_limit(1e-5), "1e-5");
+        assert_eq!(format_limit(0.05), "0.05");
     }
 }

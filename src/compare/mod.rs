@@ -22,7 +22,7 @@ pub use counts::Counts;
 pub use judge::Failure;
 pub use measure::{metrics, Metrics};
 pub(crate) use metric::METRICS;
-pub use metric::{format_value, Bound};
+pub use metric::{format_against, format_limit, format_value, Bound};
 pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{

@@ -1,10 +1,10 @@
 //! Self-contained HTML pages: a report per scenario (verdict table, settings, warnings, an
 //! overlay and difference plot for every channel, all SVG inline) and an index over scenarios.
 
-use super::plot::{line_chart, overlay_with_difference, Axes, Series};
-use super::ScenarioReport;
+use super::provenance;
+use super::{live, Columns, ScenarioReport};
 use crate::compare::{
-    format_value, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
+    format_limit, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
 };
 use crate::warning;
 use std::fmt::Write;
@@ -18,7 +18,11 @@ td small{color:#666}\
 .warn{background:#ffe066}\
 td.bad{background:#f7d4d4;font-weight:bold}\
 .badge{padding:2px 10px;border-radius:4px;font-weight:bold}\
-pre{background:#f6f6f6;padding:0.5em}section{margin-bottom:2em}";
+pre{background:#f6f6f6;padding:0.5em}section{margin-bottom:2em}\
+summary{font-size:1.2em;font-weight:bold;margin:0.8em 0;cursor:pointer}\
+.chart .u-legend{font-size:13px;text-align:left}.chart .u-title{font-size:14px}\
+input.filter{margin:0.5em 0;padding:3px 6px;width:20em}th.sort{cursor:pointer}\
+@media print{input.filter,.hint{display:none}section{break-inside:avoid}}";
 
 /// Escapes text for HTML element content and attribute values.
 pub fn escape(text: &str) -> String {
@@ -88,7 +92,7 @@ fn verdict_row(out: &mut String, c: &ChannelVerdict) {
     for metric in &METRICS {
         let failed = c.failures.iter().any(|f| metric.owns(&f.metric));
         let value = c.metrics.as_ref().map_or("–".into(), |m| {
-            let shown = metric.shown(m);
+            let shown = metric.shown_against(m, &c.limits);
             match (metric.detail)(m) {
                 Some(detail) => format!("{shown} {detail}"),
                 None => shown,
@@ -137,34 +141,15 @@ fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, Strin
     }
 }
 
-/// The channel's plot: both builds with their difference, or the one build that has a trace.
-fn channel_plot(report: &ScenarioReport, channel: &str) -> String {
-    let axes = Axes {
-        title: channel,
-        x_label: "time [s]",
-        y_label: channel,
-        log_x: false,
-        log_y: false,
-    };
-    let series: Vec<Series> = [report.reference, report.candidate]
-        .iter()
-        .filter_map(|b| {
-            let s = b.outcome.as_ref().ok()?.signal(channel)?;
-            Some(Series {
-                label: b.name,
-                x: s.time,
-                y: s.values,
-            })
-        })
-        .collect();
-    let svg = match series.as_slice() {
-        [r, c] => overlay_with_difference(&axes, *r, *c),
-        [] => return "<p>No build has a trace of this channel.</p>\n".into(),
-        one => line_chart(&axes, one),
-    };
-    match svg {
-        Ok(svg) => format!("<div class=\"plot\">{svg}</div>\n"),
-        Err(e) => format!("<p class=\"error\">Plot: {}</p>\n", escape(&e.to_string())),
+/// The channel's plot containers, which the page's script fills: both builds over time, their
+/// difference below on its own axis, and their PSDs.
+fn channel_plot(has_data: bool) -> &'static str {
+    if has_data {
+        "<div class=\"chart\"><div class=\"time\"></div><div class=\"diff\"></div>\
+         <div class=\"psd\"></div></div>\n<noscript><p>The plots are drawn by the page's script; \
+         the samples are in <a href=\"traces.csv\">traces.csv</a>.</p></noscript>\n"
+    } else {
+        "<p>No build has a trace of this channel.</p>\n"
     }
 }
 
@@ -189,15 +174,32 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
             escape(&reading)
         );
     }
+    // The substep only where a multibody build takes part: its limits' defaults are sized by it.
+    let substep = if v.h_sub > 0.0 {
+        format!(", multibody substep h_sub = {} s", format_limit(v.h_sub))
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         body,
-        "<p>Reference build <b>{}</b>, candidate build <b>{}</b>, multibody substep h_sub = {} s. \
-         <a href=\"traces.csv\">traces.csv</a> · <a href=\"{}index.html\">all scenarios</a></p>",
+        "<p>Reference build <b>{}</b>, candidate build <b>{}</b>{substep}. \
+         <a href=\"traces.csv\">traces.csv</a> (the samples) · <a href=\"{}index.html\">all \
+         scenarios</a></p>\n<p class=\"hint\">Plots: drag to zoom (every channel's time axis \
+         follows), wheel to zoom, shift-drag to pan, double-click to reset, click a legend entry \
+         to hide its trace; the cursor's values show in the legends. Plotted traces keep every \
+         peak of a {}-column display.</p>",
         escape(&v.reference),
         escape(&v.candidate),
-        format_value(v.h_sub),
         // One `../` per level of the report's folder below the index.
-        "../".repeat(report.folder.split('/').count())
+        "../".repeat(report.folder.split('/').count()),
+        live::COLUMNS,
+    );
+    let _ = writeln!(
+        body,
+        "<p><small>{} · run {} · on {}</small></p>",
+        escape(&provenance::version()),
+        escape(&provenance::now_utc()),
+        escape(&provenance::machine())
     );
     let mut warnings: Vec<String> = warning::merge(&v.validity)
         .iter()
@@ -263,10 +265,17 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
     }
     body.push_str("</table>\n");
 
+    tolerances_table(&mut body, v);
+
     let mut settings = Vec::new();
     flatten("", report.settings, &mut settings);
+    // Unset keys (null: the default applies) say nothing; the tolerances applied are above.
+    settings.retain(|(key, value)| value != "null" && !key.starts_with("tolerance"));
     if !settings.is_empty() {
-        body.push_str("<h2>Scenario settings</h2>\n<table>\n");
+        body.push_str(
+            "<details><summary>Scenario settings: the vehicle's parameters, the road and speed, \
+             the builds' settings</summary>\n<table>\n",
+        );
         for (key, value) in settings {
             let _ = writeln!(
                 body,
@@ -275,21 +284,104 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
                 escape(&value)
             );
         }
-        body.push_str("</table>\n");
+        body.push_str("</table>\n</details>\n");
     }
 
+    let columns = Columns::of(report);
     body.push_str("<h2>Channels</h2>\n");
     for c in &v.channels {
+        let unit = crate::channels::unit_of(&c.channel).unwrap_or("");
+        let shown_unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", escape(unit))
+        };
         let _ = writeln!(
             body,
-            "<section id=\"ch-{0}\">\n<h3>{0} {1}</h3>",
+            "<section id=\"ch-{0}\">\n<h3>{0}{shown_unit} {1}</h3>\n<div id=\"live-{0}\">",
             escape(&c.channel),
             badge(&c.status)
         );
-        body.push_str(&channel_plot(report, &c.channel));
-        body.push_str("</section>\n");
+        let has_data = columns.as_ref().is_some_and(|all| {
+            all.channels
+                .iter()
+                .any(|k| k.name == c.channel && k.per_build.iter().all(Option::is_some))
+        });
+        body.push_str(channel_plot(has_data));
+        body.push_str("</div>\n</section>\n");
+    }
+    if let Some(columns) = &columns {
+        body.push_str(&live::scripts(columns, |name| {
+            read_out_digits(v, columns, name)
+        }));
     }
     page(&format!("twincar: {}", v.scenario), &body)
+}
+
+/// The limits each channel was judged by, as resolved from the scenario's tolerances and the
+/// defaults: one row per channel, one column per limit.
+fn tolerances_table(body: &mut String, v: &ScenarioVerdict) {
+    let rows: Vec<(&str, Vec<(String, String)>)> = v
+        .channels
+        .iter()
+        .map(|c| {
+            let mut fields = Vec::new();
+            flatten(
+                "",
+                &serde_json::to_value(&c.limits).unwrap_or_default(),
+                &mut fields,
+            );
+            for (_, value) in &mut fields {
+                if let Ok(x) = value.parse::<f64>() {
+                    *value = format_limit(x);
+                } else if value == "null" {
+                    *value = "not checked".into();
+                }
+            }
+            (c.channel.as_str(), fields)
+        })
+        .collect();
+    let Some((_, first)) = rows.first() else {
+        return;
+    };
+    body.push_str(
+        "<details><summary>Tolerances applied</summary>\n<p>Each channel's limits as resolved from the scenario's \
+         <code>[tolerance]</code> tables and the defaults (in the channel's unit, seconds or a \
+         ratio as in the verdict table).</p>\n<table>\n<tr><th class=\"name\">channel</th>",
+    );
+    for (key, _) in first {
+        let _ = write!(body, "<th>{}</th>", escape(key));
+    }
+    body.push_str("</tr>\n");
+    for (channel, fields) in &rows {
+        let _ = write!(body, "<tr><td class=\"name\">{}</td>", escape(channel));
+        for (_, value) in fields {
+            let _ = write!(body, "<td>{}</td>", escape(value));
+        }
+        body.push_str("</tr>\n");
+    }
+    body.push_str("</table>\n</details>\n");
+}
+
+/// Significant digits of a channel's plot read-out: enough to show its absolute-error limit
+/// (or its floor) against the size of its trace.
+fn read_out_digits(v: &ScenarioVerdict, columns: &Columns, name: &str) -> usize {
+    let Some(verdict) = v.channels.iter().find(|c| c.channel == name) else {
+        return 4;
+    };
+    let scale = columns
+        .channels
+        .iter()
+        .find(|c| c.name == name)
+        .map_or(0.0, |c| {
+            c.per_build
+                .iter()
+                .flatten()
+                .flatten()
+                .fold(0.0_f64, |m, x| m.max(x.abs()))
+        });
+    let resolution = verdict.limits.max_abs_error.unwrap_or(verdict.limits.floor);
+    live::digits_for(scale, resolution)
 }
 
 /// index.html over scenarios: each row's verdict, channel counts and link (relative path).

@@ -16,7 +16,9 @@
 
 pub mod html;
 pub mod junit;
+mod live;
 pub mod plot;
+pub mod provenance;
 pub mod text;
 
 use crate::channels::format_number;
@@ -251,69 +253,109 @@ pub fn write_report(
     Ok(out.commit()?)
 }
 
+/// Every compared channel of a scenario on one time grid: the reference grid over the span both
+/// builds cover (the candidate linearly interpolated onto it), or the one build's own grid when
+/// only one has a trace. traces.csv and the page's plots read it, so they show the same samples.
+pub(crate) struct Columns<'a> {
+    /// The builds that have a trace, reference first.
+    pub builds: Vec<&'a str>,
+    /// The common time grid, s.
+    pub grid: Vec<f64>,
+    /// Per channel (in the verdict's order): its name, its unit, each build's values on the grid
+    /// (`None` when that build lacks the channel) and, with two builds, candidate − reference.
+    pub channels: Vec<Column<'a>>,
+}
+
+/// One channel of [`Columns`].
+pub(crate) struct Column<'a> {
+    pub name: &'a str,
+    pub unit: &'static str,
+    pub per_build: Vec<Option<Vec<f64>>>,
+    pub diff: Option<Vec<f64>>,
+}
+
+impl<'a> Columns<'a> {
+    /// The columns of `scenario`; `None` when neither build has a trace.
+    pub(crate) fn of(scenario: &ScenarioReport<'a>) -> Option<Self> {
+        let builds: Vec<(&str, &Trace)> = [scenario.reference, scenario.candidate]
+            .into_iter()
+            .filter_map(|b| b.outcome.as_ref().ok().map(|t| (b.name, t)))
+            .collect();
+        let &(_, first) = builds.first()?;
+        let grid: Vec<f64> = match builds.get(1) {
+            Some((_, second)) => first.time[compared_range(first.time, second.time)].to_vec(),
+            None => first.time.to_vec(),
+        };
+        let on_grid = |trace: &Trace, channel: &str| -> Option<Vec<f64>> {
+            let s = trace.signal(channel)?;
+            if s.time.len() != s.values.len() || s.time.is_empty() {
+                return None;
+            }
+            Some(resample(s, &grid))
+        };
+        let channels = scenario
+            .verdict
+            .channels
+            .iter()
+            .map(|c| {
+                let name = c.channel.as_str();
+                let per_build: Vec<Option<Vec<f64>>> =
+                    builds.iter().map(|(_, t)| on_grid(t, name)).collect();
+                let diff = match per_build.as_slice() {
+                    [Some(r), Some(c)] => Some(c.iter().zip(r).map(|(c, r)| c - r).collect()),
+                    _ => None,
+                };
+                Column {
+                    name,
+                    unit: crate::channels::unit_of(name).unwrap_or(""),
+                    per_build,
+                    diff,
+                }
+            })
+            .collect();
+        Some(Columns {
+            builds: builds.iter().map(|(n, _)| *n).collect(),
+            grid,
+            channels,
+        })
+    }
+}
+
 /// Writes traces.csv: `time`, then for every channel `<channel>_<reference>`,
-/// `<channel>_<candidate>` and `<channel>_diff` (candidate − reference). The time is the
-/// reference grid over the span both builds cover, the candidate linearly interpolated onto it.
-/// When only one build has a trace, its own grid and columns are written; when neither has one,
-/// no file is written. A channel missing from a build gets empty cells. Headers carry units
-/// (`roll_acc_analytic [rad/s^2]`); `traces` picks every row or the compact selection.
+/// `<channel>_<candidate>` and `<channel>_diff` (candidate − reference), on the grid of
+/// [`Columns`]. When neither build has a trace, no file is written. A channel missing from a
+/// build gets empty cells. Headers carry units (`roll_acc_analytic [rad/s^2]`); `traces` picks
+/// every row or the compact selection.
 pub fn write_traces_csv(
     path: &Path,
     scenario: &ScenarioReport,
     traces: TracesMode,
 ) -> Result<(), ReportError> {
-    let channels: Vec<&str> = scenario
-        .verdict
-        .channels
-        .iter()
-        .map(|c| c.channel.as_str())
-        .collect();
-    let builds: Vec<(&str, &Trace)> = [scenario.reference, scenario.candidate]
-        .iter()
-        .filter_map(|b| b.outcome.as_ref().ok().map(|t| (b.name, t)))
-        .collect();
-    let Some(&(_, first)) = builds.first() else {
+    let Some(all) = Columns::of(scenario) else {
         return Ok(());
     };
-    let grid: Vec<f64> = match builds.get(1) {
-        Some((_, second)) => first.time[compared_range(first.time, second.time)].to_vec(),
-        None => first.time.to_vec(),
-    };
-    let on_grid = |trace: &Trace, channel: &str| -> Option<Vec<f64>> {
-        let s = trace.signal(channel)?;
-        if s.time.len() != s.values.len() || s.time.is_empty() {
-            return None;
-        }
-        Some(resample(s, &grid))
-    };
     let mut header = vec![crate::channels::column_header("time", "s")];
-    let mut columns: Vec<Option<Vec<f64>>> = Vec::new();
-    for channel in &channels {
-        let unit = crate::channels::unit_of(channel).unwrap_or("");
-        let mut per_build = Vec::new();
-        for (name, trace) in &builds {
+    let mut columns: Vec<&Option<Vec<f64>>> = Vec::new();
+    for c in &all.channels {
+        for (name, values) in all.builds.iter().zip(&c.per_build) {
             header.push(crate::channels::column_header(
-                &format!("{channel}_{name}"),
-                unit,
+                &format!("{}_{name}", c.name),
+                c.unit,
             ));
-            per_build.push(on_grid(trace, channel));
+            columns.push(values);
         }
-        let diff = match per_build.as_slice() {
-            [Some(r), Some(c)] => Some(c.iter().zip(r).map(|(c, r)| c - r).collect()),
-            _ => None,
-        };
-        columns.extend(per_build);
-        if builds.len() == 2 {
+        if all.builds.len() == 2 {
             header.push(crate::channels::column_header(
-                &format!("{channel}_diff"),
-                unit,
+                &format!("{}_diff", c.name),
+                c.unit,
             ));
-            columns.push(diff);
+            columns.push(&c.diff);
         }
     }
+    let grid = &all.grid;
     let rows = match traces {
         TracesMode::Full => (0..grid.len()).collect(),
-        TracesMode::Compact => compact_rows(grid.len(), columns.iter().flatten()),
+        TracesMode::Compact => compact_rows(grid.len(), columns.iter().copied().flatten()),
     };
     let csv_error = |source| ReportError::Csv {
         path: path.to_path_buf(),

@@ -158,31 +158,66 @@ fn envelope(points: Vec<(f64, f64)>, x_range: (f64, f64), log_x: bool) -> Vec<(f
     if points.len() <= 2 * ENVELOPE_COLUMNS {
         return points;
     }
+    let (x, y): (Vec<f64>, Vec<f64>) = points.into_iter().unzip();
+    let (x, ys) = decimate(&x, &[&y], ENVELOPE_COLUMNS, x_range, log_x);
+    x.into_iter().zip(ys.into_iter().flatten()).collect()
+}
+
+/// The one display decimation (the SVG charts' and the report pages' interactive plots'): the
+/// samples `x` (increasing) of several series `ys` on it, cut into `columns` equal columns of
+/// `x_range` (of ln x when `log_x`), keep per column two abscissae, its first and last sample's,
+/// and for each series its lowest and highest value there, in the order they occur. Every peak
+/// of every series keeps its value exactly and moves by less than a column; a column of one or
+/// two samples keeps them as they are. Non-finite values are passed over (a column of only
+/// those keeps NaN, a gap).
+pub(crate) fn decimate(
+    x: &[f64],
+    ys: &[&[f64]],
+    columns: usize,
+    x_range: (f64, f64),
+    log_x: bool,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let to_axis = |x: f64| if log_x { x.ln() } else { x };
     let (lo, hi) = (to_axis(x_range.0), to_axis(x_range.1));
     let column = |x: f64| {
-        let c = ((to_axis(x) - lo) / (hi - lo) * ENVELOPE_COLUMNS as f64) as usize;
-        c.min(ENVELOPE_COLUMNS - 1)
+        let c = ((to_axis(x) - lo) / (hi - lo) * columns as f64).max(0.0) as usize;
+        c.min(columns - 1)
     };
-    let mut out = Vec::with_capacity(2 * ENVELOPE_COLUMNS);
+    let mut out_x = Vec::with_capacity(2 * columns);
+    let mut out_ys: Vec<Vec<f64>> = ys.iter().map(|_| Vec::with_capacity(2 * columns)).collect();
     let mut start = 0;
-    while start < points.len() {
-        let col = column(points[start].0);
-        let mut end = start;
-        while end < points.len() && column(points[end].0) == col {
+    while start < x.len() {
+        let col = column(x[start]);
+        let mut end = start + 1;
+        while end < x.len() && column(x[end]) == col {
             end += 1;
         }
-        let bucket = &points[start..end];
-        let by_y = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
-        let low = bucket.iter().min_by(by_y).expect("bucket is not empty");
-        let high = bucket.iter().max_by(by_y).expect("bucket is not empty");
-        let mut keep = vec![*low, *high];
-        keep.sort_by(|a, b| a.0.total_cmp(&b.0));
-        keep.dedup();
-        out.extend(keep);
+        if end - start <= 2 {
+            out_x.extend_from_slice(&x[start..end]);
+            for (out, y) in out_ys.iter_mut().zip(ys) {
+                out.extend_from_slice(&y[start..end]);
+            }
+        } else {
+            out_x.extend([x[start], x[end - 1]]);
+            for (out, y) in out_ys.iter_mut().zip(ys) {
+                let finite = || (start..end).filter(|&i| y[i].is_finite());
+                let by_value = |a: &usize, b: &usize| y[*a].total_cmp(&y[*b]);
+                match (finite().min_by(by_value), finite().max_by(by_value)) {
+                    (Some(low), Some(high)) => {
+                        let (a, b) = if low <= high {
+                            (low, high)
+                        } else {
+                            (high, low)
+                        };
+                        out.extend([y[a], y[b]]);
+                    }
+                    _ => out.extend([f64::NAN, f64::NAN]),
+                }
+            }
+        }
         start = end;
     }
-    out
+    (out_x, out_ys)
 }
 
 /// Bounds of all points, widened when flat and padded 5 % on linear axes (log axes by the same
