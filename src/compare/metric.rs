@@ -311,7 +311,8 @@ mod tests {
         assert_eq!(Bound::AtLeast.limit_text(0.99955), "≥ 0.99955");
         // Far from its limit: three digits, zeros dropped only when exact.
         assert_eq!(format_against(0.012, Some(0.05)), "0.012");
-        assert_eq!(format_against(0.99999, Some(0.99)), "1.000");
+        assert_eq!(format_against(0.99999, Some(0.99)), "0.99999");
+        assert_eq!(format_against(0.99999, Some(0.5)), "1.000");
         assert_eq!(format_against(2.5e-7, Some(1e-3)), "2.5e-7");
         assert_eq!(format_limit(1e-5), "1e-5");
         assert_eq!(format_limit(0.05), "0.05");

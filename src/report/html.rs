@@ -4,7 +4,7 @@
 use super::provenance;
 use super::{live, Columns, ScenarioReport};
 use crate::compare::{
-    format_limit, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
+    format_against, format_limit, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
 };
 use crate::warning;
 use std::fmt::Write;
@@ -194,13 +194,7 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
         "../".repeat(report.folder.split('/').count()),
         live::COLUMNS,
     );
-    let _ = writeln!(
-        body,
-        "<p><small>{} · run {} · on {}</small></p>",
-        escape(&provenance::version()),
-        escape(&provenance::now_utc()),
-        escape(&provenance::machine())
-    );
+    body.push_str(&provenance_line());
     let mut warnings: Vec<String> = warning::merge(&v.validity)
         .iter()
         .map(|w| {
@@ -384,14 +378,52 @@ fn read_out_digits(v: &ScenarioVerdict, columns: &Columns, name: &str) -> usize 
     live::digits_for(scale, resolution)
 }
 
+/// Where the page comes from: twincar's version and commit, the time of the run, the machine.
+fn provenance_line() -> String {
+    format!(
+        "<p><small>{} · run {} · on {}</small></p>\n",
+        escape(&provenance::version()),
+        escape(&provenance::now_utc()),
+        escape(&provenance::machine())
+    )
+}
+
+/// The index's filter box and sortable headings: rows sort by a cell's `data-v` (a number) or
+/// its text; the filter keeps rows containing the typed text.
+const INDEX_JS: &str = "<script>(function(){\
+const t=document.getElementById('index'),rows=()=>[...t.rows].slice(1);\
+document.getElementById('filter').addEventListener('input',e=>{const q=e.target.value.toLowerCase();\
+for(const r of rows())r.style.display=r.textContent.toLowerCase().includes(q)?'':'none';});\
+[...t.rows[0].cells].forEach((th,i)=>th.addEventListener('click',()=>{\
+const up=th.dataset.dir!=='up';th.dataset.dir=up?'up':'down';\
+const key=r=>{const c=r.cells[i],v=c.dataset.v;return v!==undefined?parseFloat(v):c.textContent.trim();};\
+const sorted=rows().sort((a,b)=>{const x=key(a),y=key(b);\
+const o=typeof x==='number'&&typeof y==='number'?x-y:String(x).localeCompare(String(y));return up?o:-o;});\
+for(const r of sorted)t.tBodies[0].appendChild(r);}));})();</script>\n";
+
+/// The channel whose NRMSE is largest against its limit, with that NRMSE and limit; `None` when
+/// no channel has both.
+fn worst_nrmse(v: &ScenarioVerdict) -> Option<(&ChannelVerdict, f64, f64)> {
+    v.channels
+        .iter()
+        .filter_map(|c| Some((c, c.metrics.as_ref()?.nrmse, c.limits.nrmse?)))
+        .filter(|(_, value, limit)| value.is_finite() && *limit > 0.0)
+        .max_by(|a, b| (a.1 / a.2).total_cmp(&(b.1 / b.2)))
+}
+
 /// index.html over scenarios: each row's verdict, channel counts and link (relative path).
 pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
     let mut body = String::from("<h1>twincar comparison</h1>\n");
     let counts = Counts::of(rows.iter().map(|(v, _)| *v));
     let _ = writeln!(body, "<p>{}.</p>", escape(&counts.to_string()));
+    body.push_str(&provenance_line());
     body.push_str(
-        "<table>\n<tr><th class=\"name\">scenario</th><th>verdict</th><th>warning</th>\
-         <th>channels passed</th><th class=\"name\">builds</th><th class=\"name\">message</th></tr>\n",
+        "<input class=\"filter\" id=\"filter\" placeholder=\"filter rows (any text)\">\
+         <span class=\"hint\"> click a heading to sort</span>\n<table id=\"index\">\n<tr>\
+         <th class=\"name sort\">scenario</th><th class=\"sort\">verdict</th>\
+         <th class=\"sort\">warning</th><th class=\"sort\">channels passed</th>\
+         <th class=\"name sort\">worst channel</th><th class=\"sort\">worst NRMSE / limit</th>\
+         <th class=\"name sort\">builds</th><th class=\"name sort\">message</th></tr>\n",
     );
     for (v, link) in rows {
         let passed = v
@@ -433,17 +465,39 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
                 escape(&flag)
             )
         };
+        let (worst_channel, worst_nrmse) = match worst_nrmse(v) {
+            Some((c, value, limit)) => {
+                let ratio = value / limit;
+                let class = if ratio > 1.0 { " class=\"bad\"" } else { "" };
+                (
+                    format!(
+                        "<a href=\"{}#ch-{1}\">{1}</a>",
+                        escape(link),
+                        escape(&c.channel)
+                    ),
+                    format!(
+                        "<td data-v=\"{ratio}\"{class}>{} <small>≤ {}</small></td>",
+                        format_against(value, Some(limit)),
+                        format_limit(limit)
+                    ),
+                )
+            }
+            None => ("–".into(), "<td data-v=\"-1\">–</td>".into()),
+        };
         let _ = writeln!(
             body,
             "<tr><td class=\"name\"><a href=\"{}\">{}</a></td><td class=\"{class}\">{label}</td>\
-             {warned}<td>{passed}/{}</td><td class=\"name\">{} vs {}</td><td class=\"name\">{message}</td></tr>",
+             {warned}<td data-v=\"{}\">{passed}/{}</td><td class=\"name\">{worst_channel}</td>{worst_nrmse}\
+             <td class=\"name\">{} vs {}</td><td class=\"name\">{message}</td></tr>",
             escape(link),
             escape(&v.scenario),
+            passed as f64 / v.channels.len().max(1) as f64,
             v.channels.len(),
             escape(&v.reference),
             escape(&v.candidate),
         );
     }
     body.push_str("</table>\n");
+    body.push_str(INDEX_JS);
     page("twincar comparison", &body)
 }

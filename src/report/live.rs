@@ -13,11 +13,11 @@ const UPLOT_CSS: &str = include_str!("assets/uPlot.min.css");
 const UPLOT_LICENSE: &str = include_str!("assets/uPlot.LICENSE");
 const PAGE_JS: &str = include_str!("assets/page.js");
 
-/// Pixel columns the time plots are decimated to: two samples each, a screen's width of detail
-/// (a plot is at most 1100 px wide) however long the run. A 52 s run at 1 kHz keeps 2 400 of its
-/// 52 000 samples per trace; zooming in shows the columns magnified, the samples are in
+/// Pixel columns the time plots are decimated to: two samples each, one column per pixel of a
+/// plot (at most 1100 px wide less its axis) however long the run. A 52 s run at 1 kHz keeps 2 000
+/// of its 52 000 samples per trace; zooming in shows the columns magnified, the samples are in
 /// traces.csv.
-pub(crate) const COLUMNS: usize = 1200;
+pub(crate) const COLUMNS: usize = 1000;
 
 /// The highest frequency the PSD views show, Hz: ride and wheel hop lie well below (1–15 Hz).
 const PSD_MAX_HZ: f64 = 100.0;

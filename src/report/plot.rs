@@ -93,6 +93,9 @@ pub enum PlotError {
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 420;
 const DIFF_HEIGHT: u32 = 220;
+/// The legend below a chart: entries a row, and a row's height in pixels.
+const LEGEND_PER_ROW: usize = 2;
+const LEGEND_ROW: u32 = 18;
 /// Tableau 10: distinguishable, and the first two (reference blue, candidate red) also in print.
 const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
@@ -293,7 +296,17 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let mut builder = ChartBuilder::on(area);
+    let labelled: Vec<(&str, RGBColor)> = all
+        .iter()
+        .zip(colours.iter().cycle())
+        .filter(|(s, _)| !s.label.is_empty())
+        .map(|(s, c)| (s.label.as_str(), *c))
+        .collect();
+    // The legend sits below the chart, never on the data: two entries a row.
+    let rows = labelled.len().div_ceil(LEGEND_PER_ROW) as u32;
+    let height = area.dim_in_pixel().1;
+    let (area, legend_area) = area.split_vertically(height - rows * LEGEND_ROW);
+    let mut builder = ChartBuilder::on(&area);
     builder
         .margin(12)
         .x_label_area_size(42)
@@ -322,22 +335,24 @@ where
             .runs
             .iter()
             .map(|run| PathElement::new(run.clone(), style));
-        let drawn = chart.draw_series(paths).map_err(drawing_error)?;
-        if !series.label.is_empty() {
-            let legend = *colour;
-            drawn.label(series.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], legend.stroke_width(2))
-            });
-        }
+        chart.draw_series(paths).map_err(drawing_error)?;
     }
-    if all.iter().any(|s| !s.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
+    let column = (area.dim_in_pixel().0 as i32 - 90) / LEGEND_PER_ROW as i32;
+    for (k, (label, colour)) in labelled.iter().enumerate() {
+        let x = 90 + column * (k % LEGEND_PER_ROW) as i32;
+        let y = (LEGEND_ROW as usize * (k / LEGEND_PER_ROW)) as i32 + LEGEND_ROW as i32 / 2;
+        legend_area
+            .draw(&PathElement::new(
+                vec![(x, y), (x + 24, y)],
+                colour.stroke_width(2),
+            ))
+            .map_err(drawing_error)?;
+        legend_area
+            .draw(&Text::new(
+                label.to_string(),
+                (x + 30, y - 7),
+                ("sans-serif", 13),
+            ))
             .map_err(drawing_error)?;
     }
     Ok(())
@@ -416,6 +431,33 @@ pub fn line_chart(axes: &Axes, series: &[Series]) -> Result<String, PlotError> {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
         panel_scaled(&root, axes, x, y, &all, &COLOURS)?;
+        root.present().map_err(drawing_error)?;
+    }
+    Ok(svg)
+}
+
+/// Charts stacked as one SVG document on one x axis, one panel per y unit (a chart never mixes
+/// units on one axis): each panel's series on its own y scale, the x range the union of all.
+pub fn stacked(panels: &[(Axes, &[Series])]) -> Result<String, PlotError> {
+    let prepared = panels
+        .iter()
+        .map(|(axes, series)| prepare(series, axes.log_x, axes.log_y))
+        .collect::<Result<Vec<_>, _>>()?;
+    let x = prepared
+        .iter()
+        .map(|(_, x)| *x)
+        .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+        .ok_or(PlotError::NoSeries)?;
+    let mut svg = String::new();
+    {
+        let height = HEIGHT * panels.len() as u32;
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(drawing_error)?;
+        let areas = root.split_evenly((panels.len(), 1));
+        for ((area, (axes, _)), (all, _)) in areas.iter().zip(panels).zip(&prepared) {
+            let y = bounds(all, |p| p.1, axes.log_y);
+            panel_scaled(area, axes, x, y, all, &COLOURS)?;
+        }
         root.present().map_err(drawing_error)?;
     }
     Ok(svg)

@@ -76,7 +76,10 @@ fn agreeing_builds_exit_0_with_a_full_report() {
     for name in twincar::channels::NAMES {
         assert!(html.contains(name), "report.html lacks {name}");
     }
-    assert!(html.matches("<svg").count() >= twincar::channels::N_CHANNELS);
+    assert_eq!(
+        html.matches("<div class=\"chart\">").count(),
+        twincar::channels::N_CHANNELS
+    );
     let csv = std::fs::read_to_string(out.join("bump/traces.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [

@@ -6,6 +6,7 @@ mod common;
 
 mod analytic;
 mod baseline;
+mod browser;
 mod check;
 mod cli;
 mod comfort;

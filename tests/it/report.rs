@@ -208,8 +208,19 @@ fn scenario_html_shows_every_channel_with_a_plot() {
             .find(&section)
             .unwrap_or_else(|| panic!("{channel} missing"));
         let end = page[start..].find("</section>").unwrap() + start;
-        assert!(page[start..end].contains("<svg"), "{channel} has no plot");
+        // The plot's containers, which the page's script fills from the page's data.
+        assert!(
+            page[start..end].contains(&format!(
+                "<div id=\"live-{channel}\">\n<div class=\"chart\">"
+            )),
+            "{channel} has no plot"
+        );
+        let unit = twincar::channels::unit_of(channel).unwrap();
+        assert!(page[start..end].contains(&format!("<h3>{channel} [{unit}]")));
     }
+    // The data and the plotting library are in the page: it opens with no network.
+    assert!(page.contains("id=\"twincar-data\"") && page.contains("uPlot"));
+    assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     assert!(page.contains("road.height"));
     assert!(page.contains("road profile resampled"));
     // Roll's NRMSE cell is the one marked failed.

@@ -2,7 +2,7 @@
 //! the mean IRI per interval, in bounded memory whatever the road's length.
 
 use super::{Pair, RideInterval, RideRow, STATISTICS};
-use crate::report::plot::{line_chart, Axes, PlotError, Series};
+use crate::report::plot::{stacked, Axes, PlotError, Series};
 
 /// Points kept for the plot: one per interval until there are [`PLOT_POINTS`], then adjacent
 /// points merged in pairs, keeping the larger value, so a road of any length draws in bounded
@@ -93,12 +93,12 @@ impl PlotData {
             .iter()
             .flat_map(|p| {
                 [
-                    format!("heave_acc_wrms{} (m/s²)", suffix(p)),
-                    format!("combined_acc_wrms{} (m/s²)", suffix(p)),
+                    format!("heave_acc_wrms{} [m/s²]", suffix(p)),
+                    format!("combined_acc_wrms{} [m/s²]", suffix(p)),
                 ]
             })
             .collect();
-        labels.push("iri_mean (m/km)".to_string());
+        labels.push("iri_mean [m/km]".to_string());
         let series: Vec<Series> = labels
             .iter()
             .zip(&self.y)
@@ -116,13 +116,28 @@ impl PlotData {
         } else {
             "Ride indices per interval".to_string()
         };
-        let axes = Axes {
-            title: &title,
-            x_label: "interval start (m)",
-            y_label: "ISO 2631-1 weighted RMS (m/s²); IRI (m/km)",
-            log_x: false,
-            log_y: false,
-        };
-        line_chart(&axes, &series)
+        let (wrms, iri) = series.split_at(series.len() - 1);
+        stacked(&[
+            (
+                Axes {
+                    title: &title,
+                    x_label: "interval start [m]",
+                    y_label: "ISO 2631-1 weighted RMS [m/s²]",
+                    log_x: false,
+                    log_y: false,
+                },
+                wrms,
+            ),
+            (
+                Axes {
+                    title: "",
+                    x_label: "interval start [m]",
+                    y_label: "IRI [m/km]",
+                    log_x: false,
+                    log_y: false,
+                },
+                iri,
+            ),
+        ])
     }
 }

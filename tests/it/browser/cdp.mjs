@@ -106,7 +106,7 @@ async function visit(path, shot) {
     const t = window.twincar; if (!t) return null;
     const tick = () => new Promise(r => setTimeout(r, 50));
     document.querySelector("section[id^=ch-]").scrollIntoView();
-    await tick();
+    for (let k = 0; k < 100 && !t.timePlots.length; k++) await tick();
     const a = t.timePlots[0]; if (!a) return { plots: 0 };
     const { min, max } = a.scales.x;
     const lo = min + 0.45 * (max - min), hi = min + 0.55 * (max - min);
@@ -115,7 +115,7 @@ async function visit(path, shot) {
     const on = p => Math.abs(p.scales.x.min - lo) < 1e-9 && Math.abs(p.scales.x.max - hi) < 1e-9;
     const drawnFirst = t.timePlots.length, linkedFirst = t.timePlots.every(on);
     window.scrollTo(0, document.body.scrollHeight);
-    await tick(); await tick();
+    for (let k = 0; k < 100 && t.timePlots.length === drawnFirst; k++) await tick();
     const drawnAfterScroll = t.timePlots.length;
     const start = performance.now();
     t.drawAll();
