@@ -1,6 +1,7 @@
 //! Self-contained HTML pages: a report per scenario (verdict table, settings, warnings, an
 //! overlay and difference plot for every channel, all SVG inline) and an index over scenarios.
 
+use super::plot::{overlay_with_difference, Axes, Series};
 use super::provenance;
 use super::{live, Columns, ScenarioReport};
 use crate::compare::{
@@ -19,6 +20,7 @@ td small{color:#666}\
 td.bad{background:#f7d4d4;font-weight:bold}\
 .badge{padding:2px 10px;border-radius:4px;font-weight:bold}\
 pre{background:#f6f6f6;padding:0.5em}section{margin-bottom:2em}\
+html.live .static{display:none}\
 summary{font-size:1.2em;font-weight:bold;margin:0.8em 0;cursor:pointer}\
 .chart .u-legend{font-size:13px;text-align:left}.chart .u-title{font-size:14px}\
 input.filter{margin:0.5em 0;padding:3px 6px;width:20em}th.sort{cursor:pointer}\
@@ -138,6 +140,42 @@ fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, Strin
         }
         serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
         other => out.push((prefix.to_string(), other.to_string())),
+    }
+}
+
+/// The static chart of one channel (both builds, their difference below), shown where the page's
+/// script does not run: for the comparison's worst channel only, since 18 of them would double a
+/// page (50 kB each) and the whole report's 20 MB budget holds the interactive data instead.
+fn static_plot(report: &ScenarioReport, channel: &str) -> String {
+    let unit = crate::channels::unit_of(channel).unwrap_or("");
+    let y_label = format!("{channel} [{unit}]");
+    let axes = Axes {
+        title: channel,
+        x_label: "time [s]",
+        y_label: &y_label,
+        log_x: false,
+        log_y: false,
+    };
+    let series: Vec<Series> = [report.reference, report.candidate]
+        .iter()
+        .filter_map(|b| {
+            let s = b.outcome.as_ref().ok()?.signal(channel)?;
+            Some(Series {
+                label: b.name,
+                x: s.time,
+                y: s.values,
+            })
+        })
+        .collect();
+    let [r, c] = series.as_slice() else {
+        return String::new();
+    };
+    match overlay_with_difference(&axes, *r, *c) {
+        Ok(svg) => format!(
+            "<div class=\"static\"><p>The worst channel, drawn without the page's script:</p>\
+             {svg}</div>\n"
+        ),
+        Err(_) => String::new(),
     }
 }
 
@@ -282,6 +320,7 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
     }
 
     let columns = Columns::of(report);
+    let worst = worst_nrmse(v).map(|(c, _, _)| c);
     body.push_str("<h2>Channels</h2>\n");
     for c in &v.channels {
         let unit = crate::channels::unit_of(&c.channel).unwrap_or("");
@@ -302,6 +341,9 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
                 .any(|k| k.name == c.channel && k.per_build.iter().all(Option::is_some))
         });
         body.push_str(channel_plot(has_data));
+        if worst.is_some_and(|w| w.channel == c.channel) {
+            body.push_str(&static_plot(report, &c.channel));
+        }
         body.push_str("</div>\n</section>\n");
     }
     if let Some(columns) = &columns {

@@ -424,13 +424,35 @@ fn prepare(
 
 /// A chart of one or more series on shared axes, as an SVG document.
 pub fn line_chart(axes: &Axes, series: &[Series]) -> Result<String, PlotError> {
+    line_chart_with_guides(axes, series, 0)
+}
+
+/// [`line_chart`] whose last `guides` series are reference lines (class boundaries), drawn in
+/// greys from light to dark so that no guide takes a data series' colour.
+pub fn line_chart_with_guides(
+    axes: &Axes,
+    series: &[Series],
+    guides: usize,
+) -> Result<String, PlotError> {
     let (all, x) = prepare(series, axes.log_x, axes.log_y)?;
     let y = bounds(&all, |p| p.1, axes.log_y);
+    let data = series.len().saturating_sub(guides);
+    let colours: Vec<RGBColor> = (0..series.len())
+        .map(|k| {
+            if k < data {
+                COLOURS[k % COLOURS.len()]
+            } else {
+                // k ≥ data, so guides ≥ 1 here.
+                let grey = (200 - 120 * (k - data) / (guides - 1).max(1)) as u8;
+                RGBColor(grey, grey, grey)
+            }
+        })
+        .collect();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
-        panel_scaled(&root, axes, x, y, &all, &COLOURS)?;
+        panel_scaled(&root, axes, x, y, &all, &colours)?;
         root.present().map_err(drawing_error)?;
     }
     Ok(svg)

@@ -4,7 +4,7 @@
 use super::iso8608::{self, Fit};
 use super::psd::Spectrum;
 use super::Profile;
-use crate::report::plot::{line_chart, Axes, PlotError, Series};
+use crate::report::plot::{line_chart, line_chart_with_guides, Axes, PlotError, Series};
 use std::path::Path;
 
 /// The measured PSDs, their fits, and the class boundaries (w = 2) over the ISO band.
@@ -69,7 +69,7 @@ pub(crate) fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> Result<S
             .map(|(label, y)| Series { label, x: &band, y }),
     );
     let title = format!("Displacement PSD: {}", path.display());
-    line_chart(
+    line_chart_with_guides(
         &Axes {
             title: &title,
             x_label: "spatial frequency n [cycles/m]",
@@ -78,6 +78,7 @@ pub(crate) fn psd_chart(path: &Path, fits: &[(&str, Spectrum, Fit)]) -> Result<S
             log_y: true,
         },
         &series,
+        boundaries.len(),
     )
 }
 
