@@ -444,12 +444,17 @@ const o=typeof x==='number'&&typeof y==='number'?x-y:String(x).localeCompare(Str
 for(const r of sorted)t.tBodies[0].appendChild(r);}));})();</script>\n";
 
 /// The channel whose NRMSE is largest against its limit, with that NRMSE and limit; `None` when
-/// no channel has both.
+/// no channel has both. Only judged NRMSEs count: a zero channel's is not held to its limit
+/// (a channel that passes over it was not judged by it).
 fn worst_nrmse(v: &ScenarioVerdict) -> Option<(&ChannelVerdict, f64, f64)> {
     v.channels
         .iter()
         .filter_map(|c| Some((c, c.metrics.as_ref()?.nrmse, c.limits.nrmse?)))
-        .filter(|(_, value, limit)| value.is_finite() && *limit > 0.0)
+        .filter(|(c, value, limit)| {
+            value.is_finite()
+                && *limit > 0.0
+                && (value <= limit || c.failures.iter().any(|f| f.metric == "nrmse"))
+        })
         .max_by(|a, b| (a.1 / a.2).total_cmp(&(b.1 / b.2)))
 }
 
