@@ -18,6 +18,7 @@ pub mod cli;
 pub mod compare;
 pub mod engine;
 pub mod error;
+pub mod fmi;
 pub mod frf;
 pub mod harness;
 pub mod indices;

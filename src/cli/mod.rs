@@ -7,6 +7,7 @@ mod check;
 mod columns;
 mod converge;
 mod envelope;
+mod fmu;
 mod frf;
 mod iri;
 mod modes;
@@ -65,6 +66,8 @@ enum Command {
     Ride(ride::Args),
     /// IRI per reporting interval of one or both wheel paths.
     Iri(iri::Args),
+    /// FMUs: `inspect` lists an FMU's variables and capabilities and prints a mapping skeleton.
+    Fmu(fmu::Args),
 }
 
 /// What a command concluded when it ran to the end.
@@ -110,6 +113,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Ride(args) => ride::run(args),
         Command::Iri(args) => iri::run(args),
+        Command::Fmu(args) => fmu::run(args),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -136,6 +136,10 @@ impl BuildSettings for ExternalSettings {
         self.step.unwrap_or(0.0)
     }
 
+    fn foreign_code(&self) -> Option<Vec<String>> {
+        Some(self.command.clone())
+    }
+
     fn json(&self) -> serde_json::Value {
         serde_json::json!({"command": self.command, "timeout_s": self.timeout, "env": self.env, "step_s": self.step})
     }
@@ -180,7 +184,7 @@ impl std::fmt::Display for Request {
 )]
 pub struct Refused(pub Vec<Request>);
 
-/// The rule for running external commands: a scenario named on the command line (`named`) may
+/// The rule for running external commands and FMUs (any build with foreign code): a scenario named on the command line (`named`) may
 /// run its own; one found by searching a folder only with `allow` (`--allow-external`), because
 /// any `*.toml` with a `builds` key in a checked-out tree would otherwise run whatever it names.
 /// Returns every command that will run, for the terminal, or every one refused.
@@ -192,11 +196,11 @@ pub fn consent<'a>(
     let mut refused = Vec::new();
     for (s, named) in scenarios {
         for build in &s.builds {
-            if let Some(e) = s.catalogue.settings::<ExternalSettings>(build) {
+            if let Some(command) = s.catalogue.foreign_code(build) {
                 let r = Request {
                     file: s.file.clone(),
                     build: build.clone(),
-                    command: e.command.clone(),
+                    command,
                 };
                 if named || allow {
                     granted.push(r);

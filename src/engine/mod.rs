@@ -4,8 +4,10 @@
 
 pub mod analytic;
 pub mod external;
+pub mod fmu;
 pub mod multibody;
 pub mod nonlinear;
+pub(crate) mod ode;
 pub(crate) mod registry;
 
 use crate::channels::{Sample, Traces};
@@ -19,6 +21,7 @@ pub(crate) const BUILDS: &[registry::Entry] = &[
     multibody::ENTRY,
     nonlinear::ENTRY,
     external::ENTRY,
+    fmu::ENTRY,
 ];
 
 /// Why a build produced no trustworthy traces. Never reported as agreement. Reports keep its

@@ -13,6 +13,7 @@
 
 use crate::channels::{self, Sample, Traces};
 use crate::engine::analytic::Fault;
+use crate::engine::ode::{dormand_prince, Events, StepFailure, Tolerance, MAX_STEPS_PER_INTERVAL};
 use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine};
 use crate::model::{Model, StaticState};
@@ -584,13 +585,6 @@ impl BuildSettings for NonlinearSettings {
 /// Past this pitch the Euler angles are too close to their singularity at ±90° to be trusted.
 const PITCH_LIMIT: f64 = 1.4;
 
-/// Why a step inside one input interval failed, and how far into the interval, s.
-enum StepFailure {
-    Singular(f64),
-    Underflow(f64),
-    TooManySteps(f64),
-}
-
 const SINGULAR: &str = "the mass matrix is singular (Euler angles at ±90° pitch)";
 
 impl StepFailure {
@@ -733,6 +727,7 @@ impl Nonlinear {
             rtol: self.rtol,
             atol_q: self.atol,
             atol_v: self.atol * car.fastest_rate(),
+            split: NDOF,
         };
         let road = |k: usize| RoadPoint {
             height: height(k),
@@ -761,7 +756,7 @@ impl Nonlinear {
                 car.switch(mode, &State::unpack(y), &road_at(tau))
             };
             let settle = |tau: f64, y: &Phase| car.mode(&State::unpack(y), &road_at(tau));
-            let mut located = |tau: f64, y: &Phase| event(t0 + tau, &State::unpack(y));
+            let mut located = |tau: f64, y: &mut Phase| event(t0 + tau, &State::unpack(y));
             let events = (!car.smooth).then_some(Events {
                 switch: &switch,
                 settle: &settle,
@@ -824,233 +819,5 @@ impl Engine for Nonlinear {
         })?;
         traces.warn_on_lift_off();
         Ok(traces)
-    }
-}
-
-struct Tolerance {
-    rtol: f64,
-    atol_q: f64,
-    atol_v: f64,
-}
-
-/// The most steps one input interval may take: far beyond what a car needs at any input rate
-/// twincar uses, so reaching it means the vehicle's modes are too fast for an explicit method.
-const MAX_STEPS_PER_INTERVAL: usize = 100_000;
-
-/// Advances `y` by `length` with Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, Solving ODEs I,
-/// II.5) and local extrapolation, its step adapted to the mixed error test
-/// ‖err/(atol + rtol·|y|)‖_rms ≤ 1. `h` carries the step size from one interval to the next.
-/// `f(τ, y, mode)` is the derivative at time τ into the interval with `mode` held, `None` where it
-/// does not exist. With `events`, a step that ends where the mode's event function is negative is
-/// cut back to the first zero of that function along the step's dense output, located by
-/// bisection to [`EVENT_RESOLUTION`]; the mode switches there and the integration goes on from
-/// that point, so no step straddles a change of law.
-fn dormand_prince(
-    f: impl Fn(f64, &Phase, &Mode) -> Option<Phase>,
-    mut events: Option<Events>,
-    mode: &mut Mode,
-    y: &mut Phase,
-    length: f64,
-    h: &mut f64,
-    tol: &Tolerance,
-) -> Result<(), StepFailure> {
-    const C: [f64; 5] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0];
-    const A2: [f64; 1] = [1.0 / 5.0];
-    const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
-    const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-    const A5: [f64; 4] = [
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-    ];
-    const A6: [f64; 5] = [
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-    ];
-    // The fifth-order weights; they are also the last stage's row (first same as last).
-    const B: [f64; 6] = [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ];
-    // Fifth- minus fourth-order weights, the last for the stage at the step's end.
-    const E: [f64; 7] = [
-        71.0 / 57600.0,
-        0.0,
-        -71.0 / 16695.0,
-        71.0 / 1920.0,
-        -17253.0 / 339200.0,
-        22.0 / 525.0,
-        -1.0 / 40.0,
-    ];
-    let combine = |y: &Phase, h: f64, k: &[Phase], a: &[f64]| -> Phase {
-        let mut out = *y;
-        for (kj, aj) in k.iter().zip(a) {
-            out += *kj * (h * aj);
-        }
-        out
-    };
-    let mut t = 0.0;
-    // The road's rate changes at the interval's start, and with tyre damping so can a tyre's
-    // pushing state: the mode is settled afresh where it no longer holds.
-    if let Some(ev) = &events {
-        if (ev.switch)(0.0, y, mode) < 0.0 {
-            *mode = (ev.settle)(0.0, y);
-        }
-    }
-    let mut k1 = f(0.0, y, mode).ok_or(StepFailure::Singular(0.0))?;
-    for _ in 0..MAX_STEPS_PER_INTERVAL {
-        let remaining = length - t;
-        // A step that reaches the interval's end (to within rounding) lands on it exactly.
-        let last = *h >= remaining * (1.0 - 1e-9);
-        let step = if last { remaining } else { *h };
-        // A stage whose state the equations cannot take (overflowed, or past the Euler
-        // singularity) fails the step like a large error does: the step shrinks.
-        let attempt = || -> Option<(Phase, [Phase; 7], f64)> {
-            let stage =
-                |c: f64, k: &[Phase], a: &[f64]| f(t + c * step, &combine(y, step, k, a), mode);
-            let k2 = stage(C[0], &[k1], &A2)?;
-            let k3 = stage(C[1], &[k1, k2], &A3)?;
-            let k4 = stage(C[2], &[k1, k2, k3], &A4)?;
-            let k5 = stage(C[3], &[k1, k2, k3, k4], &A5)?;
-            let k6 = stage(C[4], &[k1, k2, k3, k4, k5], &A6)?;
-            let next = combine(y, step, &[k1, k2, k3, k4, k5, k6], &B);
-            let k7 = f(if last { length } else { t + step }, &next, mode)?;
-            let err = combine(&Phase::zeros(), step, &[k1, k2, k3, k4, k5, k6, k7], &E);
-            let mut sum = 0.0;
-            for i in 0..2 * NDOF {
-                let atol = if i < NDOF { tol.atol_q } else { tol.atol_v };
-                let scale = atol + tol.rtol * y[i].abs().max(next[i].abs());
-                sum += (err[i] / scale).powi(2);
-            }
-            let stages = [k1, k2, k3, k4, k5, k6, k7];
-            Some((next, stages, (sum / (2 * NDOF) as f64).sqrt()))
-        };
-        let (accepted, norm) = match attempt() {
-            Some((next, k7, norm)) if norm <= 1.0 => (Some((next, k7)), norm),
-            Some((_, _, norm)) => (None, norm),
-            None => (None, f64::INFINITY),
-        };
-        // Safety factor and limits on the change of step as in Hairer's DOPRI5.
-        let factor = if norm.is_finite() {
-            (0.9 * norm.powf(-0.2)).clamp(0.2, 10.0)
-        } else {
-            0.2
-        };
-        if let Some((next, stages)) = accepted {
-            if let Some(ev) = &mut events {
-                let end = if last { length } else { t + step };
-                if (ev.switch)(end, &next, mode) < 0.0 {
-                    let dense = Dense::new(y, &next, &stages, step);
-                    let theta = locate(|th| (ev.switch)(t + th * step, &dense.at(th), mode), step);
-                    t += theta * step;
-                    *y = dense.at(theta);
-                    *mode = (ev.settle)(t, y);
-                    (ev.located)(t, y);
-                    k1 = f(t, y, mode).ok_or(StepFailure::Singular(t))?;
-                    // The step size that was accepted stays the proposal.
-                    *h = step * factor;
-                    continue;
-                }
-            }
-            *y = next;
-            k1 = stages[6];
-            // A step cut short to land on the interval's end says nothing about the step size.
-            if !last || step >= *h {
-                *h = step * factor;
-            }
-            if last {
-                return Ok(());
-            }
-            t += step;
-        } else {
-            *h = step * factor.min(1.0);
-            if *h <= 16.0 * f64::EPSILON * length {
-                return Err(StepFailure::Underflow(t));
-            }
-        }
-    }
-    Err(StepFailure::TooManySteps(t))
-}
-
-/// How the integrator finds and crosses the events of a car with piecewise laws.
-struct Events<'a> {
-    /// The mode's event function at (τ, y): positive while the mode holds.
-    switch: &'a dyn Fn(f64, &Phase, &Mode) -> f64,
-    /// The mode that holds at (τ, y).
-    settle: &'a dyn Fn(f64, &Phase) -> Mode,
-    /// Told every event located, with its time into the interval and the state there.
-    located: &'a mut dyn FnMut(f64, &Phase),
-}
-
-/// Events are located to this width in time, s: far below any physical time scale of a car
-/// (the wheel hop's period is 0.08 s) and a thousand times the rounding of t ≈ 10 s.
-const EVENT_RESOLUTION: f64 = 1e-12;
-
-/// The fraction θ ∈ (0, 1] of a step of length `step` at which `g(θ)` first goes negative, given
-/// g(0) ≥ 0 > g(1): bisection until the bracket is [`EVENT_RESOLUTION`] wide, returning its upper
-/// end, where the new mode already holds.
-fn locate(g: impl Fn(f64) -> f64, step: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, 1.0);
-    while (hi - lo) * step > EVENT_RESOLUTION {
-        let mid = 0.5 * (lo + hi);
-        if g(mid) < 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    hi
-}
-
-/// The continuous extension of a Dormand–Prince step (Hairer, Nørsett & Wanner I, II.6, the
-/// dense output of DOPRI5): fourth order, from the step's own stages, so locating an event costs
-/// no evaluation of the right-hand side.
-struct Dense {
-    y0: Phase,
-    diff: Phase,
-    b: Phase,
-    c: Phase,
-    d: Phase,
-}
-
-impl Dense {
-    fn new(y0: &Phase, y1: &Phase, k: &[Phase; 7], h: f64) -> Dense {
-        const D: [f64; 7] = [
-            -12715105075.0 / 11282082432.0,
-            0.0,
-            87487479700.0 / 32700410799.0,
-            -10690763975.0 / 1880347072.0,
-            701980252875.0 / 199316789632.0,
-            -1453857185.0 / 822651844.0,
-            69997945.0 / 29380423.0,
-        ];
-        let diff = y1 - y0;
-        let b = k[0] * h - diff;
-        let c = diff - k[6] * h - b;
-        let mut d = Phase::zeros();
-        for (kj, dj) in k.iter().zip(D) {
-            d += *kj * (h * dj);
-        }
-        Dense {
-            y0: *y0,
-            diff,
-            b,
-            c,
-            d,
-        }
-    }
-
-    /// The state at the fraction θ of the step.
-    fn at(&self, theta: f64) -> Phase {
-        let rest = 1.0 - theta;
-        self.y0 + (self.diff + (self.b + (self.c + self.d * rest) * theta) * rest) * theta
     }
 }

@@ -98,6 +98,12 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
         None
     }
 
+    /// The code from outside twincar this build runs (a command, an FMU), as the consent rule
+    /// shows it (`external::consent`); None for twincar's own builds.
+    fn foreign_code(&self) -> Option<Vec<String>> {
+        None
+    }
+
     /// The settings as run, for reports (unused for a build with [`Table::None`]).
     fn json(&self) -> serde_json::Value {
         serde_json::Value::Null
@@ -364,6 +370,11 @@ impl Catalogue {
         self.get(name).map_or(0.0, |b| b.settings.step(overrides))
     }
 
+    /// The foreign code the build `name` runs ([`BuildSettings::foreign_code`]).
+    pub(crate) fn foreign_code(&self, name: &str) -> Option<Vec<String>> {
+        self.get(name)?.settings.foreign_code()
+    }
+
     /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an
     /// unknown name.
     pub fn is_linear(&self, name: &str) -> bool {
@@ -424,7 +435,7 @@ fn named_tables<'i>(
 }
 
 /// Levenshtein distance in characters: how far a misspelt build name is from each known one.
-fn edit_distance(a: &str, b: &str) -> usize {
+pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {

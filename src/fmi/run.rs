@@ -1,0 +1,121 @@
+//! Driving an FMU over the wheel inputs: the FMI calling sequence of each interface, writing
+//! twincar's 18 channels at the inputs' instants.
+//!
+//! Co-Simulation: at each instant t_k the mapped inputs are set, then (first-order hold) each
+//! height's slope (h_{k+1} − h_k)/dt as its first derivative, the outputs read, and one
+//! `doStep(t_k, dt)` taken. Without input derivatives the FMU holds the inputs over the step,
+//! which differs from twincar's first-order hold by O(dt).
+//!
+//! Model Exchange: twincar integrates the FMU's state derivatives between instants with its own
+//! adaptive Dormand–Prince integrator (`engine::ode`), the heights a straight line and the rates
+//! their slope across the interval, as the analytic build's hold; state events are located on
+//! the event indicators' sign changes, step events follow `completedIntegratorStep`, time events
+//! end a step at the time the FMU asks for, and each event is an event-mode iteration.
+
+use super::description::{Description, Kind};
+use super::library::{self, Instance};
+use super::mapping::Plan;
+use super::FmiError;
+use crate::channels::{self, Sample, Traces, N_CHANNELS};
+use crate::road::WheelInputs;
+use std::path::Path;
+
+/// The mapped inputs' values at instant `k`: heights then rates, as [`super::mapping::INPUTS`].
+pub(super) fn input_values(inputs: &WheelInputs, k: usize) -> [f64; 8] {
+    let mut u = [0.0; 8];
+    u[..4].copy_from_slice(&inputs.heights_at(k));
+    u[4..].copy_from_slice(&inputs.rates_at(k));
+    u
+}
+
+/// Runs `plan` (its FMU unpacked at `dir` with description `d`) over `inputs`.
+pub fn simulate(
+    plan: &Plan,
+    d: &Description,
+    library: &Path,
+    resources: &Path,
+    inputs: &WheelInputs,
+) -> Result<Traces, FmiError> {
+    let interface = d.interface(plan.kind).expect("resolved by the mapping");
+    let mut fmu = library::instantiate(d, interface, library, resources)?;
+    let n = inputs.len();
+    let vrs: Vec<u32> = plan.inputs.iter().map(|(_, vr)| *vr).collect();
+    let set_inputs = |fmu: &mut dyn Instance, u: &[f64; 8]| -> Result<(), FmiError> {
+        let values: Vec<f64> = plan.inputs.iter().map(|(i, _)| u[*i]).collect();
+        fmu.set(&vrs, &values)
+    };
+    fmu.enter_initialisation(0.0)?;
+    let (pvrs, pvalues): (Vec<u32>, Vec<f64>) = plan.parameters.iter().copied().unzip();
+    fmu.set(&pvrs, &pvalues)?;
+    if n > 0 {
+        set_inputs(fmu.as_mut(), &input_values(inputs, 0))?;
+    }
+    fmu.exit_initialisation()?;
+    let mut writer = Writer::new(plan, n);
+    match plan.kind {
+        Kind::Cs => {
+            let dvrs: Vec<u32> = plan.derivatives.iter().map(|(_, vr)| *vr).collect();
+            for k in 0..n {
+                set_inputs(fmu.as_mut(), &input_values(inputs, k))?;
+                if k + 1 < n && !dvrs.is_empty() {
+                    let (h0, h1) = (inputs.heights_at(k), inputs.heights_at(k + 1));
+                    let slopes: Vec<f64> = plan
+                        .derivatives
+                        .iter()
+                        .map(|(i, _)| (h1[*i] - h0[*i]) / inputs.dt)
+                        .collect();
+                    fmu.set_input_derivatives(&dvrs, &slopes)?;
+                }
+                writer.read(fmu.as_mut(), inputs.time(k))?;
+                if k + 1 < n {
+                    fmu.do_step(inputs.time(k), inputs.dt)?;
+                }
+            }
+        }
+        Kind::Me => super::exchange::integrate(fmu.as_mut(), d, plan, inputs, &mut writer)?,
+    }
+    Ok(writer.traces)
+}
+
+/// Reads the outputs into channels at each instant: the t = 0 values kept for `deviation`,
+/// every value checked finite.
+pub(super) struct Writer<'a> {
+    plan: &'a Plan,
+    vrs: Vec<u32>,
+    first: Option<Sample>,
+    traces: Traces,
+}
+
+impl<'a> Writer<'a> {
+    fn new(plan: &'a Plan, n: usize) -> Writer<'a> {
+        Writer {
+            plan,
+            vrs: plan.outputs.iter().map(|o| o.vr).collect(),
+            first: None,
+            traces: Traces::with_capacity(n),
+        }
+    }
+
+    /// Reads the outputs at time `t` and appends them as one sample.
+    pub(super) fn read(&mut self, fmu: &mut dyn Instance, t: f64) -> Result<(), FmiError> {
+        let mut raw = [0.0; N_CHANNELS];
+        fmu.get(&self.vrs, &mut raw)?;
+        for (j, v) in raw.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(FmiError::NotFinite {
+                    variable: self.plan.outputs[j].name.clone(),
+                    channel: channels::NAMES[j],
+                    time: t,
+                    value: *v,
+                });
+            }
+        }
+        let first = *self.first.get_or_insert(raw);
+        let mut sample = [0.0; N_CHANNELS];
+        for (j, s) in sample.iter_mut().enumerate() {
+            *s = self.plan.outputs[j].apply(raw[j], first[j]);
+        }
+        self.traces.push(t, &sample);
+        Ok(())
+    }
+}
