@@ -165,19 +165,7 @@ fn worker(plan_file: &Path) -> anyhow::Result<super::Outcome> {
     let inputs_file = std::env::var_os("TWINCAR_INPUTS").context("TWINCAR_INPUTS is not set")?;
     let out_file = std::env::var_os("TWINCAR_OUT").context("TWINCAR_OUT is not set")?;
     let inputs = read_inputs(Path::new(&inputs_file))?;
-    let fmu = Unpacked::open(&plan.fmu)?;
-    let d = &fmu.description;
-    let interface = d
-        .interface(plan.kind)
-        .context("the plan's interface is gone from the FMU")?;
-    let library = fmu.library(interface)?;
-    let traces = run::simulate(
-        &plan,
-        d,
-        &library,
-        &fmu.dir.path().join("resources"),
-        &inputs,
-    )?;
+    let traces = run::run_plan(&plan, &inputs)?;
     let file = std::fs::File::create(&out_file)?;
     traces.write_csv(std::io::BufWriter::new(file))?;
     Ok(super::Outcome::Success)

@@ -210,6 +210,31 @@ pub struct Fmu {
 }
 
 impl Fmu {
+    /// The build `name` running `settings` (checked), its path relative to `dir`: for a caller
+    /// outside a scenario (`toml::from_str::<FmuSettings>` reads the table).
+    pub fn new(name: &str, settings: FmuSettings, dir: &Path) -> Result<Fmu, BuildError> {
+        let fmu = Fmu {
+            name: name.to_string(),
+            settings,
+            dir: dir.to_path_buf(),
+        };
+        BuildSettings::check(&fmu.settings)
+            .map_err(|(key, rule)| fmu.fail(format!("key `{key}`: {rule}")))?;
+        Ok(fmu)
+    }
+
+    /// Runs the FMU in this process, without the worker's containment: for a caller running an
+    /// FMU it built itself (a test), where a crash in the FMU may end the caller.
+    /// [`Engine::run`] is the contained form.
+    pub fn run_in_process(
+        &self,
+        vehicle: &Vehicle,
+        inputs: &WheelInputs,
+    ) -> Result<Traces, BuildError> {
+        let plan = self.plan(vehicle)?;
+        crate::fmi::run::run_plan(&plan, inputs).map_err(|e| self.fail(e))
+    }
+
     fn fail(&self, message: impl std::fmt::Display) -> BuildError {
         BuildError::Failed {
             build: self.name.clone(),

@@ -28,8 +28,30 @@ pub(super) fn input_values(inputs: &WheelInputs, k: usize) -> [f64; 8] {
     u
 }
 
-/// Runs `plan` (its FMU unpacked at `dir` with description `d`) over `inputs`.
-pub fn simulate(
+/// Runs `plan` over `inputs` in this process: the FMU unpacked afresh, its binary loaded. The
+/// FMU worker's whole work, and the entry for a caller that runs an FMU it trusts (its own
+/// build): a crash in the FMU's code is then the caller's crash.
+pub fn run_plan(plan: &Plan, inputs: &WheelInputs) -> Result<Traces, FmiError> {
+    let fmu = super::description::Unpacked::open(&plan.fmu)?;
+    let d = &fmu.description;
+    let interface = d
+        .interface(plan.kind)
+        .ok_or_else(|| FmiError::NoInterface {
+            file: plan.fmu.clone(),
+            asked: plan.kind.key(),
+            offered: d
+                .interfaces
+                .iter()
+                .map(|i| i.kind.key())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
+    let library = fmu.library(interface)?;
+    simulate(plan, d, &library, &fmu.dir.path().join("resources"), inputs)
+}
+
+/// Runs `plan` (its FMU described by `d`, its binary at `library`) over `inputs`.
+fn simulate(
     plan: &Plan,
     d: &Description,
     library: &Path,

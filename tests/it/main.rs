@@ -13,6 +13,7 @@ mod compare;
 mod docs;
 mod domains;
 mod external;
+mod fmi;
 mod fuzz;
 mod iri;
 mod linearisation;
