@@ -273,10 +273,11 @@ fn check_page(page: &str) {
 
 /// The pages that show commands: a new page with examples must be listed here, which the
 /// `every_page_with_examples_is_checked` test enforces.
-const PAGES: [&str; 5] = [
+const PAGES: [&str; 6] = [
     "README.md",
     "docs/baseline.md",
     "docs/external.md",
+    "docs/fmi.md",
     "docs/studies.md",
     "docs/sweeps.md",
 ];
@@ -371,6 +372,11 @@ fn docs_baseline() {
 #[test]
 fn docs_external() {
     check_page("docs/external.md");
+}
+
+#[test]
+fn docs_fmi() {
+    check_page("docs/fmi.md");
 }
 
 #[test]

@@ -106,17 +106,6 @@ fn check(file: &Path) -> (i32, String, String) {
     twincar(&["check", file.to_str().unwrap(), "--no-report"])
 }
 
-/// The worst NRMSE `check` printed for the one comparison.
-fn worst_nrmse(stdout: &str) -> f64 {
-    let line = stdout
-        .lines()
-        .find(|l| l.contains("analytic vs car7"))
-        .unwrap();
-    line.split_whitespace()
-        .find_map(|w| w.parse::<f64>().ok().filter(|_| w.contains('e')))
-        .unwrap_or_else(|| panic!("no NRMSE in {line}"))
-}
-
 fn agrees(version: u8, instance: &str) {
     let dir = tempfile::tempdir().unwrap();
     let fmu = build_fmu(dir.path(), "car7", version, 0, None);
