@@ -499,7 +499,10 @@ mod tests {
         for name in names() {
             assert!(e.contains(name), "{e}");
         }
-        assert!(e.ends_with(", or declare [external.multibdy]"), "{e}");
+        assert!(
+            e.ends_with(", or declare [external.multibdy], or declare [fmu.multibdy]"),
+            "{e}"
+        );
     }
 
     #[test]
