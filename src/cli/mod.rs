@@ -7,6 +7,7 @@ mod check;
 mod columns;
 mod converge;
 mod envelope;
+mod export;
 mod fmu;
 mod frf;
 mod iri;
@@ -66,6 +67,8 @@ enum Command {
     Ride(ride::Args),
     /// IRI per reporting interval of one or both wheel paths.
     Iri(iri::Args),
+    /// Export the verified car: `twincar export fmu VEHICLE.toml --out car.fmu [--fmi 2|3]`.
+    Export(export::Args),
     /// FMUs: `inspect` lists an FMU's variables and capabilities and prints a mapping skeleton.
     Fmu(fmu::Args),
 }
@@ -113,6 +116,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Ride(args) => ride::run(args),
         Command::Iri(args) => iri::run(args),
+        Command::Export(args) => export::run(args),
         Command::Fmu(args) => fmu::run(args),
     };
     match result {

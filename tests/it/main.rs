@@ -14,6 +14,7 @@ mod docs;
 mod domains;
 mod external;
 mod fmi;
+mod fmi_export;
 mod fuzz;
 mod iri;
 mod linearisation;
