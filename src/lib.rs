@@ -19,6 +19,7 @@ pub mod compare;
 pub mod engine;
 pub mod error;
 pub mod export;
+pub mod fmi;
 pub mod frf;
 pub mod harness;
 pub mod indices;

@@ -8,6 +8,7 @@ mod columns;
 mod converge;
 mod envelope;
 mod export;
+mod fmu;
 mod frf;
 mod iri;
 mod modes;
@@ -68,6 +69,8 @@ enum Command {
     Iri(iri::Args),
     /// Export the verified car: `twincar export fmu VEHICLE.toml --out car.fmu [--fmi 2|3]`.
     Export(export::Args),
+    /// FMUs: `inspect` lists an FMU's variables and capabilities and prints a mapping skeleton.
+    Fmu(fmu::Args),
 }
 
 /// What a command concluded when it ran to the end.
@@ -114,6 +117,7 @@ pub fn main() -> ExitCode {
         Command::Ride(args) => ride::run(args),
         Command::Iri(args) => iri::run(args),
         Command::Export(args) => export::run(args),
+        Command::Fmu(args) => fmu::run(args),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

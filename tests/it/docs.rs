@@ -375,6 +375,11 @@ fn docs_external() {
 }
 
 #[test]
+fn docs_fmi() {
+    check_page("docs/fmi.md");
+}
+
+#[test]
 fn docs_studies() {
     check_page("docs/studies.md");
 }
@@ -382,9 +387,4 @@ fn docs_studies() {
 #[test]
 fn docs_sweeps() {
     check_page("docs/sweeps.md");
-}
-
-#[test]
-fn docs_fmi() {
-    check_page("docs/fmi.md");
 }
