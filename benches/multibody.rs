@@ -55,6 +55,7 @@ fn settings(substeps: usize) -> MultibodySettings {
         dt: 1e-3,
         substeps,
         joints: JointFlavour::Impulse,
+        extrapolate: false,
     }
 }
 

@@ -153,7 +153,13 @@ pub fn run_vehicle(
             (name.clone(), traces)
         })
         .collect();
-    let verdicts = compare_runs(scenario, vehicle, &runs, h_sub(scenario, overrides));
+    let verdicts = compare_runs(
+        scenario,
+        vehicle,
+        &runs,
+        h_sub(scenario, overrides),
+        overrides,
+    );
     let warnings = build_warnings(&runs);
     Ok(Outcome {
         scenario: scenario.clone(),
@@ -231,14 +237,16 @@ pub fn check_of(scenario: &Scenario, vehicle: &Vehicle, a: &str, b: &str) -> Che
     }
 }
 
-/// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, `h_sub` scaling
-/// the limits. Each verdict belongs to the scenario's group, says what it checks ([`check_of`])
+/// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, the limits
+/// sized by `h_sub` and by the pair's numerical error (each build's, at its settings with
+/// `overrides`). Each verdict belongs to the scenario's group, says what it checks ([`check_of`])
 /// and carries the validity warnings of its two builds.
 pub(crate) fn compare_runs(
     scenario: &Scenario,
     vehicle: &Vehicle,
     runs: &[(String, Result<Traces, BuildError>)],
     h_sub: f64,
+    overrides: &Overrides,
 ) -> Vec<ScenarioVerdict> {
     let channels: Vec<&str> = scenario.channels.iter().map(String::as_str).collect();
     pairs(runs.len())
@@ -248,12 +256,15 @@ pub(crate) fn compare_runs(
                 as_build(&runs[i].0, &runs[i].1),
                 as_build(&runs[j].0, &runs[j].1),
             );
+            let numerical =
+                |name: &str| scenario.catalogue.numerical_error(name, overrides, vehicle);
             let mut verdict = compare::compare_scenario(
                 &verdict_name(scenario, &runs[i].0, &runs[j].0),
                 &channels,
                 &a,
                 &b,
                 h_sub,
+                numerical(&runs[i].0) + numerical(&runs[j].0),
                 &scenario.tolerance,
             );
             verdict.group = scenario.name.clone();

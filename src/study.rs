@@ -76,9 +76,9 @@ pub fn nrmse(
     tolerances: &Tolerances,
 ) -> Result<f64, StudyError> {
     let dt = compare::median_step(time);
-    // Only the floor of the limits enters the NRMSE; h_sub scales the pass/fail limits, which a
-    // study does not apply.
-    let limits = tolerances.resolve(channel, 0.0, dt);
+    // Only the floor of the limits enters the NRMSE; the step and the numerical error scale the
+    // pass/fail limits, which a study does not apply.
+    let limits = tolerances.resolve(channel, 0.0, 0.0, dt);
     let signal = |values| Signal { time, values };
     compare::metrics(signal(reference), signal(candidate), &limits)
         .map(|m| m.nrmse)
@@ -175,14 +175,11 @@ pub fn fitted_order(h: &[f64], e: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// Richardson extrapolation to h → 0 of a quantity with an error of order `order` in h, from its
-/// values at a coarse and a fine step (`ratio` = h_coarse / h_fine): y_fine + (y_fine −
-/// y_coarse) / (ratio^order − 1), i.e. 2·y_fine − y_coarse for first order and halving.
+/// [`multibody::richardson`] sample by sample.
 pub fn richardson(coarse: &[f64], fine: &[f64], ratio: f64, order: f64) -> Vec<f64> {
-    let k = 1.0 / (ratio.powf(order) - 1.0);
     fine.iter()
         .zip(coarse)
-        .map(|(f, c)| f + (f - c) * k)
+        .map(|(f, c)| multibody::richardson(*c, *f, ratio, order))
         .collect()
 }
 
@@ -236,14 +233,17 @@ pub struct Convergence {
     /// The build the multibody runs are measured against: analytic for a linear car, nonlinear
     /// for a car with nonlinear parts.
     pub reference: &'static str,
+    /// The order the scheme has in theory: 1 for the raw build, 2 extrapolated. The Richardson
+    /// trace below is taken at it.
+    pub scheme_order: f64,
     /// One per substep count, coarsest first.
     pub levels: Vec<Level>,
     /// Observed order of the aggregate error between level k and k+1.
     pub pair_orders: Vec<f64>,
     /// Least-squares order of the aggregate error over all levels.
     pub fitted_order: f64,
-    /// The first-order Richardson trace from the two finest levels against the reference:
-    /// what is left is not first order in h_sub (the geometric floor).
+    /// The Richardson trace (at `scheme_order`) from the two finest levels against the
+    /// reference: what is left is not of that order in h_sub (the floor).
     pub extrapolated: Agreement,
     /// Each body channel's order above its own floor. The order is judged per channel because
     /// the floors differ (roll's geometric floor is several times the accelerations'), so the
@@ -277,12 +277,24 @@ pub(crate) fn default_substeps(scenario: &Scenario) -> Vec<usize> {
     }
 }
 
-/// Runs the multibody build of `scenario` at each substep count (at least three, increasing)
-/// and the analytic build once, and measures the error, its order and its floor. `tick` is called
-/// after each of the `substeps.len() + 1` runs (a progress bar).
+/// Runs the raw multibody build of `scenario` (no extrapolation: rapier's own first-order
+/// error) at each substep count (at least three, increasing) and the reference once, and
+/// measures the error, its order and its floor. `tick` is called after each of the
+/// `substeps.len() + 1` runs (a progress bar).
 pub fn converge(
     scenario: &Scenario,
     substeps: &[usize],
+    tick: impl Fn() + Sync,
+) -> Result<Convergence, StudyError> {
+    converge_build(scenario, substeps, false, tick)
+}
+
+/// [`converge`] of the build with `extrapolate` on or off at every level: extrapolated, the
+/// error is second order and the Richardson residual is taken at that order.
+pub fn converge_build(
+    scenario: &Scenario,
+    substeps: &[usize],
+    extrapolate: bool,
     tick: impl Fn() + Sync,
 ) -> Result<Convergence, StudyError> {
     if substeps.len() < 3 || substeps[0] == 0 || substeps.windows(2).any(|w| w[1] <= w[0]) {
@@ -313,6 +325,7 @@ pub fn converge(
         .map(|&n| {
             let overrides = Overrides {
                 substeps: Some(n),
+                extrapolate: Some(extrapolate),
                 ..Overrides::default()
             };
             let run = run_build(scenario, multibody::NAME, &overrides, &vehicle, &inputs);
@@ -339,6 +352,7 @@ pub fn converge(
         .collect::<Result<_, StudyError>>()?;
     let h: Vec<f64> = levels.iter().map(|l| l.h_sub).collect();
     let e: Vec<f64> = levels.iter().map(|l| l.agreement.aggregate).collect();
+    let scheme_order = if extrapolate { 2.0 } else { 1.0 };
     let (coarse, fine) = (&runs[runs.len() - 2], &runs[runs.len() - 1]);
     let ratio = h[h.len() - 2] / h[h.len() - 1];
     let extrapolated = Traces {
@@ -347,7 +361,7 @@ pub fn converge(
             .columns
             .iter()
             .zip(&fine.columns)
-            .map(|(c, f)| richardson(c, f, ratio, 1.0))
+            .map(|(c, f)| richardson(c, f, ratio, scheme_order))
             .collect(),
         warnings: Vec::new(),
     };
@@ -373,6 +387,7 @@ pub fn converge(
         .collect();
     Ok(Convergence {
         reference: reference_build,
+        scheme_order,
         pair_orders: pair_orders(&h, &e),
         fitted_order: fitted_order(&h, &e),
         extrapolated,
@@ -519,7 +534,8 @@ pub fn selftest(
                  runs: &[(String, Result<Traces, BuildError>)],
                  build: Option<&str>| {
         let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
+        let verdicts =
+            harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides), &overrides);
         let mut failed = Vec::new();
         for v in verdicts
             .iter()

@@ -19,6 +19,10 @@ pub(crate) struct Args {
     /// five levels doubling from its multibody substeps).
     #[arg(long, value_delimiter = ',')]
     pub substeps: Option<Vec<usize>>,
+    /// Measure the extrapolated build (`[multibody] extrapolate`, second order) at each level
+    /// instead of the raw one.
+    #[arg(long)]
+    pub extrapolated: bool,
     /// Folder for convergence.csv and convergence.svg (replaced as a whole); none by default.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -37,7 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         .transpose()?;
     let bar = super::progress::bar(substeps.len() as u64 + 1, super::progress::RUNS);
     bar.set_prefix(format!("converge {}", scenario.name));
-    let result = study::converge(&scenario, &substeps, || bar.inc(1));
+    let result = study::converge_build(&scenario, &substeps, args.extrapolated, || bar.inc(1));
     bar.finish_and_clear();
     let result = result?;
     print!("{}", summary(&scenario, &result));
@@ -139,18 +143,26 @@ pub fn summary(scenario: &Scenario, c: &Convergence) -> String {
 
     let n = c.levels.len();
     let mut out = format!(
-        "{}: multibody against {}, NRMSE of the body channels (aggregate = worst)\n",
-        scenario.name, c.reference
+        "{}: multibody{} against {}, NRMSE of the body channels (aggregate = worst)\n",
+        scenario.name,
+        if c.scheme_order == 1.0 {
+            ""
+        } else {
+            " extrapolated"
+        },
+        c.reference
     );
     out.push_str(&table(&rows));
     out.push_str(&format!(
         "order column: ln(e_k-1/e_k)/ln(h_k-1/h_k) (log2 of the error ratio when h_sub halves)\n\
-         Richardson h→0 from substeps {} and {} (first order): residual {} ({}), the floor not \
-         first order in h_sub\n",
+         Richardson h→0 from substeps {} and {} ({} order): residual {} ({}), the floor not \
+         {} order in h_sub\n",
         c.levels[n - 2].substeps,
         c.levels[n - 1].substeps,
+        ordinal(c.scheme_order),
         format_value(c.extrapolated.aggregate),
-        c.extrapolated.worst
+        c.extrapolated.worst,
+        ordinal(c.scheme_order),
     ));
     out.push_str(&format!(
         "fitted order, all {n} levels: {:.3}\n",
@@ -259,4 +271,13 @@ fn write(
     report::write_file(&staged.dir().join("convergence.svg"), &svg)?;
     report::write_file(&staged.dir().join("convergence.csv"), &csv)?;
     Ok(staged.commit()?)
+}
+
+/// "first" or "second": the scheme's order in words.
+fn ordinal(order: f64) -> &'static str {
+    if order == 1.0 {
+        "first"
+    } else {
+        "second"
+    }
 }

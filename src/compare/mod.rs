@@ -26,7 +26,8 @@ pub use metric::{format_value, Bound};
 pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
-    default_floor, error_budget, ChannelTolerances, Limits, ToleranceError, Tolerances,
+    default_floor, error_budget, first_order_error, ChannelTolerances, Limits, ToleranceError,
+    Tolerances,
 };
 pub use verdict::{
     compare_channel, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,

@@ -4,8 +4,9 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Relative amplitude error budget of the multibody build that is not due to its substep:
-/// linearisation of the analytic model, output interpolation, constraint softness.
+/// Relative amplitude error budget that is not a build's numerical error: the analytic model's
+/// linearisation (finite rotations) against the exact builds, output sampling. An allowance,
+/// not yet a measurement of the geometric floor.
 pub(crate) const EPSILON_BASE: f64 = 0.03;
 /// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
 pub(crate) const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
@@ -174,14 +175,15 @@ impl Tolerances {
         Ok(())
     }
 
-    /// The limits for `channel` given the multibody substep `h_sub` (0 when neither build has
-    /// one) and the reference output step `dt_out`, both in seconds.
-    pub fn resolve(&self, channel: &str, h_sub: f64, dt_out: f64) -> Limits {
+    /// The limits for `channel` given the coarsest numerical step `h_sub` (0 when neither build
+    /// has one), the two builds' numerical error `numerical_error` (an NRMSE, the sum of each
+    /// build's `BuildSettings::numerical_error`) and the reference output step `dt_out`, s.
+    pub fn resolve(&self, channel: &str, h_sub: f64, numerical_error: f64, dt_out: f64) -> Limits {
         let tol = match self.channels.get(channel) {
             Some(own) => own.over(&self.all),
             None => self.all.clone(),
         };
-        let epsilon = error_budget(h_sub);
+        let epsilon = error_budget(numerical_error);
         let floor = tol.floor.unwrap_or_else(|| default_floor(channel));
         let lag = tol.lag.unwrap_or(dt_out + h_sub / (2.0 * ZETA_MIN));
         Limits {
@@ -204,11 +206,20 @@ impl Tolerances {
     }
 }
 
-/// Relative amplitude error the multibody build may show at substep `h_sub`: the substep adds a
-/// numerical damping ratio of about ω·h_sub/2, which changes a mode's response by at most
-/// Δζ/ζ relative (worst at resonance). Derivation in docs/metrics.md.
-pub fn error_budget(h_sub: f64) -> f64 {
-    EPSILON_BASE + OMEGA_MAX / (2.0 * ZETA_MIN) * h_sub
+/// Relative amplitude error budget ε of a comparison whose builds have the numerical error
+/// `numerical_error` (an NRMSE): the allowance [`EPSILON_BASE`] plus the amplitude error
+/// 2√2·NRMSE that gives that NRMSE on a sine, so that the default NRMSE limit ε/(2√2) is
+/// EPSILON_BASE/(2√2) + `numerical_error`. Derivation in docs/metrics.md.
+pub fn error_budget(numerical_error: f64) -> f64 {
+    EPSILON_BASE + 2.0 * std::f64::consts::SQRT_2 * numerical_error
+}
+
+/// The NRMSE an implicit first-order integrator at `step` may show, from theory alone (a build
+/// that declares a step but whose error nobody measured): its numerical damping ratio ω·h/2
+/// changes a mode's response by at most Δζ/ζ, worst at resonance, an amplitude error
+/// ω_max/(2ζ_min)·h and an NRMSE of that over 2√2. Derivation in docs/metrics.md.
+pub fn first_order_error(step: f64) -> f64 {
+    OMEGA_MAX / (2.0 * ZETA_MIN) * step / (2.0 * std::f64::consts::SQRT_2)
 }
 
 /// Default absolute floor for a channel, chosen by the quantity its name denotes (the project's

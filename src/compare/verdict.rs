@@ -240,7 +240,8 @@ impl fmt::Display for Status {
 }
 
 /// Compares `channels` of two builds of `scenario`. `h_sub` is the multibody substep in seconds
-/// (0 when neither build has one); tolerances must have passed [`Tolerances::check`].
+/// (0 when neither build has one), `numerical_error` the two builds' numerical error as an NRMSE
+/// ([`Tolerances::resolve`]); tolerances must have passed [`Tolerances::check`].
 ///
 /// A failed build, a bad time grid, a channel missing from a build or non-finite values in a
 /// build make the scenario an error naming that build, never agreement; the channels still get
@@ -251,6 +252,7 @@ pub fn compare_scenario(
     reference: &Build,
     candidate: &Build,
     h_sub: f64,
+    numerical_error: f64,
     tolerances: &Tolerances,
 ) -> ScenarioVerdict {
     let mut errors = Vec::new();
@@ -275,6 +277,11 @@ pub fn compare_scenario(
     if !(h_sub.is_finite() && h_sub >= 0.0) {
         errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
     }
+    if !(numerical_error.is_finite() && numerical_error >= 0.0) {
+        errors.push(format!(
+            "numerical_error must be finite and >= 0, got {numerical_error}"
+        ));
+    }
     let traces = match (&reference.outcome, &candidate.outcome) {
         (Ok(r), Ok(c)) if errors.is_empty() => Some((r, c)),
         _ => None,
@@ -282,7 +289,7 @@ pub fn compare_scenario(
     let dt_out = traces.map_or(0.0, |(r, _)| median_step(r.time));
     let mut verdicts = Vec::with_capacity(channels.len());
     for &channel in channels {
-        let limits = tolerances.resolve(channel, h_sub, dt_out);
+        let limits = tolerances.resolve(channel, h_sub, numerical_error, dt_out);
         let Some((r, c)) = traces else {
             verdicts.push(ChannelVerdict {
                 channel: channel.to_string(),

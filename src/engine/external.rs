@@ -136,6 +136,12 @@ impl BuildSettings for ExternalSettings {
         self.step.unwrap_or(0.0)
     }
 
+    /// Nothing is measured of a command twincar cannot see into: its declared step gets the
+    /// first-order bound of an implicit integrator.
+    fn numerical_error(&self, _: &Overrides, _: &crate::vehicle::Vehicle) -> f64 {
+        crate::compare::first_order_error(self.step.unwrap_or(0.0))
+    }
+
     fn json(&self) -> serde_json::Value {
         serde_json::json!({"command": self.command, "timeout_s": self.timeout, "env": self.env, "step_s": self.step})
     }

@@ -41,8 +41,12 @@ pub const WHEEL_INERTIA: f64 = 0.01;
 /// impulses unconverged (joints are not warm-started): a car at rest drifts by ~1 µm, the first
 /// step kicks the body by ~2e-3 m/s², and the sweep order breaks left/right symmetry (a symmetric
 /// car on an in-phase road rolls by 1e-6 rad). Two sweeps hold rest to 1e-12 and symmetry to
-/// 1e-11 for ~20 % more time per step.
-pub const PGS_ITERATIONS: usize = 2;
+/// 1e-11, but at 5 substeps they leave an unconverged error on the cars with anti-roll bars (the
+/// bar joint couples the wheels) that is not first order in h_sub, so the extrapolation's coarse
+/// run cannot cancel it: SUV 2 Hz roll sine, extrapolated (5, 10) 1.9e-3 with two sweeps (worse
+/// than the raw run's 6.0e-4), 2.7e-4 with three, 3.5e-5 with four. Four cost 24 % more
+/// instructions per substep than two.
+pub const PGS_ITERATIONS: usize = 4;
 
 /// How the chassis→wheel prismatic joints are solved. The tyre joints close kinematic loops
 /// through the road and are impulse joints either way.
@@ -60,6 +64,16 @@ pub enum JointFlavour {
 /// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
 pub(crate) const MAX_SUBSTEPS: usize = 10_000;
 
+/// c₁ of [`MultibodySettings::numerical_error`] for a smooth car, raw, s⁻¹: the worst shipped
+/// case is 1.87e-3 at h_sub = 1e-4 s (sedan 8 Hz sines, tyre loads).
+const SMOOTH_FIRST_ORDER: f64 = 19.0;
+/// c₂ for a smooth car, extrapolated, s⁻²: the worst shipped case is 4.9e-5 at h_fine = 1e-4 s,
+/// h_coarse = 2e-4 s (sedan swept sine, susp_rl; the sedan bump 4.8e-5).
+const SMOOTH_SECOND_ORDER: f64 = 2500.0;
+/// c₁ for a car with events, which runs raw, s⁻¹: the worst shipped case is 4.56e-3 at
+/// h_sub = 1e-4 s (SUV lift-off, heave).
+const EVENTS_FIRST_ORDER: f64 = 46.0;
+
 /// Physics step settings. In scenario files every key is optional (defaults below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -71,6 +85,14 @@ pub struct MultibodySettings {
     pub substeps: usize,
     /// How each wheel is held to the chassis.
     pub joints: JointFlavour,
+    /// Richardson extrapolation: the build runs at `substeps` and at `substeps / 2` (side by
+    /// side, 1.5× the substeps of one run) and reports the positions x_f + (x_f − x_c)/(r − 1),
+    /// r the ratio of the two substeps, from which every channel is then taken. A car with
+    /// events (damper knees, stops, lift-off) runs raw whatever this says: Richardson does not
+    /// hold across an event. rapier's error is first
+    /// order in h_sub, so the combination cancels it: on the sedan bump the worst channel against
+    /// the nonlinear build goes from 1.2e-3 to 4.8e-5 at the default step (docs/multibody.md).
+    pub extrapolate: bool,
 }
 
 impl Default for MultibodySettings {
@@ -79,14 +101,44 @@ impl Default for MultibodySettings {
             dt: 1.0 / 1000.0,
             substeps: 10,
             joints: JointFlavour::Impulse,
+            extrapolate: true,
         }
     }
 }
 
 impl MultibodySettings {
-    /// The solver's integration step h_sub, s.
+    /// The solver's integration step h_sub, s (of the finer run when extrapolating).
     pub fn substep(&self) -> f64 {
         self.dt / self.substeps as f64
+    }
+
+    /// The multibody build's numerical error at these settings on `vehicle`, as the worst NRMSE
+    /// over all eighteen channels against the nonlinear build (which carries the same car exactly),
+    /// measured on every shipped scenario and scaled with the step by the order the scheme has
+    /// (docs/metrics.md, "The multibody build's numerical error"):
+    /// - a smooth car (no damper knee, no stop, bilateral tyres), extrapolated: the residual is
+    ///   second order, c₂·h_fine·h_coarse; the worst shipped case is 4.9e-5 at the defaults;
+    /// - a smooth car, raw: first order, c₁·h_sub; worst 1.9e-3 at the defaults;
+    /// - a car with events (stop contact, lift-off, damper knees): Richardson does not hold
+    ///   across an event, so the build runs raw and its first-order bound stands (worst 4.6e-3
+    ///   at the defaults).
+    pub fn numerical_error(&self, vehicle: &Vehicle) -> f64 {
+        let h = self.substep();
+        if !vehicle.parts().is_smooth() {
+            EVENTS_FIRST_ORDER * h
+        } else if self.extrapolate {
+            SMOOTH_SECOND_ORDER * h * self.coarse().substep()
+        } else {
+            SMOOTH_FIRST_ORDER * h
+        }
+    }
+
+    /// The coarser run of an extrapolating build: half the substeps (rounded down).
+    fn coarse(&self) -> MultibodySettings {
+        MultibodySettings {
+            substeps: self.substeps / 2,
+            ..*self
+        }
     }
 
     pub(crate) fn validate(&self) -> Result<(), BuildError> {
@@ -105,6 +157,16 @@ impl MultibodySettings {
             return Err((
                 "substeps",
                 format!("must be 1 to {MAX_SUBSTEPS}, got {}", self.substeps),
+            ));
+        }
+        if self.extrapolate && self.substeps < 2 {
+            return Err((
+                "substeps",
+                format!(
+                    "must be at least 2 with extrapolate = true (the coarser run takes half of \
+                     them), got {}",
+                    self.substeps
+                ),
             ));
         }
         Ok(())
@@ -127,10 +189,11 @@ impl MultibodySettings {
 }
 
 impl MultibodySettings {
-    /// The settings with the study's substeps, if it sets them.
+    /// The settings with the study's substeps and extrapolation, where it sets them.
     fn overridden(&self, overrides: &Overrides) -> MultibodySettings {
         MultibodySettings {
             substeps: overrides.substeps.unwrap_or(self.substeps),
+            extrapolate: overrides.extrapolate.unwrap_or(self.extrapolate),
             ..*self
         }
     }
@@ -164,6 +227,10 @@ impl BuildSettings for MultibodySettings {
     /// The substep h_sub.
     fn step(&self, overrides: &Overrides) -> f64 {
         self.overridden(overrides).substep()
+    }
+
+    fn numerical_error(&self, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
+        self.overridden(overrides).numerical_error(vehicle)
     }
 
     fn fixed_step(&self) -> Option<f64> {
@@ -259,6 +326,29 @@ pub struct Configuration {
     pub(crate) off_axis: [[f64; 2]; 4],
     /// Chassis CG travel in x and y, and yaw.
     pub planar: [f64; 3],
+}
+
+impl Configuration {
+    /// The Richardson combination of this configuration (the finer run) with `coarse`, the same
+    /// instant at a substep `ratio` times coarser, for an error first order in h_sub. Every
+    /// coordinate is combined; the health checks read each run's own.
+    fn extrapolated(&self, coarse: &Configuration, ratio: f64) -> Configuration {
+        let x = |f: f64, c: f64| richardson(c, f, ratio, 1.0);
+        Configuration {
+            q: self.q.zip_map(&coarse.q, x),
+            suspension: [0, 1, 2, 3].map(|i| x(self.suspension[i], coarse.suspension[i])),
+            off_axis: [0, 1, 2, 3]
+                .map(|i| [0, 1].map(|k| x(self.off_axis[i][k], coarse.off_axis[i][k]))),
+            planar: [0, 1, 2].map(|k| x(self.planar[k], coarse.planar[k])),
+        }
+    }
+}
+
+/// Richardson extrapolation to h → 0 of a quantity whose error is of order `order` in h, from
+/// its values at a coarse and a fine step (`ratio` = h_coarse / h_fine): y_fine + (y_fine −
+/// y_coarse) / (ratio^order − 1), i.e. 2·y_fine − y_coarse for first order and halving.
+pub fn richardson(coarse: f64, fine: f64, ratio: f64, order: f64) -> f64 {
+    fine + (fine - coarse) / (ratio.powf(order) - 1.0)
 }
 
 /// The bodies in the order [`Assembly::check`] reads them: chassis, then wheels FL, FR, RL, RR.
@@ -906,46 +996,81 @@ impl Engine for MultibodyEngine {
     /// had (ωΔ)²/12 (1.3e-3), which was the larger part of what separated rapier from the exact
     /// builds over the bump. The car is at rest before t = 0, so x_{−2} = x_{−1} = x_0.
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
-        let n = inputs.len();
-        if n == 0 {
+        if inputs.len() == 0 {
             return Err(failed("the inputs hold no samples"));
         }
-        let m = self.settings.steps_per_sample(inputs.dt)?;
+        self.settings.steps_per_sample(inputs.dt)?;
         check_inputs(inputs)?;
         let parts = match &self.parts {
             Some(parts) => parts.clone(),
             None => vehicle.parts(),
         };
-        let mut assembly =
-            Assembly::with_parts(vehicle, &self.settings, inputs.heights_at(0), &parts);
-        let mut energy = EnergyWatch::default();
-        let h = self.settings.dt;
-        let mut configs = Vec::with_capacity(n + STENCIL_REACH);
-        configs.push(assembly.check(0.0)?);
-        // The road past the last sample continues at its last rate.
-        let road_at = |j: usize| {
-            if j < n {
-                return inputs.heights_at(j);
-            }
-            let (last, rates) = (inputs.heights_at(n - 1), inputs.rates_at(n - 1));
-            let ahead = (j + 1 - n) as f64 * inputs.dt;
-            [0, 1, 2, 3].map(|i| last[i] + rates[i] * ahead)
-        };
-        for k in 0..n + STENCIL_REACH - 1 {
-            let (from, to) = (road_at(k), road_at(k + 1));
-            for j in 1..=m {
-                let s = j as f64 / m as f64;
-                assembly.advance([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
-                let time = (k * m + j) as f64 * h;
-                let config = assembly.check(time)?;
-                energy.observe(time, assembly.road(), assembly.energy_of(&config))?;
-                if j == m {
-                    configs.push(config);
-                }
-            }
+        let run = |settings: &MultibodySettings| stepped(settings, vehicle, inputs, &parts);
+        // Across an event (a stop's contact, a lift-off, a damper knee) the two runs switch laws
+        // on different steps, the error is no longer a smooth series in h_sub and the combination
+        // puts a spike into the accelerations there (SUV lift-off: one sample outside the tube
+        // in heave_acc, roll_acc and pitch_acc at the defaults, though its NRMSE falls from
+        // 4.6e-3 to 1.3e-3). So a car with events runs raw.
+        if !self.settings.extrapolate || !parts.is_smooth() {
+            let (assembly, configs) = run(&self.settings)?;
+            return Ok(traces(&assembly, inputs, &configs));
         }
+        // The two runs are independent: side by side they cost one run's wall time on two cores.
+        let coarse = self.settings.coarse();
+        let (fine, coarse_run) = rayon::join(|| run(&self.settings), || run(&coarse));
+        let (assembly, fine) = fine?;
+        let (_, coarse_run) = coarse_run?;
+        let ratio = self.settings.substeps as f64 / coarse.substeps as f64;
+        let configs: Vec<Configuration> = fine
+            .iter()
+            .zip(&coarse_run)
+            .map(|(f, c)| f.extrapolated(c, ratio))
+            .collect();
         Ok(traces(&assembly, inputs, &configs))
     }
+}
+
+/// Steps the car with `settings` over `inputs` (checked by the caller) and returns the world and
+/// the configurations at the n + 2 output instants t_0 … t_{n+1}: m = inputs' dt / physics dt
+/// physics steps per input sample, the road linearly interpolated between samples and continued
+/// two samples past the last at its last rate, which the derivatives at the last sample need.
+/// Every health check runs after every physics step.
+fn stepped(
+    settings: &MultibodySettings,
+    vehicle: &Vehicle,
+    inputs: &WheelInputs,
+    parts: &Parts,
+) -> Result<(Assembly, Vec<Configuration>), BuildError> {
+    let n = inputs.len();
+    let m = settings.steps_per_sample(inputs.dt)?;
+    let mut assembly = Assembly::with_parts(vehicle, settings, inputs.heights_at(0), parts);
+    let mut energy = EnergyWatch::default();
+    let h = settings.dt;
+    let mut configs = Vec::with_capacity(n + STENCIL_REACH);
+    configs.push(assembly.check(0.0)?);
+    // The road past the last sample continues at its last rate.
+    let road_at = |j: usize| {
+        if j < n {
+            return inputs.heights_at(j);
+        }
+        let (last, rates) = (inputs.heights_at(n - 1), inputs.rates_at(n - 1));
+        let ahead = (j + 1 - n) as f64 * inputs.dt;
+        [0, 1, 2, 3].map(|i| last[i] + rates[i] * ahead)
+    };
+    for k in 0..n + STENCIL_REACH - 1 {
+        let (from, to) = (road_at(k), road_at(k + 1));
+        for j in 1..=m {
+            let s = j as f64 / m as f64;
+            assembly.advance([0, 1, 2, 3].map(|i| from[i] + s * (to[i] - from[i])));
+            let time = (k * m + j) as f64 * h;
+            let config = assembly.check(time)?;
+            energy.observe(time, assembly.road(), assembly.energy_of(&config))?;
+            if j == m {
+                configs.push(config);
+            }
+        }
+    }
+    Ok((assembly, configs))
 }
 
 /// A non-finite road is bad input, not a divergence: rapier would carry on with a road body that

@@ -5,6 +5,7 @@
 
 use super::analytic::Fault;
 use super::{BuildError, Engine};
+use crate::vehicle::Vehicle;
 use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::Deserialize;
 use std::any::Any;
@@ -21,6 +22,8 @@ pub struct Overrides {
     pub fault: Option<Fault>,
     /// The multibody build's substeps per physics step (convergence studies).
     pub substeps: Option<usize>,
+    /// Whether the multibody build extrapolates (convergence studies run it raw).
+    pub extrapolate: Option<bool>,
 }
 
 impl Overrides {
@@ -89,6 +92,12 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
     /// The build's numerical step that the comparison's tolerances scale with, s: 0 for a build
     /// whose step error needs no budget.
     fn step(&self, _overrides: &Overrides) -> f64 {
+        0.0
+    }
+
+    /// The build's numerical error on `vehicle`, as an NRMSE, that the comparison's tolerances
+    /// add to their budget (`compare::error_budget`): 0 for a build whose step error needs none.
+    fn numerical_error(&self, _overrides: &Overrides, _vehicle: &Vehicle) -> f64 {
         0.0
     }
 
@@ -362,6 +371,13 @@ impl Catalogue {
     /// [`BuildSettings::step`]); 0 for an unknown name.
     pub fn step(&self, name: &str, overrides: &Overrides) -> f64 {
         self.get(name).map_or(0.0, |b| b.settings.step(overrides))
+    }
+
+    /// The numerical error of the build `name` on `vehicle` (see
+    /// [`BuildSettings::numerical_error`]); 0 for an unknown name.
+    pub fn numerical_error(&self, name: &str, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
+        self.get(name)
+            .map_or(0.0, |b| b.settings.numerical_error(overrides, vehicle))
     }
 
     /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an

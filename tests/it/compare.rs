@@ -4,8 +4,8 @@
 use proptest::prelude::*;
 use std::f64::consts::PI;
 use twincar::compare::{
-    compare_channel, compare_scenario, error_budget, format_value, metrics, Build, Limits, Signal,
-    Status, Tolerances, Trace,
+    compare_channel, compare_scenario, error_budget, first_order_error, format_value, metrics,
+    Build, Limits, Signal, Status, Tolerances, Trace,
 };
 use twincar::engine::BuildError;
 
@@ -295,6 +295,7 @@ fn nan_in_candidate_fails_the_channel_and_errs_the_build() {
         &reference,
         &candidate,
         1e-3,
+        0.0,
         &Tolerances::default(),
     );
     match &s.status {
@@ -322,6 +323,7 @@ fn failed_build_is_an_error_never_agreement() {
         &reference,
         &candidate,
         1e-3,
+        0.0,
         &Tolerances::default(),
     );
     assert!(matches!(&s.status, Status::Error(m) if m.contains("diverged")));
@@ -334,6 +336,7 @@ fn failed_build_is_an_error_never_agreement() {
         &reference,
         &candidate,
         1e-3,
+        0.0,
         &Tolerances::default(),
     );
     assert!(matches!(&s.status, Status::Error(m) if m.contains("missing from build multibody")));
@@ -391,7 +394,7 @@ fn zero_by_symmetry_channel_uses_the_floor() {
         "roll",
         sig(&t, &r),
         sig(&t, &c),
-        tol.resolve("roll", 1e-3, DT),
+        tol.resolve("roll", 1e-3, 0.0, DT),
     );
     assert_eq!(v.status, Status::Pass, "{:?}", v.failures);
     let m = v.metrics.unwrap();
@@ -409,7 +412,7 @@ fn zero_channel_is_judged_by_staying_within_its_floor() {
     let t = grid(DT, N);
     let r = vec![0.0; N];
     let tol = Tolerances::default();
-    let limits = tol.resolve("heave", 1e-4, DT);
+    let limits = tol.resolve("heave", 1e-4, 0.0, DT);
     let floor = limits.floor;
     for (scale, pass) in [(0.7, true), (1.3, false)] {
         let c = sample(&t, |x| scale * floor * (OMEGA * x).sin());
@@ -428,11 +431,15 @@ fn zero_channel_is_judged_by_staying_within_its_floor() {
 }
 
 #[test]
-fn default_limits_follow_the_substep() {
-    // ε(h) = 0.03 + (2π·12 / (2·0.25))·h = 0.03 + 150.80·h.
+fn default_limits_follow_the_numerical_error() {
+    // ε = 0.03 + 2√2·e for a numerical error e (NRMSE), so the NRMSE limit ε/(2√2) is
+    // 0.03/(2√2) + e. A first-order implicit integrator's theoretical e at step h is
+    // (2π·12 / (2·0.25))·h/(2√2) = 150.80·h/(2√2): ε(1 ms) = 0.180796.
     assert!((error_budget(0.0) - 0.03).abs() < 1e-15);
-    assert!((error_budget(1e-3) - 0.180796).abs() < 1e-6);
-    let l = Tolerances::default().resolve("heave", 1e-3, 2e-3);
+    assert!((error_budget(1e-3) - (0.03 + 8f64.sqrt() * 1e-3)).abs() < 1e-15);
+    let e = first_order_error(1e-3);
+    assert!((error_budget(e) - 0.180796).abs() < 1e-6);
+    let l = Tolerances::default().resolve("heave", 1e-3, e, 2e-3);
     assert!((l.nrmse.unwrap() - 0.180796 / 8f64.sqrt()).abs() < 1e-6);
     assert!((l.peak_error.unwrap() - 0.180796).abs() < 1e-6);
     assert!((l.tube_rel - 0.090398).abs() < 1e-6);
@@ -452,11 +459,11 @@ fn tolerances_parse_override_and_reject_bad_input() {
     )
     .unwrap();
     tol.check(&["heave", "roll"]).unwrap();
-    let roll = tol.resolve("roll", 0.0, 1e-3);
+    let roll = tol.resolve("roll", 0.0, 0.0, 1e-3);
     assert_eq!(roll.nrmse, Some(0.1));
     assert_eq!(roll.floor, 1e-4);
     assert_eq!(roll.tube_slack, 0.002);
-    assert_eq!(tol.resolve("heave", 0.0, 1e-3).nrmse, Some(0.05));
+    assert_eq!(tol.resolve("heave", 0.0, 0.0, 1e-3).nrmse, Some(0.05));
 
     let unknown = toml::from_str::<Tolerances>("[all]\nnrsme = 0.05\n").unwrap_err();
     assert!(unknown.to_string().contains("nrsme"), "{unknown}");

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use twincar::channels;
-use twincar::compare::Tolerances;
+use twincar::compare::{first_order_error, Tolerances};
 use twincar::harness::{self, Overrides};
 use twincar::scenario::{self, Scenario};
 
@@ -550,8 +550,8 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
     let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
     let tolerances = Tolerances::default();
     for c in &outcome.verdicts[0].channels {
-        let expected = tolerances.resolve(&c.channel, 1e-4, stepped.dt);
-        let unstepped = tolerances.resolve(&c.channel, 0.0, stepped.dt);
+        let expected = tolerances.resolve(&c.channel, 1e-4, first_order_error(1e-4), stepped.dt);
+        let unstepped = tolerances.resolve(&c.channel, 0.0, 0.0, stepped.dt);
         assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
         assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
         assert_eq!(c.limits.nrmse, expected.nrmse, "{}", c.channel);

@@ -3,8 +3,10 @@
 
 use std::f64::consts::PI;
 use twincar::channels::{self, Traces, NAMES};
+use twincar::compare::Tolerances;
 use twincar::engine::analytic::Analytic;
 use twincar::engine::multibody::{Assembly, JointFlavour, MultibodyEngine, MultibodySettings};
+use twincar::engine::nonlinear::Nonlinear;
 use twincar::engine::{BuildError, Engine};
 use twincar::linear::LinearSystem;
 use twincar::model::{MatQ, Model, VecQ, NQ};
@@ -13,11 +15,13 @@ use twincar::vehicle::{Corner, Vehicle};
 
 use crate::common::{nrmse, sedan};
 
+/// The raw build (no extrapolation): these tests measure rapier's own first-order behaviour.
 fn engine(dt: f64, substeps: usize) -> MultibodyEngine {
     MultibodyEngine::new(MultibodySettings {
         dt,
         substeps,
         joints: JointFlavour::Impulse,
+        extrapolate: false,
     })
     .expect("valid settings")
 }
@@ -151,6 +155,7 @@ fn natural_frequencies_and_numerical_damping_at_a_quarter_millisecond_substep() 
         dt: 1e-3,
         substeps: 4,
         joints: JointFlavour::Impulse,
+        extrapolate: false,
     });
 }
 
@@ -541,4 +546,100 @@ fn settings_read_from_scenario_toml_and_reject_unknown_keys() {
         ..Default::default()
     })
     .is_err());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Richardson extrapolation, against the nonlinear build (the same car's equations integrated to
+// 1e-10, so what separates the two is the multibody build's numerical error alone)
+
+/// The worst NRMSE over all eighteen channels, each normalised as `twincar check` does (by the
+/// reference range or the channel's floor, whichever is larger: a channel zero by symmetry is
+/// judged against its floor).
+fn worst_against(reference: &Traces, got: &Traces) -> f64 {
+    let channels: Vec<String> = NAMES.iter().map(|s| s.to_string()).collect();
+    let a = twincar::study::agreement(reference, got, &channels, &Tolerances::default()).unwrap();
+    a.channels.iter().fold(0.0, |m, (_, e)| m.max(*e))
+}
+
+fn exact(car: &Vehicle, inputs: &WheelInputs) -> Traces {
+    Nonlinear::matching_multibody()
+        .run(car, inputs)
+        .expect("the nonlinear build runs")
+}
+
+fn built(substeps: usize, extrapolate: bool) -> MultibodyEngine {
+    MultibodyEngine::new(MultibodySettings {
+        substeps,
+        extrapolate,
+        ..MultibodySettings::default()
+    })
+    .unwrap()
+}
+
+fn sine_inputs(car: &Vehicle, anti_phase: bool) -> WheelInputs {
+    let road = Sine {
+        amplitude: 0.01,
+        wavelength: SPEED,
+        anti_phase,
+    };
+    WheelInputs::sample(&road, car, SPEED, DT, (4.0 / DT) as usize)
+}
+
+#[test]
+fn the_extrapolated_build_converges_at_second_order() {
+    // 2·x(h) − x(2h) cancels rapier's first-order error, so what is left is second order:
+    // measured on the bump 4.8e-5, 1.23e-5, 3.1e-6 at 10, 20, 40 substeps (orders 1.96, 1.98).
+    let car = sedan();
+    let inputs = bump_inputs(&car, 1.5);
+    let want = exact(&car, &inputs);
+    let errors: Vec<f64> = [10, 20, 40]
+        .iter()
+        .map(|&s| worst_against(&want, &built(s, true).run(&car, &inputs).unwrap()))
+        .collect();
+    println!("extrapolated worst NRMSE at 10, 20, 40 substeps: {errors:?}");
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!(
+            (1.8..=2.2).contains(&order),
+            "observed order {order} from {pair:?}"
+        );
+    }
+}
+
+#[test]
+fn at_the_defaults_the_extrapolated_build_meets_the_exact_car_to_1e_4() {
+    // Defaults: dt 1 ms, 10 substeps, extrapolated from 5 and 10. Measured worst NRMSE over all
+    // eighteen channels against the nonlinear build: bump 4.8e-5 (wheel_fr), 1 Hz in phase
+    // 7.4e-7, 1 Hz anti-phase 3.5e-7. The raw run at the same 10 substeps: 1.2e-3, 3.6e-4 and
+    // 3.5e-4, first order in h_sub. The raw figures stay available (`extrapolate = false`).
+    let car = sedan();
+    assert!(MultibodySettings::default().extrapolate);
+    for (case, inputs) in [
+        ("bump", bump_inputs(&car, 2.0)),
+        ("1 Hz in phase", sine_inputs(&car, false)),
+        ("1 Hz anti-phase", sine_inputs(&car, true)),
+    ] {
+        let want = exact(&car, &inputs);
+        let default = MultibodyEngine::new(MultibodySettings::default()).unwrap();
+        let extrapolated = worst_against(&want, &default.run(&car, &inputs).unwrap());
+        let raw = worst_against(&want, &built(10, false).run(&car, &inputs).unwrap());
+        println!("{case}: extrapolated {extrapolated:.2e}, raw {raw:.2e}");
+        assert!(extrapolated <= 1e-4, "{case}: extrapolated {extrapolated}");
+        // The gain is the first-order term cancelled: more than 20 times on each case.
+        assert!(raw > 20.0 * extrapolated, "{case}: raw {raw}");
+        // The budget the tolerances add covers it.
+        let budget = MultibodySettings::default().numerical_error(&car);
+        assert!(extrapolated <= budget && budget <= 1e-4, "budget {budget}");
+    }
+}
+
+#[test]
+fn extrapolation_needs_two_substeps_to_halve() {
+    let err = MultibodyEngine::new(MultibodySettings {
+        substeps: 1,
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("at least 2"), "{err}");
+    assert!(built(1, false).settings().substeps == 1);
 }

@@ -554,8 +554,10 @@ fn lift_offs(t: &Traces) -> [Option<usize>; 4] {
 }
 
 fn multibody(substeps: usize, parts: &Parts) -> MultibodyEngine {
+    // Raw: these cases measure the build's own first-order convergence across events.
     MultibodyEngine::new(MultibodySettings {
         substeps,
+        extrapolate: false,
         ..MultibodySettings::default()
     })
     .unwrap()

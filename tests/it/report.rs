@@ -99,6 +99,7 @@ fn verdict(reference: &Build, candidate: &Build, scenario: &str) -> ScenarioVerd
         reference,
         candidate,
         1e-4,
+        0.0,
         &Tolerances::default(),
     )
 }
@@ -173,7 +174,7 @@ fn junit_has_a_testcase_per_channel_and_failures_where_expected() {
 fn junit_shows_a_scenario_error_no_channel_carries() {
     let f = fixture();
     let r = build("analytic", &f.t_ref, &f.reference);
-    let v = compare_scenario("empty", &[], &r, &r, 0.0, &Tolerances::default());
+    let v = compare_scenario("empty", &[], &r, &r, 0.0, 0.0, &Tolerances::default());
     let xml = junit::junit_xml(&[v]).unwrap();
     let doc = roxmltree::Document::parse(&xml).unwrap();
     let case = doc
