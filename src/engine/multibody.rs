@@ -64,12 +64,12 @@ pub enum JointFlavour {
 /// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
 pub(crate) const MAX_SUBSTEPS: usize = 10_000;
 
-/// c₁ of [`MultibodySettings::numerical_error`] for a smooth car, raw, s⁻¹: the worst shipped
-/// case is 1.87e-3 at h_sub = 1e-4 s (sedan 8 Hz sines, tyre loads).
-const SMOOTH_FIRST_ORDER: f64 = 19.0;
-/// c₂ for a smooth car, extrapolated, s⁻²: the worst shipped case is 4.9e-5 at h_fine = 1e-4 s,
-/// h_coarse = 2e-4 s (sedan swept sine, susp_rl; the sedan bump 4.8e-5).
-const SMOOTH_SECOND_ORDER: f64 = 2500.0;
+/// c₁ of [`MultibodySettings::numerical_error`] for a smooth car, raw, s⁻¹: the worst case is
+/// 1.92e-3 at h_sub = 1e-4 s (the test sedan's 2 s bump; shipped: 1.87e-3, 8 Hz sines).
+const SMOOTH_FIRST_ORDER: f64 = 20.0;
+/// c₂ for a smooth car, extrapolated, s⁻²: the worst case is 7.6e-5 at h_fine = 1e-4 s,
+/// h_coarse = 2e-4 s (the test sedan's 2 s bump; shipped: 4.9e-5, sedan swept sine, susp_rl).
+const SMOOTH_SECOND_ORDER: f64 = 4000.0;
 /// c₁ for a car with events, which runs raw, s⁻¹: the worst shipped case is 4.56e-3 at
 /// h_sub = 1e-4 s (SUV lift-off, heave).
 const EVENTS_FIRST_ORDER: f64 = 46.0;
@@ -117,7 +117,7 @@ impl MultibodySettings {
     /// measured on every shipped scenario and scaled with the step by the order the scheme has
     /// (docs/metrics.md, "The multibody build's numerical error"):
     /// - a smooth car (no damper knee, no stop, bilateral tyres), extrapolated: the residual is
-    ///   second order, c₂·h_fine·h_coarse; the worst shipped case is 4.9e-5 at the defaults;
+    ///   second order, c₂·h_fine·h_coarse; the worst case is 7.6e-5 at the defaults;
     /// - a smooth car, raw: first order, c₁·h_sub; worst 1.9e-3 at the defaults;
     /// - a car with events (stop contact, lift-off, damper knees): Richardson does not hold
     ///   across an event, so the build runs raw and its first-order bound stands (worst 4.6e-3

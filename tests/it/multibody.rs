@@ -588,7 +588,8 @@ fn sine_inputs(car: &Vehicle, anti_phase: bool) -> WheelInputs {
 #[test]
 fn the_extrapolated_build_converges_at_second_order() {
     // 2·x(h) − x(2h) cancels rapier's first-order error, so what is left is second order:
-    // measured on the bump 4.8e-5, 1.23e-5, 3.1e-6 at 10, 20, 40 substeps (orders 1.96, 1.98).
+    // measured on the 1.5 s bump 8.8e-5, 2.26e-5, 5.7e-6 at 10, 20, 40 substeps (orders 1.96,
+    // 1.98).
     let car = sedan();
     let inputs = bump_inputs(&car, 1.5);
     let want = exact(&car, &inputs);
@@ -609,9 +610,9 @@ fn the_extrapolated_build_converges_at_second_order() {
 #[test]
 fn at_the_defaults_the_extrapolated_build_meets_the_exact_car_to_1e_4() {
     // Defaults: dt 1 ms, 10 substeps, extrapolated from 5 and 10. Measured worst NRMSE over all
-    // eighteen channels against the nonlinear build: bump 4.8e-5 (wheel_fr), 1 Hz in phase
-    // 7.4e-7, 1 Hz anti-phase 3.5e-7. The raw run at the same 10 substeps: 1.2e-3, 3.6e-4 and
-    // 3.5e-4, first order in h_sub. The raw figures stay available (`extrapolate = false`).
+    // eighteen channels against the nonlinear build: bump (2 s) 7.6e-5, 1 Hz in phase 6.0e-6, anti-phase
+    // 1.2e-5 (4 s from rest). The raw run at the same 10 substeps: 1.9e-3, 4.3e-4 and 4.7e-4,
+    // first order in h_sub. The raw figures stay available (`extrapolate = false`).
     let car = sedan();
     assert!(MultibodySettings::default().extrapolate);
     for (case, inputs) in [
