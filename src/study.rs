@@ -16,6 +16,7 @@ use crate::vehicle::{Corner, Vehicle};
 use rayon::prelude::*;
 
 pub mod events;
+pub mod sensitivity;
 
 /// The body channels whose worst NRMSE is a study's aggregate error: the motions a ride engineer
 /// reads first, and the ones both builds compute without a model of the tyre contact.
@@ -408,6 +409,7 @@ pub(crate) fn fault_label(fault: Option<Fault>) -> String {
         Some(Fault::AntiRollSign) => "anti-roll bar sign flipped".into(),
         Some(Fault::BumpReboundSwapped) => "damper bump/rebound swapped".into(),
         Some(Fault::StopClearanceSign) => "stop clearance sign".into(),
+        Some(Fault::Parameter(p)) => format!("{} {:+} %", p.dotted(), 100.0 * p.relative),
     }
 }
 
@@ -478,22 +480,21 @@ impl Selftest {
     }
 }
 
-/// Runs every scenario's builds once with the correct model, then, for each of `faults`, the
-/// build it names alone with the fault in every scenario that runs that build (rayon over fault
-/// × scenario), comparing it with the same runs of the other builds: they do not depend on the
-/// faulty build. `tick` is called after each scenario's correct runs and after each fault ×
-/// scenario case: `scenarios.len() × (1 + faults.len())` times (a progress bar).
-pub fn selftest(
+/// One scenario's vehicle, wheel inputs and each build's run with the correct model: what a
+/// study that varies one build compares that build's runs against.
+pub(crate) struct Prepared {
+    pub(crate) vehicle: Vehicle,
+    pub(crate) inputs: WheelInputs,
+    pub(crate) runs: Vec<(String, Result<Traces, BuildError>)>,
+}
+
+/// Every scenario's builds run once with the correct model (rayon over scenarios), `tick`
+/// called after each scenario.
+pub(crate) fn prepare_runs(
     scenarios: &[Scenario],
-    faults: &[Fault],
-    tick: impl Fn() + Sync,
-) -> Result<Selftest, StudyError> {
-    struct Prepared {
-        vehicle: Vehicle,
-        inputs: WheelInputs,
-        runs: Vec<(String, Result<Traces, BuildError>)>,
-    }
-    let prepared: Vec<Prepared> = scenarios
+    tick: &(impl Fn() + Sync),
+) -> Result<Vec<Prepared>, StudyError> {
+    scenarios
         .par_iter()
         .map(|s| {
             let (vehicle, inputs) = prepare(s)?;
@@ -512,38 +513,69 @@ pub fn selftest(
                 runs,
             })
         })
-        .collect::<Result<_, StudyError>>()?;
-    // The pairs judged are those with `build` in them, or every pair for `None`.
-    let judge = |s: &Scenario,
-                 vehicle: &Vehicle,
-                 runs: &[(String, Result<Traces, BuildError>)],
-                 build: Option<&str>| {
-        let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
-        let mut failed = Vec::new();
-        for v in verdicts
-            .iter()
-            .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
-        {
-            // As the run's exit code reads it: a linearisation check that departs is the car's
-            // physics, so it neither catches a fault nor raises a false alarm.
-            match &v.gate() {
-                Status::Pass => {}
-                Status::Error(message) => failed.push(format!("error: {message}")),
-                Status::Fail => failed.extend(
-                    v.channels
-                        .iter()
-                        .filter(|c| c.status != Status::Pass)
-                        .map(|c| c.channel.clone()),
-                ),
-            }
+        .collect()
+}
+
+/// How `s` judges `runs`: the pairs with `build` in them, or every pair for `None`, read as the
+/// run's exit code reads them.
+pub(crate) fn judge(
+    s: &Scenario,
+    vehicle: &Vehicle,
+    runs: &[(String, Result<Traces, BuildError>)],
+    build: Option<&str>,
+) -> Judgement {
+    let overrides = Overrides::default();
+    let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
+    let mut failed = Vec::new();
+    for v in verdicts
+        .iter()
+        .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
+    {
+        // As the run's exit code reads it: a linearisation check that departs is the car's
+        // physics, so it neither catches a fault nor raises a false alarm.
+        match &v.gate() {
+            Status::Pass => {}
+            Status::Error(message) => failed.push(format!("error: {message}")),
+            Status::Fail => failed.extend(
+                v.channels
+                    .iter()
+                    .filter(|c| c.status != Status::Pass)
+                    .map(|c| c.channel.clone()),
+            ),
         }
-        Judgement {
-            scenario: s.name.clone(),
-            passed: verdicts.iter().all(|v| v.gate() == Status::Pass),
-            failed,
-        }
+    }
+    Judgement {
+        scenario: s.name.clone(),
+        passed: verdicts.iter().all(|v| v.gate() == Status::Pass),
+        failed,
+    }
+}
+
+/// The faulty build's run in place of its correct one in `p`'s runs, judged by `s` over the
+/// pairs with that build; `None` when `s` does not run the build the fault names.
+pub(crate) fn judge_fault(s: &Scenario, p: &Prepared, fault: Fault) -> Option<Judgement> {
+    let build = fault.build();
+    let faulty = p.runs.iter().position(|(b, _)| b == build)?;
+    let overrides = Overrides {
+        fault: Some(fault),
+        ..Overrides::default()
     };
+    let mut runs = p.runs.clone();
+    runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
+    Some(judge(s, &p.vehicle, &runs, Some(build)))
+}
+
+/// Runs every scenario's builds once with the correct model, then, for each of `faults`, the
+/// build it names alone with the fault in every scenario that runs that build (rayon over fault
+/// × scenario), comparing it with the same runs of the other builds: they do not depend on the
+/// faulty build. `tick` is called after each scenario's correct runs and after each fault ×
+/// scenario case: `scenarios.len() × (1 + faults.len())` times (a progress bar).
+pub fn selftest(
+    scenarios: &[Scenario],
+    faults: &[Fault],
+    tick: impl Fn() + Sync,
+) -> Result<Selftest, StudyError> {
+    let prepared = prepare_runs(scenarios, &tick)?;
     let correct = FaultResult {
         fault: None,
         judgements: scenarios
@@ -558,16 +590,7 @@ pub fn selftest(
     let judged: Vec<Option<Judgement>> = cases
         .par_iter()
         .map(|&(f, k)| {
-            let (s, p, build) = (&scenarios[k], &prepared[k], faults[f].build());
-            let judgement = p.runs.iter().position(|(b, _)| b == build).map(|faulty| {
-                let overrides = Overrides {
-                    fault: Some(faults[f]),
-                    ..Overrides::default()
-                };
-                let mut runs = p.runs.clone();
-                runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
-                judge(s, &p.vehicle, &runs, Some(build))
-            });
+            let judgement = judge_fault(&scenarios[k], &prepared[k], faults[f]);
             tick();
             judgement
         })

@@ -4,8 +4,9 @@
 //! comparison is too lax (or too strict) to trust.
 
 use super::Outcome;
+use crate::compare::format_value;
 use crate::report::text::table;
-use crate::study::{self, FaultResult, FAULTS};
+use crate::study::{self, sensitivity, FaultResult, FAULTS};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -20,6 +21,14 @@ pub(crate) struct Args {
     /// Also list every scenario that caught each fault with all its failed channels.
     #[arg(long)]
     pub verbose: bool,
+    /// Instead of the faults: for each vehicle parameter, the smallest relative error injected
+    /// into the analytic build that the scenarios catch, each sign, by bisection.
+    #[arg(long)]
+    pub sensitivity: bool,
+    /// With --sensitivity: only these parameters (dotted keys, comma-separated:
+    /// body.mass,front.damping).
+    #[arg(long, value_delimiter = ',', requires = "sensitivity")]
+    pub parameters: Vec<String>,
     /// Threads (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -60,6 +69,9 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;
+    if args.sensitivity {
+        return pool.install(|| sensitivity(&scenarios, &args.parameters));
+    }
     let runs = scenarios.len() * (1 + FAULTS.len());
     let bar = super::progress::bar(runs as u64, super::progress::RUNS);
     bar.set_prefix("selftest");
@@ -158,4 +170,108 @@ fn details(f: &FaultResult) -> String {
             )
         })
         .collect()
+}
+
+/// `--sensitivity`: the table of detection thresholds, parameter by parameter.
+fn sensitivity(
+    scenarios: &[crate::scenario::Scenario],
+    only: &[String],
+) -> anyhow::Result<Outcome> {
+    let all = sensitivity::parameters();
+    let keys: Vec<(&str, &str)> = if only.is_empty() {
+        all
+    } else {
+        only.iter()
+            .map(|k| {
+                all.iter()
+                    .find(|(s, f)| format!("{s}.{f}") == *k)
+                    .copied()
+                    .ok_or_else(|| {
+                        let names: Vec<String> =
+                            all.iter().map(|(s, f)| format!("{s}.{f}")).collect();
+                        anyhow::anyhow!(
+                            "--parameters: unknown parameter `{k}`: use one of {}",
+                            names.join(", ")
+                        )
+                    })
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    let bar = super::progress::bar((scenarios.len() + keys.len()) as u64, super::progress::RUNS);
+    bar.set_prefix("sensitivity");
+    let bracket = sensitivity::DEFAULT_BRACKET;
+    let result = sensitivity::sensitivity(scenarios, &keys, bracket, || bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
+    let percent = |d: &Option<sensitivity::Detection>| match d {
+        Some(d) if d.size <= bracket.smallest * bracket.resolution => {
+            format!("<= {} %", format_value(100.0 * d.size))
+        }
+        Some(d) => format!("{} %", format_value(100.0 * d.size)),
+        None => format!("> {} %", format_value(100.0 * bracket.largest)),
+    };
+    let by =
+        |d: &Option<sensitivity::Detection>| d.as_ref().map_or("-".into(), |d| d.scenario.clone());
+    let mut rows = vec![[
+        "parameter",
+        "-error",
+        "caught by",
+        "+error",
+        "caught by",
+        "runs",
+        "time",
+    ]
+    .map(String::from)
+    .to_vec()];
+    rows.extend(result.rows.iter().map(|r| {
+        vec![
+            r.key.clone(),
+            percent(&r.minus),
+            by(&r.minus),
+            percent(&r.plus),
+            by(&r.plus),
+            r.runs.to_string(),
+            format!("{:.1} s", r.seconds),
+        ]
+    }));
+    print!("{}", table(&rows));
+    let failing: Vec<&str> = result
+        .correct
+        .iter()
+        .filter(|j| !j.passed)
+        .map(|j| j.scenario.as_str())
+        .collect();
+    let worst = result
+        .rows
+        .iter()
+        .flat_map(|r| [(&r.minus, r), (&r.plus, r)])
+        .map(|(d, r)| (d.as_ref().map_or(f64::INFINITY, |d| d.size), &r.key))
+        .fold(None, |acc: Option<(f64, &String)>, x| match acc {
+            Some(a) if a.0 >= x.0 => Some(a),
+            _ => Some(x),
+        });
+    if let Some((size, key)) = worst {
+        let size = if size.is_finite() {
+            format!("{} %", format_value(100.0 * size))
+        } else {
+            format!("> {} %", format_value(100.0 * bracket.largest))
+        };
+        println!(
+            "{} parameters over {} scenarios with the analytic build: largest threshold {size} ({key}); \
+             resolution {} %; correct model: {}",
+            result.rows.len(),
+            result.searched.len(),
+            format_value(100.0 * (bracket.resolution - 1.0)),
+            if failing.is_empty() {
+                "passes all".to_string()
+            } else {
+                format!("FAILS {}", failing.join(", "))
+            }
+        );
+    }
+    Ok(if failing.is_empty() {
+        Outcome::Success
+    } else {
+        Outcome::Disagreement
+    })
 }

@@ -40,7 +40,7 @@ pub enum Integrator {
 /// A deliberate modelling error, for the harness's mutation self-test: each is a mistake that has
 /// been made in practice, injected into one build ([`Fault::build`]), and the comparison of that
 /// build with the others must catch it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fault {
     /// The damper force at this corner has the wrong sign.
     FlippedDamper(Corner),
@@ -64,13 +64,35 @@ pub enum Fault {
     /// extension and the rebound stop past its clearance in compression, each still pushing the
     /// travel back (the two stops of every corner exchanged).
     StopClearanceSign,
+    /// One vehicle parameter off by a relative error (the sensitivity study): the dotted key's
+    /// values multiplied by 1 + `relative` in the car the model is assembled from.
+    Parameter(ParameterError),
+}
+
+/// A relative error in one vehicle parameter, named by a dotted key of
+/// [`crate::vehicle::fields::resolve`] (`body.mass`, `front.spring_stiffness`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParameterError {
+    /// The section: `body`, `front` or `rear`.
+    pub section: &'static str,
+    /// The key within it.
+    pub key: &'static str,
+    /// The error relative to the true value (0.01: 1 % too large).
+    pub relative: f64,
+}
+
+impl ParameterError {
+    /// The dotted key (`front.damping`).
+    pub fn dotted(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
 }
 
 /// Ratio of the roll inertia used by [`Fault::RollInertiaOff`] to the true one.
 const ROLL_INERTIA_FAULT: f64 = 1.1;
 
 /// The analytic build. `Analytic::default()` steps exactly with no fault.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Analytic {
     integrator: Integrator,
     fault: Option<Fault>,
@@ -145,6 +167,13 @@ impl Fault {
                 std::mem::swap(&mut b.cg_to_front_axle, &mut b.cg_to_rear_axle);
             }
             Fault::RollInertiaOff => vehicle.body.roll_inertia *= ROLL_INERTIA_FAULT,
+            Fault::Parameter(p) => {
+                let values = crate::vehicle::fields::values_mut(&mut vehicle, &p.dotted())
+                    .expect("a parameter error names a key of the parameter table");
+                for v in values {
+                    *v *= 1.0 + p.relative;
+                }
+            }
             Fault::AntiRollSign => {
                 for c in &mut vehicle.corners {
                     c.anti_roll_stiffness = -c.anti_roll_stiffness;
