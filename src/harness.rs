@@ -2,7 +2,7 @@
 //! of them channel by channel.
 
 use crate::channels::Traces;
-use crate::compare::{self, Build, Check, ScenarioVerdict, Status, Trace};
+use crate::compare::{self, Budget, Build, Check, ScenarioVerdict, Status, Trace};
 use crate::engine::BuildError;
 use crate::error::InputError;
 use crate::limits;
@@ -44,6 +44,15 @@ impl Outcome {
         } else {
             Status::Pass
         }
+    }
+}
+
+impl Outcome {
+    /// Which part of the builds the failing equation checks point at
+    /// ([`compare::attribution::attribute`]).
+    pub fn attribution(&self) -> Option<compare::attribution::Attribution> {
+        let catalogue = &self.scenario.catalogue;
+        compare::attribution::attribute(&self.verdicts, |b| catalogue.role(b))
     }
 }
 
@@ -153,7 +162,7 @@ pub fn run_vehicle(
             (name.clone(), traces)
         })
         .collect();
-    let verdicts = compare_runs(scenario, vehicle, &runs, h_sub(scenario, overrides));
+    let verdicts = compare_runs(scenario, vehicle, &runs, overrides);
     let warnings = build_warnings(&runs);
     Ok(Outcome {
         scenario: scenario.clone(),
@@ -231,14 +240,51 @@ pub fn check_of(scenario: &Scenario, vehicle: &Vehicle, a: &str, b: &str) -> Che
     }
 }
 
-/// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, `h_sub` scaling
-/// the limits. Each verdict belongs to the scenario's group, says what it checks ([`check_of`])
-/// and carries the validity warnings of its two builds.
+/// The error budget of comparing builds `a` and `b` of `scenario` over their traces: the
+/// geometric floor when exactly one of them is the linear model (the registry entry's `linear`)
+/// and the other has finite rotations, sized by the peak body rotation of that other build's run;
+/// each build's numerical error ([`registry::Catalogue::numerical_error`]); the coarser step.
+pub fn budget(
+    scenario: &Scenario,
+    overrides: &Overrides,
+    a: &(String, Result<Traces, BuildError>),
+    b: &(String, Result<Traces, BuildError>),
+) -> Budget {
+    let catalogue = &scenario.catalogue;
+    let linear = |name: &str| catalogue.is_linear(name);
+    let geometric = match (linear(&a.0), linear(&b.0)) {
+        (true, false) => rotation(&b.1),
+        (false, true) => rotation(&a.1),
+        _ => 0.0,
+    };
+    Budget {
+        geometric: compare::geometric_floor(geometric),
+        numerical: catalogue.numerical_error(&a.0, overrides)
+            + catalogue.numerical_error(&b.0, overrides),
+        h_sub: catalogue
+            .step(&a.0, overrides)
+            .max(catalogue.step(&b.0, overrides)),
+    }
+}
+
+/// The largest |roll| or |pitch| of a run, rad (0 for a failed run: its comparison is an error).
+fn rotation(traces: &Result<Traces, BuildError>) -> f64 {
+    let Ok(t) = traces else { return 0.0 };
+    ["roll", "pitch"]
+        .iter()
+        .filter_map(|c| crate::channels::index_of(c))
+        .flat_map(|i| t.columns[i].iter())
+        .fold(0.0, |m: f64, v| m.max(v.abs()))
+}
+
+/// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, each pair's
+/// limits sized by its own [`budget`]. Each verdict belongs to the scenario's group, says what it
+/// checks ([`check_of`]) and carries the validity warnings of its two builds.
 pub(crate) fn compare_runs(
     scenario: &Scenario,
     vehicle: &Vehicle,
     runs: &[(String, Result<Traces, BuildError>)],
-    h_sub: f64,
+    overrides: &Overrides,
 ) -> Vec<ScenarioVerdict> {
     let channels: Vec<&str> = scenario.channels.iter().map(String::as_str).collect();
     pairs(runs.len())
@@ -248,12 +294,12 @@ pub(crate) fn compare_runs(
                 as_build(&runs[i].0, &runs[i].1),
                 as_build(&runs[j].0, &runs[j].1),
             );
-            let mut verdict = compare::compare_scenario(
+            let mut verdict = compare::compare_pair(
                 &verdict_name(scenario, &runs[i].0, &runs[j].0),
                 &channels,
                 &a,
                 &b,
-                h_sub,
+                &budget(scenario, overrides, &runs[i], &runs[j]),
                 &scenario.tolerance,
             );
             verdict.group = scenario.name.clone();
@@ -262,4 +308,45 @@ pub(crate) fn compare_runs(
             verdict
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::attribution::{attribute, Role};
+
+    /// The shipped left bump with its three builds, each build's run in turn made 20 % too
+    /// large: the cause named is that build's role.
+    #[test]
+    fn a_departing_build_is_attributed_to_its_role() {
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/sedan-bump-left.toml"
+        );
+        let scenario = Scenario::load(file).unwrap();
+        let overrides = Overrides::default();
+        let outcome = run(&scenario, &overrides).unwrap();
+        assert_eq!(outcome.status(), Status::Pass);
+        assert_eq!(
+            outcome.attribution(),
+            None,
+            "nothing to attribute when all agree"
+        );
+        let (vehicle, _) = load_inputs(&scenario).unwrap();
+        for (build, cause) in [
+            ("analytic", Role::Equations),
+            ("nonlinear", Role::Geometry),
+            ("multibody", Role::Numerics),
+        ] {
+            let mut runs = outcome.runs.clone();
+            let (_, traces) = runs.iter_mut().find(|(b, _)| b == build).unwrap();
+            for column in &mut traces.as_mut().unwrap().columns {
+                column.iter_mut().for_each(|v| *v *= 1.2);
+            }
+            let verdicts = compare_runs(&scenario, &vehicle, &runs, &overrides);
+            let a = attribute(&verdicts, |b| scenario.catalogue.role(b)).expect(build);
+            assert_eq!(a.cause, cause, "{build}: {}", a.text);
+            assert!(a.text.contains(&format!("{build} departs")), "{}", a.text);
+        }
+    }
 }

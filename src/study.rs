@@ -525,7 +525,7 @@ pub(crate) fn judge(
     build: Option<&str>,
 ) -> Judgement {
     let overrides = Overrides::default();
-    let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
+    let verdicts = harness::compare_runs(s, vehicle, runs, &overrides);
     let mut failed = Vec::new();
     for v in verdicts
         .iter()

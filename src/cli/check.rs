@@ -197,6 +197,9 @@ pub(crate) fn verdict_table(outcomes: &[harness::Outcome]) -> String {
     let mut out = crate::report::text::table(&rows);
     let counts = Counts::of(outcomes.iter().flat_map(|o| &o.verdicts));
     out.push_str(&format!("{counts}\n"));
+    for (o, a) in outcomes.iter().filter_map(|o| Some((o, o.attribution()?))) {
+        out.push_str(&format!("cause: {}: {}\n", o.scenario.name, a.text));
+    }
     let all: Vec<BuildWarning> = outcomes.iter().flat_map(|o| o.warnings.clone()).collect();
     let mut lines = Vec::new();
     for o in outcomes {

@@ -10,6 +10,7 @@
 //! [`metric`] (the one list of metrics that judging and every report read), `judge`,
 //! [`verdict`] and [`counts`].
 
+pub mod attribution;
 pub mod counts;
 pub(crate) mod judge;
 pub mod measure;
@@ -26,8 +27,9 @@ pub use metric::{format_value, Bound};
 pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
-    default_floor, error_budget, ChannelTolerances, Limits, ToleranceError, Tolerances,
+    default_floor, error_budget, geometric_floor, Budget, ChannelTolerances, Limits,
+    ToleranceError, Tolerances,
 };
 pub use verdict::{
-    compare_channel, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,
+    compare_channel, compare_pair, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,
 };

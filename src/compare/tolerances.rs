@@ -175,13 +175,20 @@ impl Tolerances {
     }
 
     /// The limits for `channel` given the multibody substep `h_sub` (0 when neither build has
-    /// one) and the reference output step `dt_out`, both in seconds.
+    /// one) and the reference output step `dt_out`, both in seconds: those of a pair whose one
+    /// budget term is a build stepping at `h_sub` ([`Budget::of_step`]).
     pub fn resolve(&self, channel: &str, h_sub: f64, dt_out: f64) -> Limits {
+        self.resolve_budget(channel, &Budget::of_step(h_sub), dt_out)
+    }
+
+    /// The limits for `channel` of a pair of builds with error budget `budget`, the reference
+    /// output step `dt_out` in seconds.
+    pub fn resolve_budget(&self, channel: &str, budget: &Budget, dt_out: f64) -> Limits {
         let tol = match self.channels.get(channel) {
             Some(own) => own.over(&self.all),
             None => self.all.clone(),
         };
-        let epsilon = error_budget(h_sub);
+        let (epsilon, h_sub) = (budget.epsilon(), budget.h_sub);
         let floor = tol.floor.unwrap_or_else(|| default_floor(channel));
         let lag = tol.lag.unwrap_or(dt_out + h_sub / (2.0 * ZETA_MIN));
         Limits {
@@ -209,6 +216,56 @@ impl Tolerances {
 /// Δζ/ζ relative (worst at resonance). Derivation in docs/metrics.md.
 pub fn error_budget(h_sub: f64) -> f64 {
     EPSILON_BASE + OMEGA_MAX / (2.0 * ZETA_MIN) * h_sub
+}
+
+/// The measured geometric floor per radian of body rotation: the largest relative error, over
+/// the shipped scenarios and their channels, between the linear model and the nonlinear build
+/// (finite rotations, the same car), divided by the nonlinear build's peak |roll| or |pitch|,
+/// rad. The error is second order in the motion (a rotation φ moves a corner by r·φ²/2 on top of
+/// the linear r·φ), so relative to the first-order response it grows as φ: measured 0.03 to 0.29
+/// on the bumps and sines and 0.95 on the 8 Hz in-phase sine's pitch, a channel that is itself
+/// small there (docs/metrics.md, "Error budget").
+pub const GEOMETRIC_PER_RADIAN: f64 = 0.95;
+/// The geometric floor enters a pair's budget this many times over: the measured bound is a
+/// largest value over shipped roads and cars, and a new road or car may move it.
+pub const GEOMETRIC_MARGIN: f64 = 2.0;
+
+/// The terms a pair of builds' default limits are sized for, each a relative amplitude error
+/// (docs/metrics.md, "Error budget").
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Budget {
+    /// The geometric floor: between the linear model and a build with finite rotations, the
+    /// second-order effect of the rotations ([`geometric_floor`]); 0 between two builds that both
+    /// have them or both lack them.
+    pub geometric: f64,
+    /// The builds' numerical error: [`error_budget`] of each build that has a step error.
+    pub numerical: f64,
+    /// The coarsest step of the two builds, s (0 for two exact builds): the lag limit widens by
+    /// the numerical phase lag it adds.
+    pub h_sub: f64,
+}
+
+impl Budget {
+    /// A pair whose one term is a build stepping at `h_sub`.
+    pub fn of_step(h_sub: f64) -> Budget {
+        Budget {
+            geometric: 0.0,
+            numerical: error_budget(h_sub),
+            h_sub,
+        }
+    }
+
+    /// The relative amplitude error the pair may show: the geometric floor with its margin plus
+    /// the numerical term (which carries its own).
+    pub fn epsilon(&self) -> f64 {
+        GEOMETRIC_MARGIN * self.geometric + self.numerical
+    }
+}
+
+/// The geometric floor of a run whose body rotates by at most `rotation` rad (the peak |roll| or
+/// |pitch| of the build with finite rotations).
+pub fn geometric_floor(rotation: f64) -> f64 {
+    GEOMETRIC_PER_RADIAN * rotation
 }
 
 /// Default absolute floor for a channel, chosen by the quantity its name denotes (the project's

@@ -4,7 +4,7 @@
 use super::judge::{failure, judge, Failure};
 use super::metric::format_value;
 use super::signal::{check_signal, check_time, median_step, non_finite};
-use super::{metrics, Build, Limits, Metrics, Signal, Tolerances};
+use super::{metrics, Budget, Build, Limits, Metrics, Signal, Tolerances};
 use crate::engine::BuildError;
 use crate::warning::BuildWarning;
 use serde::{Deserialize, Serialize};
@@ -253,6 +253,22 @@ pub fn compare_scenario(
     h_sub: f64,
     tolerances: &Tolerances,
 ) -> ScenarioVerdict {
+    let budget = Budget::of_step(h_sub);
+    compare_pair(
+        scenario, channels, reference, candidate, &budget, tolerances,
+    )
+}
+
+/// [`compare_scenario`] with the default limits sized for the pair's own error `budget`.
+pub fn compare_pair(
+    scenario: &str,
+    channels: &[&str],
+    reference: &Build,
+    candidate: &Build,
+    budget: &Budget,
+    tolerances: &Tolerances,
+) -> ScenarioVerdict {
+    let h_sub = budget.h_sub;
     let mut errors = Vec::new();
     let mut warnings = Vec::new();
     let mut build_errors = Vec::new();
@@ -282,7 +298,7 @@ pub fn compare_scenario(
     let dt_out = traces.map_or(0.0, |(r, _)| median_step(r.time));
     let mut verdicts = Vec::with_capacity(channels.len());
     for &channel in channels {
-        let limits = tolerances.resolve(channel, h_sub, dt_out);
+        let limits = tolerances.resolve_budget(channel, budget, dt_out);
         let Some((r, c)) = traces else {
             verdicts.push(ChannelVerdict {
                 channel: channel.to_string(),

@@ -275,6 +275,10 @@ pub(crate) struct AnalyticSettings {
 }
 
 impl BuildSettings for AnalyticSettings {
+    fn exact(&self) -> bool {
+        true
+    }
+
     fn engine(
         &self,
         _: &str,

@@ -564,6 +564,10 @@ pub(crate) const ENTRY: Entry = Entry {
 pub(crate) struct NonlinearSettings {}
 
 impl BuildSettings for NonlinearSettings {
+    fn exact(&self) -> bool {
+        true
+    }
+
     fn engine(
         &self,
         _: &str,

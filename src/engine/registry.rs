@@ -92,6 +92,12 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
         0.0
     }
 
+    /// Whether the build solves its equations to rounding (an exact discretisation, located
+    /// events): its comparisons budget no numerical error for it.
+    fn exact(&self) -> bool {
+        false
+    }
+
     /// The fixed step the build integrates at, if it has one, s: `simulate` outputs at it unless
     /// told otherwise, and the car's fastest mode must be sampled by it.
     fn fixed_step(&self) -> Option<f64> {
@@ -362,6 +368,33 @@ impl Catalogue {
     /// [`BuildSettings::step`]); 0 for an unknown name.
     pub fn step(&self, name: &str, overrides: &Overrides) -> f64 {
         self.get(name).map_or(0.0, |b| b.settings.step(overrides))
+    }
+
+    /// The numerical error the build `name` adds to a comparison's budget: none for an exact
+    /// build, else [`crate::compare::error_budget`] at its step.
+    pub fn numerical_error(&self, name: &str, overrides: &Overrides) -> f64 {
+        if self.is_exact(name) {
+            0.0
+        } else {
+            crate::compare::error_budget(self.step(name, overrides))
+        }
+    }
+
+    /// Whether the build `name` solves its equations to rounding ([`BuildSettings::exact`]);
+    /// false for an unknown name.
+    pub fn is_exact(&self, name: &str) -> bool {
+        self.get(name).is_some_and(|b| b.settings.exact())
+    }
+
+    /// What the build `name` stands for when three builds are compared: the linear model's
+    /// equations, the exact finite-rotation geometry, or a numerical solution.
+    pub fn role(&self, name: &str) -> crate::compare::attribution::Role {
+        use crate::compare::attribution::Role;
+        match (self.is_linear(name), self.is_exact(name)) {
+            (true, _) => Role::Equations,
+            (false, true) => Role::Geometry,
+            (false, false) => Role::Numerics,
+        }
     }
 
     /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an

@@ -85,6 +85,26 @@ fn caught(s: &Scenario, p: &Prepared, fault: Fault) -> bool {
     judge_fault(s, p, fault).is_some_and(|j| !j.failed.is_empty())
 }
 
+/// The smallest size that `caught` accepts between `lo` (taken as missed) and `up` (caught), to
+/// within the factor `resolution`: bisection in the logarithm of the size, assuming a larger
+/// error is caught whenever a smaller one is. Returns the smallest size caught.
+pub fn bisect(
+    mut lo: f64,
+    mut up: f64,
+    resolution: f64,
+    mut caught: impl FnMut(f64) -> bool,
+) -> f64 {
+    while up / lo > resolution {
+        let mid = (lo * up).sqrt();
+        if caught(mid) {
+            up = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    up
+}
+
 /// The smallest error of sign `sign` in parameter (`section`, `key`) that some scenario of
 /// `cases` catches. Each scenario in turn is asked only whether it beats the best found so far
 /// (caught at the best size over the resolution); if so its own threshold is bisected (in the
@@ -106,7 +126,7 @@ fn search(
     };
     let mut best: Option<(f64, &Scenario)> = None;
     for &(s, p) in cases {
-        let mut up = best.map_or(bracket.largest, |(b, _)| b / bracket.resolution);
+        let up = best.map_or(bracket.largest, |(b, _)| b / bracket.resolution);
         if up < bracket.smallest {
             break;
         }
@@ -114,16 +134,10 @@ fn search(
         if !caught(s, p, fault(up)) {
             continue;
         }
-        let mut lo = bracket.smallest;
-        while up / lo > bracket.resolution {
-            let mid = (lo * up).sqrt();
+        let up = bisect(bracket.smallest, up, bracket.resolution, |size| {
             *runs += 1;
-            if caught(s, p, fault(mid)) {
-                up = mid;
-            } else {
-                lo = mid;
-            }
-        }
+            caught(s, p, fault(size))
+        });
         best = Some((up, s));
     }
     best.map(|(size, s)| Detection {
@@ -176,4 +190,34 @@ pub fn sensitivity(
         correct,
         rows,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_brackets_a_known_threshold_within_its_resolution() {
+        // A detector that catches every error of at least 0.37 %: the search must return a
+        // size caught, within one resolution step above the threshold.
+        let threshold = 3.7e-3;
+        let mut calls = 0;
+        let found = bisect(1e-4, 0.5, 1.1, |size| {
+            calls += 1;
+            size >= threshold
+        });
+        assert!(found >= threshold && found <= threshold * 1.1, "{found}");
+        // log2(ln(5000) / ln(1.1)) = 6.5: seven halvings of the log-bracket.
+        assert_eq!(calls, 7);
+    }
+
+    #[test]
+    fn the_parameters_are_the_tables_body_and_axle_keys() {
+        let keys = parameters();
+        assert!(keys.contains(&("body", "mass")));
+        assert!(keys.contains(&("rear", "anti_roll_stiffness")));
+        assert!(!keys.iter().any(|(_, k)| *k == "gravity"));
+        // 8 body keys, 6 per-axle keys on each axle.
+        assert_eq!(keys.len(), 8 + 2 * 6);
+    }
 }

@@ -13,6 +13,7 @@ mod compare;
 mod docs;
 mod domains;
 mod external;
+mod false_alarms;
 mod fuzz;
 mod iri;
 mod linearisation;

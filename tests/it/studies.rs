@@ -528,3 +528,23 @@ fn a_linear_car_has_no_events_to_report() {
     let e = study::envelope(&scenario, &[0.01, 0.05], 0.01, None, || {}).expect("study runs");
     assert!(e.events.is_empty() && e.points.iter().all(|p| p.reaches.is_empty()));
 }
+
+#[test]
+fn sensitivity_finds_a_mass_error_and_no_yaw_inertia_error() {
+    use twincar::study::sensitivity::{self, DEFAULT_BRACKET};
+    let scenarios = shipped(&["sedan-bump-left.toml"]);
+    let keys = [("body", "mass"), ("body", "yaw_inertia")];
+    let result = sensitivity::sensitivity(&scenarios, &keys, DEFAULT_BRACKET, || {}).unwrap();
+    assert!(result.correct.iter().all(|j| j.passed));
+    let (mass, yaw) = (&result.rows[0], &result.rows[1]);
+    // The linear 7-DOF model has no yaw freedom: no error in the yaw inertia can show, however
+    // large.
+    assert_eq!((&yaw.minus, &yaw.plus), (&None, &None));
+    // The mass sets the static tyre loads (tyre_* are totals) and the heave mode: an error of
+    // 1 % is far above what the exact pair resolves.
+    for d in [&mass.minus, &mass.plus] {
+        let d = d.as_ref().expect("a mass error is caught");
+        assert!(d.size < 0.01, "{}", d.size);
+        assert_eq!(d.scenario, "sedan-bump-left");
+    }
+}
