@@ -95,22 +95,11 @@ pub fn run(args: Args) -> anyhow::Result<Outcome> {
         all().for_each(|f| print!("{}", details(f)));
     }
     let caught = result.faults.iter().filter(|f| f.caught()).count();
-    let failing: Vec<&str> = result
-        .correct
-        .judgements
-        .iter()
-        .filter(|j| !j.passed)
-        .map(|j| j.scenario.as_str())
-        .collect();
     println!(
         "{caught}/{} faults caught over {} scenarios; correct model: {}",
         result.faults.len(),
         scenarios.len(),
-        if failing.is_empty() {
-            "passes all".to_string()
-        } else {
-            format!("FAILS {}", failing.join(", "))
-        }
+        correct_model(&result.correct.judgements)
     );
     Ok(if result.passed() {
         Outcome::Success
@@ -235,12 +224,6 @@ fn sensitivity(
         ]
     }));
     print!("{}", table(&rows));
-    let failing: Vec<&str> = result
-        .correct
-        .iter()
-        .filter(|j| !j.passed)
-        .map(|j| j.scenario.as_str())
-        .collect();
     let worst = result
         .rows
         .iter()
@@ -262,16 +245,26 @@ fn sensitivity(
             result.rows.len(),
             result.searched.len(),
             format_value(100.0 * (bracket.resolution - 1.0)),
-            if failing.is_empty() {
-                "passes all".to_string()
-            } else {
-                format!("FAILS {}", failing.join(", "))
-            }
+            correct_model(&result.correct)
         );
     }
-    Ok(if failing.is_empty() {
+    Ok(if result.correct.iter().all(|j| j.passed) {
         Outcome::Success
     } else {
         Outcome::Disagreement
     })
+}
+
+/// How the correct model fared: `passes all`, or `FAILS` and the scenarios it fails.
+fn correct_model(judgements: &[study::Judgement]) -> String {
+    let failing: Vec<&str> = judgements
+        .iter()
+        .filter(|j| !j.passed)
+        .map(|j| j.scenario.as_str())
+        .collect();
+    if failing.is_empty() {
+        "passes all".to_string()
+    } else {
+        format!("FAILS {}", failing.join(", "))
+    }
 }
