@@ -549,8 +549,13 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
     assert_eq!(harness::h_sub(&stepped, &Overrides::default()), 1e-4);
     let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
     let tolerances = Tolerances::default();
+    // The pair's budget: the external build's step error, and the geometric floor a build of
+    // unknown kinematics is given against the linear model.
+    let overrides = Overrides::default();
+    let budget = harness::budget(&stepped, &overrides, &outcome.runs[0], &outcome.runs[1]);
+    assert_eq!(budget.numerical, twincar::compare::error_budget(1e-4));
     for c in &outcome.verdicts[0].channels {
-        let expected = tolerances.resolve(&c.channel, 1e-4, stepped.dt);
+        let expected = tolerances.resolve_budget(&c.channel, &budget, stepped.dt);
         let unstepped = tolerances.resolve(&c.channel, 0.0, stepped.dt);
         assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
         assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
