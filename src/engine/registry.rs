@@ -101,6 +101,13 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
         0.0
     }
 
+    /// Whether the build solves its equations to rounding (an exact discretisation, located
+    /// events): when three builds are compared it stands for the exact geometry
+    /// ([`Catalogue::role`]).
+    fn exact(&self) -> bool {
+        false
+    }
+
     /// The fixed step the build integrates at, if it has one, s: `simulate` outputs at it unless
     /// told otherwise, and the car's fastest mode must be sampled by it.
     fn fixed_step(&self) -> Option<f64> {
@@ -389,6 +396,23 @@ impl Catalogue {
     pub fn numerical_error(&self, name: &str, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
         self.get(name)
             .map_or(0.0, |b| b.settings.numerical_error(overrides, vehicle))
+    }
+
+    /// Whether the build `name` solves its equations to rounding ([`BuildSettings::exact`]);
+    /// false for an unknown name.
+    pub fn is_exact(&self, name: &str) -> bool {
+        self.get(name).is_some_and(|b| b.settings.exact())
+    }
+
+    /// What the build `name` stands for when three builds are compared: the linear model's
+    /// equations, the exact finite-rotation geometry, or a numerical solution.
+    pub fn role(&self, name: &str) -> crate::compare::attribution::Role {
+        use crate::compare::attribution::Role;
+        match (self.is_linear(name), self.is_exact(name)) {
+            (true, _) => Role::Equations,
+            (false, true) => Role::Geometry,
+            (false, false) => Role::Numerics,
+        }
     }
 
     /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an

@@ -12,6 +12,11 @@
 //!   exit-relevant figures (`14 scenarios`, `8/13`) must match exactly; two figures both below
 //!   1e-12 in size are both zero to rounding (roll on a road with one path under both wheels).
 //!
+//! A maintainer whose change moves shown output runs the page's test with `TWINCAR_BLESS_DOCS=1`:
+//! each differing example without a `…` line then has its shown output replaced by what the
+//! command printed (the test still fails, listing them, so the change is read before it is
+//! committed); an example with `…` lines is left for a person to edit.
+//!
 //! `twincar` is the binary cargo built for this test; `cargo run --release -- ARGS` in a shown
 //! command is the same binary. Each page's commands run in order in one fresh folder holding a
 //! copy of `scenarios/`, so an example may read what an earlier one on the page wrote.
@@ -27,6 +32,8 @@ fn root() -> PathBuf {
 #[derive(Debug)]
 struct Example {
     line: usize,
+    /// The 0-based index of the page line where its shown output begins.
+    output_from: usize,
     command: String,
     expected: Vec<String>,
 }
@@ -54,11 +61,13 @@ fn examples(text: &str) -> Vec<Example> {
             continuing = part.ends_with('\\');
             ex.command.push(' ');
             ex.command.push_str(part.trim_end_matches('\\').trim());
+            ex.output_from = i + 1;
         } else if let Some(cmd) = line.strip_prefix("$ ") {
             block_has_command = true;
             continuing = cmd.trim_end().ends_with('\\');
             out.push(Example {
                 line: i + 1,
+                output_from: i + 1,
                 command: cmd.trim_end().trim_end_matches('\\').trim().to_string(),
                 expected: Vec::new(),
             });
@@ -251,9 +260,15 @@ fn check_page(page: &str) {
     let examples = examples(&text);
     let dir = work_folder();
     let mut failures = Vec::new();
+    let bless = std::env::var_os("TWINCAR_BLESS_DOCS").is_some();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut blessed = Vec::new();
     for ex in &examples {
         let actual = run(&ex.command, dir.path());
         if !output_matches(&ex.expected, &actual) {
+            if bless && !ex.expected.iter().any(|l| l.trim_end().ends_with('…')) {
+                blessed.push((ex.output_from, ex.expected.len(), actual.clone()));
+            }
             failures.push(format!(
                 "{page}:{}: `{}`\n--- the page shows:\n{}\n--- the command printed:\n{}\n",
                 ex.line,
@@ -262,6 +277,12 @@ fn check_page(page: &str) {
                 actual.join("\n")
             ));
         }
+    }
+    for (from, len, actual) in blessed.into_iter().rev() {
+        lines.splice(from..from + len, actual);
+    }
+    if bless {
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     }
     assert!(
         failures.is_empty(),

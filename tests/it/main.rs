@@ -16,6 +16,7 @@ mod domains;
 mod external;
 mod fmi;
 mod fmi_export;
+mod false_alarms;
 mod fuzz;
 mod iri;
 mod linearisation;
