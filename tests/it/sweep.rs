@@ -49,7 +49,7 @@ fn a_grid_has_the_product_of_its_levels_and_the_last_entry_varies_fastest() {
         ["point", "body.mass [kg]", "rear.damping [N*s/m]", "verdict"].map(String::from)
     );
     // A sweep of the scenario's own builds unless it names others.
-    assert_eq!(s.scenario.builds, ["analytic", "multibody", "nonlinear"]);
+    assert_eq!(s.scenario.builds, ["analytic", "multibody"]);
 }
 
 #[test]
