@@ -223,13 +223,15 @@ fn deviation_scale_and_offset_map_the_fmus_outputs_to_twincars() {
 fn the_vehicle_file_drives_the_fmus_parameters() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = build_fmu(dir.path(), "car7", 3, 0, None);
-    // A car the FMU's start values do not describe: heavier, stiffer at the front, with bars.
+    // A car the FMU's start values do not describe: heavier, stiffer at the front, with a
+    // stiffer front bar (the FMU's start values are the sedan's without bars).
     let text = std::fs::read_to_string(sedan())
         .unwrap()
         .replace("mass = 1200.0", "mass = 1500.0")
+        .replace("spring_stiffness = 20000.0", "spring_stiffness = 26000.0")
         .replace(
-            "spring_stiffness = 20000.0",
-            "spring_stiffness = 26000.0\nanti_roll_stiffness = 30000.0",
+            "anti_roll_stiffness = 17500.0",
+            "anti_roll_stiffness = 30000.0",
         );
     let vehicle_file = dir.path().join("heavy-car.toml");
     std::fs::write(&vehicle_file, text).unwrap();
