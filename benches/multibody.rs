@@ -56,6 +56,7 @@ fn settings(substeps: usize) -> MultibodySettings {
         dt: 1e-3,
         substeps,
         joints: JointFlavour::Impulse,
+        extrapolate: false,
     }
 }
 

@@ -16,6 +16,7 @@ use crate::vehicle::{Corner, Vehicle};
 use rayon::prelude::*;
 
 pub mod events;
+pub mod sensitivity;
 
 /// The body channels whose worst NRMSE is a study's aggregate error: the motions a ride engineer
 /// reads first, and the ones both builds compute without a model of the tyre contact.
@@ -76,9 +77,9 @@ pub fn nrmse(
     tolerances: &Tolerances,
 ) -> Result<f64, StudyError> {
     let dt = compare::median_step(time);
-    // Only the floor of the limits enters the NRMSE; h_sub scales the pass/fail limits, which a
-    // study does not apply.
-    let limits = tolerances.resolve(channel, 0.0, dt);
+    // Only the floor of the limits enters the NRMSE; the step and the numerical error scale the
+    // pass/fail limits, which a study does not apply.
+    let limits = tolerances.resolve(channel, 0.0, 0.0, dt);
     let signal = |values| Signal { time, values };
     compare::metrics(signal(reference), signal(candidate), &limits)
         .map(|m| m.nrmse)
@@ -175,14 +176,11 @@ pub fn fitted_order(h: &[f64], e: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// Richardson extrapolation to h → 0 of a quantity with an error of order `order` in h, from its
-/// values at a coarse and a fine step (`ratio` = h_coarse / h_fine): y_fine + (y_fine −
-/// y_coarse) / (ratio^order − 1), i.e. 2·y_fine − y_coarse for first order and halving.
+/// [`multibody::richardson`] sample by sample.
 pub fn richardson(coarse: &[f64], fine: &[f64], ratio: f64, order: f64) -> Vec<f64> {
-    let k = 1.0 / (ratio.powf(order) - 1.0);
     fine.iter()
         .zip(coarse)
-        .map(|(f, c)| f + (f - c) * k)
+        .map(|(f, c)| multibody::richardson(*c, *f, ratio, order))
         .collect()
 }
 
@@ -236,14 +234,17 @@ pub struct Convergence {
     /// The build the multibody runs are measured against: analytic for a linear car, nonlinear
     /// for a car with nonlinear parts.
     pub reference: &'static str,
+    /// The order the scheme has in theory: 1 for the raw build, 2 extrapolated. The Richardson
+    /// trace below is taken at it.
+    pub scheme_order: f64,
     /// One per substep count, coarsest first.
     pub levels: Vec<Level>,
     /// Observed order of the aggregate error between level k and k+1.
     pub pair_orders: Vec<f64>,
     /// Least-squares order of the aggregate error over all levels.
     pub fitted_order: f64,
-    /// The first-order Richardson trace from the two finest levels against the reference:
-    /// what is left is not first order in h_sub (the geometric floor).
+    /// The Richardson trace (at `scheme_order`) from the two finest levels against the
+    /// reference: what is left is not of that order in h_sub (the floor).
     pub extrapolated: Agreement,
     /// Each body channel's order above its own floor. The order is judged per channel because
     /// the floors differ (roll's geometric floor is several times the accelerations'), so the
@@ -277,12 +278,24 @@ pub(crate) fn default_substeps(scenario: &Scenario) -> Vec<usize> {
     }
 }
 
-/// Runs the multibody build of `scenario` at each substep count (at least three, increasing)
-/// and the analytic build once, and measures the error, its order and its floor. `tick` is called
-/// after each of the `substeps.len() + 1` runs (a progress bar).
+/// Runs the raw multibody build of `scenario` (no extrapolation: rapier's own first-order
+/// error) at each substep count (at least three, increasing) and the reference once, and
+/// measures the error, its order and its floor. `tick` is called after each of the
+/// `substeps.len() + 1` runs (a progress bar).
 pub fn converge(
     scenario: &Scenario,
     substeps: &[usize],
+    tick: impl Fn() + Sync,
+) -> Result<Convergence, StudyError> {
+    converge_build(scenario, substeps, false, tick)
+}
+
+/// [`converge`] of the build with `extrapolate` on or off at every level: extrapolated, the
+/// error is second order and the Richardson residual is taken at that order.
+pub fn converge_build(
+    scenario: &Scenario,
+    substeps: &[usize],
+    extrapolate: bool,
     tick: impl Fn() + Sync,
 ) -> Result<Convergence, StudyError> {
     if substeps.len() < 3 || substeps[0] == 0 || substeps.windows(2).any(|w| w[1] <= w[0]) {
@@ -313,6 +326,7 @@ pub fn converge(
         .map(|&n| {
             let overrides = Overrides {
                 substeps: Some(n),
+                extrapolate: Some(extrapolate),
                 ..Overrides::default()
             };
             let run = run_build(scenario, multibody::NAME, &overrides, &vehicle, &inputs);
@@ -339,6 +353,7 @@ pub fn converge(
         .collect::<Result<_, StudyError>>()?;
     let h: Vec<f64> = levels.iter().map(|l| l.h_sub).collect();
     let e: Vec<f64> = levels.iter().map(|l| l.agreement.aggregate).collect();
+    let scheme_order = if extrapolate { 2.0 } else { 1.0 };
     let (coarse, fine) = (&runs[runs.len() - 2], &runs[runs.len() - 1]);
     let ratio = h[h.len() - 2] / h[h.len() - 1];
     let extrapolated = Traces {
@@ -347,7 +362,7 @@ pub fn converge(
             .columns
             .iter()
             .zip(&fine.columns)
-            .map(|(c, f)| richardson(c, f, ratio, 1.0))
+            .map(|(c, f)| richardson(c, f, ratio, scheme_order))
             .collect(),
         warnings: Vec::new(),
     };
@@ -373,6 +388,7 @@ pub fn converge(
         .collect();
     Ok(Convergence {
         reference: reference_build,
+        scheme_order,
         pair_orders: pair_orders(&h, &e),
         fitted_order: fitted_order(&h, &e),
         extrapolated,
@@ -408,6 +424,7 @@ pub(crate) fn fault_label(fault: Option<Fault>) -> String {
         Some(Fault::AntiRollSign) => "anti-roll bar sign flipped".into(),
         Some(Fault::BumpReboundSwapped) => "damper bump/rebound swapped".into(),
         Some(Fault::StopClearanceSign) => "stop clearance sign".into(),
+        Some(Fault::Parameter(p)) => format!("{} {:+} %", p.dotted(), 100.0 * p.relative),
     }
 }
 
@@ -478,22 +495,21 @@ impl Selftest {
     }
 }
 
-/// Runs every scenario's builds once with the correct model, then, for each of `faults`, the
-/// build it names alone with the fault in every scenario that runs that build (rayon over fault
-/// × scenario), comparing it with the same runs of the other builds: they do not depend on the
-/// faulty build. `tick` is called after each scenario's correct runs and after each fault ×
-/// scenario case: `scenarios.len() × (1 + faults.len())` times (a progress bar).
-pub fn selftest(
+/// One scenario's vehicle, wheel inputs and each build's run with the correct model: what a
+/// study that varies one build compares that build's runs against.
+pub(crate) struct Prepared {
+    pub(crate) vehicle: Vehicle,
+    pub(crate) inputs: WheelInputs,
+    pub(crate) runs: Vec<(String, Result<Traces, BuildError>)>,
+}
+
+/// Every scenario's builds run once with the correct model (rayon over scenarios), `tick`
+/// called after each scenario.
+pub(crate) fn prepare_runs(
     scenarios: &[Scenario],
-    faults: &[Fault],
-    tick: impl Fn() + Sync,
-) -> Result<Selftest, StudyError> {
-    struct Prepared {
-        vehicle: Vehicle,
-        inputs: WheelInputs,
-        runs: Vec<(String, Result<Traces, BuildError>)>,
-    }
-    let prepared: Vec<Prepared> = scenarios
+    tick: &(impl Fn() + Sync),
+) -> Result<Vec<Prepared>, StudyError> {
+    scenarios
         .par_iter()
         .map(|s| {
             let (vehicle, inputs) = prepare(s)?;
@@ -512,38 +528,69 @@ pub fn selftest(
                 runs,
             })
         })
-        .collect::<Result<_, StudyError>>()?;
-    // The pairs judged are those with `build` in them, or every pair for `None`.
-    let judge = |s: &Scenario,
-                 vehicle: &Vehicle,
-                 runs: &[(String, Result<Traces, BuildError>)],
-                 build: Option<&str>| {
-        let overrides = Overrides::default();
-        let verdicts = harness::compare_runs(s, vehicle, runs, harness::h_sub(s, &overrides));
-        let mut failed = Vec::new();
-        for v in verdicts
-            .iter()
-            .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
-        {
-            // As the run's exit code reads it: a linearisation check that departs is the car's
-            // physics, so it neither catches a fault nor raises a false alarm.
-            match &v.gate() {
-                Status::Pass => {}
-                Status::Error(message) => failed.push(format!("error: {message}")),
-                Status::Fail => failed.extend(
-                    v.channels
-                        .iter()
-                        .filter(|c| c.status != Status::Pass)
-                        .map(|c| c.channel.clone()),
-                ),
-            }
+        .collect()
+}
+
+/// How `s` judges `runs`: the pairs with `build` in them, or every pair for `None`, read as the
+/// run's exit code reads them.
+pub(crate) fn judge(
+    s: &Scenario,
+    vehicle: &Vehicle,
+    runs: &[(String, Result<Traces, BuildError>)],
+    build: Option<&str>,
+) -> Judgement {
+    let overrides = Overrides::default();
+    let verdicts = harness::compare_runs(s, vehicle, runs, &overrides);
+    let mut failed = Vec::new();
+    for v in verdicts
+        .iter()
+        .filter(|v| build.is_none_or(|b| v.reference == b || v.candidate == b))
+    {
+        // As the run's exit code reads it: a linearisation check that departs is the car's
+        // physics, so it neither catches a fault nor raises a false alarm.
+        match &v.gate() {
+            Status::Pass => {}
+            Status::Error(message) => failed.push(format!("error: {message}")),
+            Status::Fail => failed.extend(
+                v.channels
+                    .iter()
+                    .filter(|c| c.status != Status::Pass)
+                    .map(|c| c.channel.clone()),
+            ),
         }
-        Judgement {
-            scenario: s.name.clone(),
-            passed: verdicts.iter().all(|v| v.gate() == Status::Pass),
-            failed,
-        }
+    }
+    Judgement {
+        scenario: s.name.clone(),
+        passed: verdicts.iter().all(|v| v.gate() == Status::Pass),
+        failed,
+    }
+}
+
+/// The faulty build's run in place of its correct one in `p`'s runs, judged by `s` over the
+/// pairs with that build; `None` when `s` does not run the build the fault names.
+pub(crate) fn judge_fault(s: &Scenario, p: &Prepared, fault: Fault) -> Option<Judgement> {
+    let build = fault.build();
+    let faulty = p.runs.iter().position(|(b, _)| b == build)?;
+    let overrides = Overrides {
+        fault: Some(fault),
+        ..Overrides::default()
     };
+    let mut runs = p.runs.clone();
+    runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
+    Some(judge(s, &p.vehicle, &runs, Some(build)))
+}
+
+/// Runs every scenario's builds once with the correct model, then, for each of `faults`, the
+/// build it names alone with the fault in every scenario that runs that build (rayon over fault
+/// × scenario), comparing it with the same runs of the other builds: they do not depend on the
+/// faulty build. `tick` is called after each scenario's correct runs and after each fault ×
+/// scenario case: `scenarios.len() × (1 + faults.len())` times (a progress bar).
+pub fn selftest(
+    scenarios: &[Scenario],
+    faults: &[Fault],
+    tick: impl Fn() + Sync,
+) -> Result<Selftest, StudyError> {
+    let prepared = prepare_runs(scenarios, &tick)?;
     let correct = FaultResult {
         fault: None,
         judgements: scenarios
@@ -558,16 +605,7 @@ pub fn selftest(
     let judged: Vec<Option<Judgement>> = cases
         .par_iter()
         .map(|&(f, k)| {
-            let (s, p, build) = (&scenarios[k], &prepared[k], faults[f].build());
-            let judgement = p.runs.iter().position(|(b, _)| b == build).map(|faulty| {
-                let overrides = Overrides {
-                    fault: Some(faults[f]),
-                    ..Overrides::default()
-                };
-                let mut runs = p.runs.clone();
-                runs[faulty].1 = run_build(s, build, &overrides, &p.vehicle, &p.inputs);
-                judge(s, &p.vehicle, &runs, Some(build))
-            });
+            let judgement = judge_fault(&scenarios[k], &prepared[k], faults[f]);
             tick();
             judgement
         })

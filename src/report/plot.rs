@@ -93,6 +93,9 @@ pub enum PlotError {
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 420;
 const DIFF_HEIGHT: u32 = 220;
+/// The legend below a chart: entries a row, and a row's height in pixels.
+const LEGEND_PER_ROW: usize = 2;
+const LEGEND_ROW: u32 = 18;
 /// Tableau 10: distinguishable, and the first two (reference blue, candidate red) also in print.
 const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
@@ -158,31 +161,66 @@ fn envelope(points: Vec<(f64, f64)>, x_range: (f64, f64), log_x: bool) -> Vec<(f
     if points.len() <= 2 * ENVELOPE_COLUMNS {
         return points;
     }
+    let (x, y): (Vec<f64>, Vec<f64>) = points.into_iter().unzip();
+    let (x, ys) = decimate(&x, &[&y], ENVELOPE_COLUMNS, x_range, log_x);
+    x.into_iter().zip(ys.into_iter().flatten()).collect()
+}
+
+/// The one display decimation (the SVG charts' and the report pages' interactive plots'): the
+/// samples `x` (increasing) of several series `ys` on it, cut into `columns` equal columns of
+/// `x_range` (of ln x when `log_x`), keep per column two abscissae, its first and last sample's,
+/// and for each series its lowest and highest value there, in the order they occur. Every peak
+/// of every series keeps its value exactly and moves by less than a column; a column of one or
+/// two samples keeps them as they are. Non-finite values are passed over (a column of only
+/// those keeps NaN, a gap).
+pub(crate) fn decimate(
+    x: &[f64],
+    ys: &[&[f64]],
+    columns: usize,
+    x_range: (f64, f64),
+    log_x: bool,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let to_axis = |x: f64| if log_x { x.ln() } else { x };
     let (lo, hi) = (to_axis(x_range.0), to_axis(x_range.1));
     let column = |x: f64| {
-        let c = ((to_axis(x) - lo) / (hi - lo) * ENVELOPE_COLUMNS as f64) as usize;
-        c.min(ENVELOPE_COLUMNS - 1)
+        let c = ((to_axis(x) - lo) / (hi - lo) * columns as f64).max(0.0) as usize;
+        c.min(columns - 1)
     };
-    let mut out = Vec::with_capacity(2 * ENVELOPE_COLUMNS);
+    let mut out_x = Vec::with_capacity(2 * columns);
+    let mut out_ys: Vec<Vec<f64>> = ys.iter().map(|_| Vec::with_capacity(2 * columns)).collect();
     let mut start = 0;
-    while start < points.len() {
-        let col = column(points[start].0);
-        let mut end = start;
-        while end < points.len() && column(points[end].0) == col {
+    while start < x.len() {
+        let col = column(x[start]);
+        let mut end = start + 1;
+        while end < x.len() && column(x[end]) == col {
             end += 1;
         }
-        let bucket = &points[start..end];
-        let by_y = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
-        let low = bucket.iter().min_by(by_y).expect("bucket is not empty");
-        let high = bucket.iter().max_by(by_y).expect("bucket is not empty");
-        let mut keep = vec![*low, *high];
-        keep.sort_by(|a, b| a.0.total_cmp(&b.0));
-        keep.dedup();
-        out.extend(keep);
+        if end - start <= 2 {
+            out_x.extend_from_slice(&x[start..end]);
+            for (out, y) in out_ys.iter_mut().zip(ys) {
+                out.extend_from_slice(&y[start..end]);
+            }
+        } else {
+            out_x.extend([x[start], x[end - 1]]);
+            for (out, y) in out_ys.iter_mut().zip(ys) {
+                let finite = || (start..end).filter(|&i| y[i].is_finite());
+                let by_value = |a: &usize, b: &usize| y[*a].total_cmp(&y[*b]);
+                match (finite().min_by(by_value), finite().max_by(by_value)) {
+                    (Some(low), Some(high)) => {
+                        let (a, b) = if low <= high {
+                            (low, high)
+                        } else {
+                            (high, low)
+                        };
+                        out.extend([y[a], y[b]]);
+                    }
+                    _ => out.extend([f64::NAN, f64::NAN]),
+                }
+            }
+        }
         start = end;
     }
-    out
+    (out_x, out_ys)
 }
 
 /// Bounds of all points, widened when flat and padded 5 % on linear axes (log axes by the same
@@ -258,7 +296,17 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let mut builder = ChartBuilder::on(area);
+    let labelled: Vec<(&str, RGBColor)> = all
+        .iter()
+        .zip(colours.iter().cycle())
+        .filter(|(s, _)| !s.label.is_empty())
+        .map(|(s, c)| (s.label.as_str(), *c))
+        .collect();
+    // The legend sits below the chart, never on the data: two entries a row.
+    let rows = labelled.len().div_ceil(LEGEND_PER_ROW) as u32;
+    let height = area.dim_in_pixel().1;
+    let (area, legend_area) = area.split_vertically(height - rows * LEGEND_ROW);
+    let mut builder = ChartBuilder::on(&area);
     builder
         .margin(12)
         .x_label_area_size(42)
@@ -287,22 +335,24 @@ where
             .runs
             .iter()
             .map(|run| PathElement::new(run.clone(), style));
-        let drawn = chart.draw_series(paths).map_err(drawing_error)?;
-        if !series.label.is_empty() {
-            let legend = *colour;
-            drawn.label(series.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], legend.stroke_width(2))
-            });
-        }
+        chart.draw_series(paths).map_err(drawing_error)?;
     }
-    if all.iter().any(|s| !s.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
+    let column = (area.dim_in_pixel().0 as i32 - 90) / LEGEND_PER_ROW as i32;
+    for (k, (label, colour)) in labelled.iter().enumerate() {
+        let x = 90 + column * (k % LEGEND_PER_ROW) as i32;
+        let y = (LEGEND_ROW as usize * (k / LEGEND_PER_ROW)) as i32 + LEGEND_ROW as i32 / 2;
+        legend_area
+            .draw(&PathElement::new(
+                vec![(x, y), (x + 24, y)],
+                colour.stroke_width(2),
+            ))
+            .map_err(drawing_error)?;
+        legend_area
+            .draw(&Text::new(
+                label.to_string(),
+                (x + 30, y - 7),
+                ("sans-serif", 13),
+            ))
             .map_err(drawing_error)?;
     }
     Ok(())
@@ -374,13 +424,62 @@ fn prepare(
 
 /// A chart of one or more series on shared axes, as an SVG document.
 pub fn line_chart(axes: &Axes, series: &[Series]) -> Result<String, PlotError> {
+    line_chart_with_guides(axes, series, 0)
+}
+
+/// [`line_chart`] whose last `guides` series are reference lines (class boundaries), drawn in
+/// greys from light to dark so that no guide takes a data series' colour.
+pub fn line_chart_with_guides(
+    axes: &Axes,
+    series: &[Series],
+    guides: usize,
+) -> Result<String, PlotError> {
     let (all, x) = prepare(series, axes.log_x, axes.log_y)?;
     let y = bounds(&all, |p| p.1, axes.log_y);
+    let data = series.len().saturating_sub(guides);
+    let colours: Vec<RGBColor> = (0..series.len())
+        .map(|k| {
+            if k < data {
+                COLOURS[k % COLOURS.len()]
+            } else {
+                // k ≥ data, so guides ≥ 1 here.
+                let grey = (200 - 120 * (k - data) / (guides - 1).max(1)) as u8;
+                RGBColor(grey, grey, grey)
+            }
+        })
+        .collect();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
-        panel_scaled(&root, axes, x, y, &all, &COLOURS)?;
+        panel_scaled(&root, axes, x, y, &all, &colours)?;
+        root.present().map_err(drawing_error)?;
+    }
+    Ok(svg)
+}
+
+/// Charts stacked as one SVG document on one x axis, one panel per y unit (a chart never mixes
+/// units on one axis): each panel's series on its own y scale, the x range the union of all.
+pub fn stacked(panels: &[(Axes, &[Series])]) -> Result<String, PlotError> {
+    let prepared = panels
+        .iter()
+        .map(|(axes, series)| prepare(series, axes.log_x, axes.log_y))
+        .collect::<Result<Vec<_>, _>>()?;
+    let x = prepared
+        .iter()
+        .map(|(_, x)| *x)
+        .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+        .ok_or(PlotError::NoSeries)?;
+    let mut svg = String::new();
+    {
+        let height = HEIGHT * panels.len() as u32;
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(drawing_error)?;
+        let areas = root.split_evenly((panels.len(), 1));
+        for ((area, (axes, _)), (all, _)) in areas.iter().zip(panels).zip(&prepared) {
+            let y = bounds(all, |p| p.1, axes.log_y);
+            panel_scaled(area, axes, x, y, all, &COLOURS)?;
+        }
         root.present().map_err(drawing_error)?;
     }
     Ok(svg)

@@ -6,6 +6,7 @@ mod common;
 
 mod analytic;
 mod baseline;
+mod browser;
 mod check;
 mod cli;
 mod comfort;
@@ -15,6 +16,7 @@ mod domains;
 mod external;
 mod fmi;
 mod fmi_export;
+mod false_alarms;
 mod fuzz;
 mod iri;
 mod linearisation;

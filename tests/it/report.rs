@@ -99,6 +99,7 @@ fn verdict(reference: &Build, candidate: &Build, scenario: &str) -> ScenarioVerd
         reference,
         candidate,
         1e-4,
+        0.0,
         &Tolerances::default(),
     )
 }
@@ -173,7 +174,7 @@ fn junit_has_a_testcase_per_channel_and_failures_where_expected() {
 fn junit_shows_a_scenario_error_no_channel_carries() {
     let f = fixture();
     let r = build("analytic", &f.t_ref, &f.reference);
-    let v = compare_scenario("empty", &[], &r, &r, 0.0, &Tolerances::default());
+    let v = compare_scenario("empty", &[], &r, &r, 0.0, 0.0, &Tolerances::default());
     let xml = junit::junit_xml(&[v]).unwrap();
     let doc = roxmltree::Document::parse(&xml).unwrap();
     let case = doc
@@ -208,8 +209,19 @@ fn scenario_html_shows_every_channel_with_a_plot() {
             .find(&section)
             .unwrap_or_else(|| panic!("{channel} missing"));
         let end = page[start..].find("</section>").unwrap() + start;
-        assert!(page[start..end].contains("<svg"), "{channel} has no plot");
+        // The plot's containers, which the page's script fills from the page's data.
+        assert!(
+            page[start..end].contains(&format!(
+                "<div id=\"live-{channel}\">\n<div class=\"chart\">"
+            )),
+            "{channel} has no plot"
+        );
+        let unit = twincar::channels::unit_of(channel).unwrap();
+        assert!(page[start..end].contains(&format!("<h3>{channel} [{unit}]")));
     }
+    // The data and the plotting library are in the page: it opens with no network.
+    assert!(page.contains("id=\"twincar-data\"") && page.contains("uPlot"));
+    assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     assert!(page.contains("road.height"));
     assert!(page.contains("road profile resampled"));
     // Roll's NRMSE cell is the one marked failed.
