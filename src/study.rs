@@ -721,8 +721,11 @@ pub fn envelope(
             "the road is flat under the wheels: there is no amplitude to scale",
         )));
     }
+    // The raw build: the envelope separates the geometric error, which grows with the amplitude,
+    // from rapier's own first-order error, which does not.
     let overrides = Overrides {
         substeps,
+        extrapolate: Some(false),
         ..Overrides::default()
     };
     let points: Vec<EnvelopePoint> = amplitudes

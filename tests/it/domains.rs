@@ -516,7 +516,7 @@ fn a_build_that_diverges_names_the_scenario_and_the_vehicle() {
     let text = BUMP
         .replace("SEDAN", "stiff.toml")
         .replace("ROADS", &shipped("roads").to_string_lossy())
-        + "[multibody]\nsubsteps = 1\n";
+        + "[multibody]\nsubsteps = 1\nextrapolate = false\n";
     let file = dir.path().join("case.toml");
     std::fs::write(&file, text).unwrap();
     let scenario = Scenario::load(&file).unwrap();
