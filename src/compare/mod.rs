@@ -10,6 +10,7 @@
 //! [`metric`] (the one list of metrics that judging and every report read), `judge`,
 //! [`verdict`] and [`counts`].
 
+pub mod attribution;
 pub mod counts;
 pub(crate) mod judge;
 pub mod measure;
@@ -22,13 +23,13 @@ pub use counts::Counts;
 pub use judge::Failure;
 pub use measure::{metrics, Metrics};
 pub(crate) use metric::METRICS;
-pub use metric::{format_value, Bound};
+pub use metric::{format_against, format_limit, format_value, Bound};
 pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
-    default_floor, error_budget, first_order_error, ChannelTolerances, Limits, ToleranceError,
-    Tolerances,
+    default_floor, error_budget, first_order_error, geometric_floor, Budget, ChannelTolerances, Limits,
+    ToleranceError, Tolerances,
 };
 pub use verdict::{
-    compare_channel, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,
+    compare_channel, compare_pair, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,
 };

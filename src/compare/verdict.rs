@@ -4,7 +4,7 @@
 use super::judge::{failure, judge, Failure};
 use super::metric::format_value;
 use super::signal::{check_signal, check_time, median_step, non_finite};
-use super::{metrics, Build, Limits, Metrics, Signal, Tolerances};
+use super::{metrics, Budget, Build, Limits, Metrics, Signal, Tolerances};
 use crate::engine::BuildError;
 use crate::warning::BuildWarning;
 use serde::{Deserialize, Serialize};
@@ -255,6 +255,22 @@ pub fn compare_scenario(
     numerical_error: f64,
     tolerances: &Tolerances,
 ) -> ScenarioVerdict {
+    let budget = Budget::numerical(h_sub, numerical_error);
+    compare_pair(
+        scenario, channels, reference, candidate, &budget, tolerances,
+    )
+}
+
+/// [`compare_scenario`] with the default limits sized for the pair's own error `budget`.
+pub fn compare_pair(
+    scenario: &str,
+    channels: &[&str],
+    reference: &Build,
+    candidate: &Build,
+    budget: &Budget,
+    tolerances: &Tolerances,
+) -> ScenarioVerdict {
+    let h_sub = budget.h_sub;
     let mut errors = Vec::new();
     let mut warnings = Vec::new();
     let mut build_errors = Vec::new();
@@ -277,10 +293,12 @@ pub fn compare_scenario(
     if !(h_sub.is_finite() && h_sub >= 0.0) {
         errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
     }
-    if !(numerical_error.is_finite() && numerical_error >= 0.0) {
-        errors.push(format!(
-            "numerical_error must be finite and >= 0, got {numerical_error}"
-        ));
+    for (term, value) in [("geometric", budget.geometric), ("numerical", budget.numerical)] {
+        if !(value.is_finite() && value >= 0.0) {
+            errors.push(format!(
+                "the {term} error budget must be finite and >= 0, got {value}"
+            ));
+        }
     }
     let traces = match (&reference.outcome, &candidate.outcome) {
         (Ok(r), Ok(c)) if errors.is_empty() => Some((r, c)),
@@ -289,7 +307,7 @@ pub fn compare_scenario(
     let dt_out = traces.map_or(0.0, |(r, _)| median_step(r.time));
     let mut verdicts = Vec::with_capacity(channels.len());
     for &channel in channels {
-        let limits = tolerances.resolve(channel, h_sub, numerical_error, dt_out);
+        let limits = tolerances.resolve_budget(channel, budget, dt_out);
         let Some((r, c)) = traces else {
             verdicts.push(ChannelVerdict {
                 channel: channel.to_string(),

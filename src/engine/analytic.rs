@@ -7,6 +7,7 @@ use crate::engine::registry::{self, BuildSettings, Entry, Overrides, Table};
 use crate::engine::{BuildError, Engine, Streaming};
 use crate::linear::{Discretisation, LinearSystem, OutputMap, RungeKuttaStepper, Step, Stepper};
 use crate::model::{wheel_dof, Model, VecQ, NQ, NX};
+use crate::parts::onset::{onsets, EventKind, Quantity};
 use crate::parts::{Curve, Damper, Parts};
 use crate::road::{RoadUnderWheels, WheelInputs};
 use crate::vehicle::{Corner, Vehicle};
@@ -40,7 +41,7 @@ pub enum Integrator {
 /// A deliberate modelling error, for the harness's mutation self-test: each is a mistake that has
 /// been made in practice, injected into one build ([`Fault::build`]), and the comparison of that
 /// build with the others must catch it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fault {
     /// The damper force at this corner has the wrong sign.
     FlippedDamper(Corner),
@@ -64,13 +65,35 @@ pub enum Fault {
     /// extension and the rebound stop past its clearance in compression, each still pushing the
     /// travel back (the two stops of every corner exchanged).
     StopClearanceSign,
+    /// One vehicle parameter off by a relative error (the sensitivity study): the dotted key's
+    /// values multiplied by 1 + `relative` in the car the model is assembled from.
+    Parameter(ParameterError),
+}
+
+/// A relative error in one vehicle parameter, named by a dotted key of
+/// [`crate::vehicle::fields::resolve`] (`body.mass`, `front.spring_stiffness`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParameterError {
+    /// The section: `body`, `front` or `rear`.
+    pub section: &'static str,
+    /// The key within it.
+    pub key: &'static str,
+    /// The error relative to the true value (0.01: 1 % too large).
+    pub relative: f64,
+}
+
+impl ParameterError {
+    /// The dotted key (`front.damping`).
+    pub fn dotted(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
 }
 
 /// Ratio of the roll inertia used by [`Fault::RollInertiaOff`] to the true one.
 const ROLL_INERTIA_FAULT: f64 = 1.1;
 
 /// The analytic build. `Analytic::default()` steps exactly with no fault.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Analytic {
     integrator: Integrator,
     fault: Option<Fault>,
@@ -145,6 +168,13 @@ impl Fault {
                 std::mem::swap(&mut b.cg_to_front_axle, &mut b.cg_to_rear_axle);
             }
             Fault::RollInertiaOff => vehicle.body.roll_inertia *= ROLL_INERTIA_FAULT,
+            Fault::Parameter(p) => {
+                let values = crate::vehicle::fields::values_mut(&mut vehicle, &p.dotted())
+                    .expect("a parameter error names a key of the parameter table");
+                for v in values {
+                    *v *= 1.0 + p.relative;
+                }
+            }
             Fault::AntiRollSign => {
                 for c in &mut vehicle.corners {
                     c.anti_roll_stiffness = -c.anti_roll_stiffness;
@@ -221,7 +251,8 @@ fn state_name(j: usize) -> String {
 /// What the build runs for a car with nonlinear parts, as its settings state it in every report:
 /// the linear model is exact for a car without damper curves, stops or lift-off, and the
 /// linearisation of any other; [`Region`] warns when a run leaves where that holds.
-const LINEARISATION: &str = "linearised at static equilibrium: damper slope at rest, stops \
+pub(crate) const LINEARISATION: &str =
+    "linearised at static equilibrium: damper slope at rest, stops \
                              inactive, tyres bilateral (exact for a car without damper curves, \
                              stops or lift-off)";
 
@@ -246,6 +277,10 @@ pub(crate) struct AnalyticSettings {
 }
 
 impl BuildSettings for AnalyticSettings {
+    fn exact(&self) -> bool {
+        true
+    }
+
     fn engine(
         &self,
         _: &str,
@@ -327,7 +362,6 @@ impl Engine for Analytic {
                 true
             },
         )?;
-        traces.warn_on_lift_off();
         traces.warnings.extend(region);
         Ok(traces)
     }
@@ -336,34 +370,20 @@ impl Engine for Analytic {
 impl Analytic {
     /// Runs over `n` samples of the road under the wheels without holding them: each sample's
     /// channels go to `sink` as they are computed (it returns false to stop), so memory does not
-    /// grow with the run. Returns the warnings a stored run would carry: lift-off, and where the
-    /// run leaves the region of its linearisation (`Region`).
+    /// grow with the run. Returns the warnings a stored run would carry (`Region`).
     pub fn stream(
         &self,
         vehicle: &Vehicle,
         road: &RoadUnderWheels,
         n: usize,
-        mut sink: impl FnMut(f64, &Sample) -> bool,
+        sink: impl FnMut(f64, &Sample) -> bool,
     ) -> Result<Vec<Warning>, BuildError> {
-        let mut lift_off = channels::LiftOff::default();
-        let region = self.drive(
-            vehicle,
-            road.dt(),
-            n,
-            |k| road.sample(k),
-            |t, sample| {
-                lift_off.push(t, sample);
-                sink(t, sample)
-            },
-        )?;
-        let mut warnings = lift_off.warnings();
-        warnings.extend(region);
-        Ok(warnings)
+        self.drive(vehicle, road.dt(), n, |k| road.sample(k), sink)
     }
 
     /// Steps the model over `n` samples at `dt`, `at(k)` giving the road's heights and rates,
-    /// handing every sample (from t = 0) to `sink` until it returns false. Returns where the run
-    /// left the region of the linearisation ([`Region`]).
+    /// handing every sample (from t = 0) to `sink` until it returns false. Returns its warnings
+    /// ([`Region`]).
     fn drive(
         &self,
         vehicle: &Vehicle,
@@ -437,10 +457,12 @@ impl Analytic {
 }
 
 /// Where the linearisation at static equilibrium holds for a car with nonlinear parts, and the
-/// run's first excursions out of it, one scanner per limit and corner: each stop's clearance,
-/// the first knee of each damper curve either side of rest (a knee at rest itself is what the
-/// slope at rest averages over, `Damper::slope_at_zero`), and, on a car whose tyres lift off, a
-/// total tyre load at or below zero. A linear car has no limit, so a run of it costs nothing.
+/// run's first excursions out of it: one scanner per onset of the car's parts (`parts::onset`: a
+/// stop's clearance, a damper curve's first knee either side of rest, a tyre that can lift
+/// reaching zero load). On a car whose tyres are bilateral the tyre's limit is the lift-off every
+/// build warns of instead: one fact, one warning — "tyre unloaded" where the file's tyres can
+/// lift (the linearisation's bilateral tyre departs from the car), "lift-off" where they cannot
+/// (the car itself departs from a real one).
 struct Region<'m> {
     limits: Vec<Limit>,
     /// The model, to read the compression rate off the state.
@@ -456,65 +478,39 @@ struct Limit {
     scanner: Scanner,
 }
 
-/// What a [`Limit`] bounds.
-#[derive(Clone, Copy)]
-enum Quantity {
-    /// Suspension compression from static, m.
-    Compression,
-    /// Its rate, m/s: the damper's velocity.
-    CompressionRate,
-    /// Total tyre load, N.
-    TyreLoad,
-}
-
 impl<'m> Region<'m> {
     fn new(vehicle: &Vehicle, model: &'m Model) -> Region<'m> {
         let parts = vehicle.parts();
-        let mut limits = Vec::new();
-        for corner in Corner::ALL {
-            let p = &parts.corners[corner.index()];
-            let mut limit = |kind, quantity, outside: Box<dyn Fn(f64) -> bool>| {
-                let channel = match quantity {
-                    Quantity::TyreLoad => channels::tyre(corner),
-                    _ => channels::susp(corner),
-                };
-                limits.push(Limit {
-                    corner,
-                    quantity,
-                    outside,
-                    scanner: Scanner::new(kind, channels::NAMES[channel]),
-                });
+        let limit = |kind, corner, quantity, outside: Box<dyn Fn(f64) -> bool>| {
+            let channel = match quantity {
+                Quantity::TyreLoad => channels::tyre(corner),
+                _ => channels::susp(corner),
             };
-            if let Some(stop) = &p.bump_stop {
-                let c = stop.clearance();
-                limit(
-                    WarningKind::BumpStop,
-                    Quantity::Compression,
-                    Box::new(move |s| s > c),
-                );
+            Limit {
+                corner,
+                quantity,
+                outside,
+                scanner: Scanner::new(kind, channels::NAMES[channel]),
             }
-            if let Some(stop) = &p.rebound_stop {
-                let c = stop.clearance();
-                limit(
-                    WarningKind::ReboundStop,
-                    Quantity::Compression,
-                    Box::new(move |s| -s > c),
-                );
-            }
-            let (bump, rebound) = p.damper.first_knees();
-            if let Some(knee) = bump {
-                let kind = WarningKind::DamperBumpKnee;
-                limit(kind, Quantity::CompressionRate, Box::new(move |v| v > knee));
-            }
-            if let Some(knee) = rebound {
-                let kind = WarningKind::DamperReboundKnee;
-                limit(kind, Quantity::CompressionRate, Box::new(move |v| v < knee));
-            }
-            if parts.unilateral_tyres {
-                let kind = WarningKind::TyreUnloaded;
-                limit(kind, Quantity::TyreLoad, Box::new(|load| load <= 0.0));
-            }
+        };
+        let mut limits = Vec::new();
+        if !parts.unilateral_tyres {
+            limits.extend(Corner::ALL.map(|c| {
+                let lifts = Box::new(channels::lifts_off);
+                limit(WarningKind::LiftOff, c, Quantity::TyreLoad, lifts)
+            }));
         }
+        limits.extend(onsets(&parts).into_iter().map(|onset| {
+            let kind = match onset.kind {
+                EventKind::BumpStop => WarningKind::BumpStop,
+                EventKind::ReboundStop => WarningKind::ReboundStop,
+                EventKind::BumpKnee => WarningKind::DamperBumpKnee,
+                EventKind::ReboundKnee => WarningKind::DamperReboundKnee,
+                EventKind::LiftOff => WarningKind::TyreUnloaded,
+            };
+            let past = Box::new(move |v| onset.past(v));
+            limit(kind, onset.corner, onset.quantity, past)
+        }));
         Region { limits, model }
     }
 

@@ -101,9 +101,22 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
         0.0
     }
 
+    /// Whether the build solves its equations to rounding (an exact discretisation, located
+    /// events): when three builds are compared it stands for the exact geometry
+    /// ([`Catalogue::role`]).
+    fn exact(&self) -> bool {
+        false
+    }
+
     /// The fixed step the build integrates at, if it has one, s: `simulate` outputs at it unless
     /// told otherwise, and the car's fastest mode must be sampled by it.
     fn fixed_step(&self) -> Option<f64> {
+        None
+    }
+
+    /// The code from outside twincar this build runs (a command, an FMU), as the consent rule
+    /// shows it (`external::consent`); None for twincar's own builds.
+    fn foreign_code(&self) -> Option<Vec<String>> {
         None
     }
 
@@ -373,11 +386,33 @@ impl Catalogue {
         self.get(name).map_or(0.0, |b| b.settings.step(overrides))
     }
 
+    /// The foreign code the build `name` runs ([`BuildSettings::foreign_code`]).
+    pub(crate) fn foreign_code(&self, name: &str) -> Option<Vec<String>> {
+        self.get(name)?.settings.foreign_code()
+    }
+
     /// The numerical error of the build `name` on `vehicle` (see
     /// [`BuildSettings::numerical_error`]); 0 for an unknown name.
     pub fn numerical_error(&self, name: &str, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
         self.get(name)
             .map_or(0.0, |b| b.settings.numerical_error(overrides, vehicle))
+    }
+
+    /// Whether the build `name` solves its equations to rounding ([`BuildSettings::exact`]);
+    /// false for an unknown name.
+    pub fn is_exact(&self, name: &str) -> bool {
+        self.get(name).is_some_and(|b| b.settings.exact())
+    }
+
+    /// What the build `name` stands for when three builds are compared: the linear model's
+    /// equations, the exact finite-rotation geometry, or a numerical solution.
+    pub fn role(&self, name: &str) -> crate::compare::attribution::Role {
+        use crate::compare::attribution::Role;
+        match (self.is_linear(name), self.is_exact(name)) {
+            (true, _) => Role::Equations,
+            (false, true) => Role::Geometry,
+            (false, false) => Role::Numerics,
+        }
     }
 
     /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an
@@ -440,7 +475,7 @@ fn named_tables<'i>(
 }
 
 /// Levenshtein distance in characters: how far a misspelt build name is from each known one.
-fn edit_distance(a: &str, b: &str) -> usize {
+pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {
@@ -504,7 +539,10 @@ mod tests {
         for name in names() {
             assert!(e.contains(name), "{e}");
         }
-        assert!(e.ends_with(", or declare [external.multibdy]"), "{e}");
+        assert!(
+            e.ends_with(", or declare [external.multibdy], or declare [fmu.multibdy]"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -30,14 +30,14 @@ fn text(output: &Output) -> (i32, String, String) {
     )
 }
 
-/// A short scenario over the shipped sedan and left bump whose second build is `[external.ext]`
+/// A short scenario over the textbook sedan and left bump whose second build is `[external.ext]`
 /// with the given settings lines.
 fn scenario(dir: &Path, name: &str, external: &str) -> PathBuf {
     let r = root().join("scenarios");
     let text = format!(
         "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
          builds = [\"analytic\", \"ext\"]\n[external.ext]\n{external}\n",
-        r.join("vehicles/sedan.toml"),
+        crate::common::sedan_path(),
         r.join("roads/bump-left.toml"),
     );
     std::fs::create_dir_all(dir).unwrap();
@@ -148,7 +148,7 @@ fn vendored_tree(dir: &Path) -> (PathBuf, PathBuf, Vec<PathBuf>) {
         format!(
             "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 0.5\n\
              builds = [\"analytic\", \"nonlinear\"]\n",
-            r.join("vehicles/sedan.toml"),
+            crate::common::sedan_path(),
             r.join("roads/bump-left.toml")
         ),
     )
@@ -549,8 +549,23 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
     assert_eq!(harness::h_sub(&stepped, &Overrides::default()), 1e-4);
     let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
     let tolerances = Tolerances::default();
+    // The pair's budget: the external build's step error, and the geometric floor a build of
+    // unknown kinematics is given against the linear model.
+    let overrides = Overrides::default();
+    let vehicle = stepped.load_vehicle().unwrap();
+    let budget = harness::budget(
+        &stepped,
+        &vehicle,
+        &overrides,
+        &outcome.runs[0],
+        &outcome.runs[1],
+    );
+    assert_eq!(
+        budget.numerical,
+        twincar::compare::error_budget(first_order_error(1e-4))
+    );
     for c in &outcome.verdicts[0].channels {
-        let expected = tolerances.resolve(&c.channel, 1e-4, first_order_error(1e-4), stepped.dt);
+        let expected = tolerances.resolve_budget(&c.channel, &budget, stepped.dt);
         let unstepped = tolerances.resolve(&c.channel, 0.0, 0.0, stepped.dt);
         assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
         assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
@@ -726,7 +741,7 @@ fn python_scenario(dir: &Path, builds: &[&str]) -> Scenario {
     let text = format!(
         "vehicle = {:?}\nroad = {:?}\nspeed = \"10 m/s\"\nduration = 3.0\nbuilds = {}\n\
          [external.python]\ncommand = {}\n",
-        r.join("vehicles/sedan.toml"),
+        crate::common::sedan_path(),
         r.join("roads/bump-left.toml"),
         array(builds),
         array(&[&python_script()]),

@@ -6,6 +6,7 @@ mod common;
 
 mod analytic;
 mod baseline;
+mod browser;
 mod check;
 mod cli;
 mod comfort;
@@ -13,6 +14,9 @@ mod compare;
 mod docs;
 mod domains;
 mod external;
+mod fmi;
+mod fmi_export;
+mod false_alarms;
 mod fuzz;
 mod iri;
 mod linearisation;
