@@ -122,16 +122,6 @@ fn short_bump() -> Scenario {
     .expect("scenario parses")
 }
 
-/// The short bump with the multibody build's raw first-order run (no Richardson extrapolation):
-/// what the tests of its step error measure.
-fn short_bump_raw() -> Scenario {
-    Scenario::from_toml(
-        &(short_bump_text(&crate::common::sedan_path()) + "\n[multibody]\nextrapolate = false\n"),
-        &root().join("scenarios/short-bump.toml"),
-    )
-    .expect("scenario parses")
-}
-
 /// The shipped SUV, whose parts act over the lift-off scenario's bump: the left tyres leave the
 /// road and land.
 #[test]
@@ -406,7 +396,7 @@ fn envelope_separates_geometry_from_numerics() {
     // error is at least first order in the angles, i.e. relative error ∝ amplitude: doubling the
     // bump at least doubles the analytic build's NRMSE. The nonlinear build keeps finite rotations
     // like rapier: only the numerical error is left, which does not grow with the amplitude.
-    let scenario = short_bump_raw();
+    let scenario = short_bump();
     let e = study::envelope(&scenario, &[0.1, 0.2], 0.01, Some(80), || {}).expect("study runs");
     assert!((e.native_amplitude - 0.05).abs() < 1e-4);
     let [small, large] = [&e.points[0], &e.points[1]];
@@ -426,7 +416,7 @@ fn over_the_bump_what_separates_the_finite_rotation_build_from_rapier_is_numeric
     // mechanics as rapier, their disagreement is rapier's first-order error in h_sub alone: it
     // halves with the substep, and at 400 substeps (h_sub 2.5e-6 s) it is below a fifth of the
     // linear model's, whose geometric part (roll ~2e-4 relative) no step removes.
-    let scenario = short_bump_raw();
+    let scenario = short_bump();
     let at = |substeps| {
         study::envelope(&scenario, &[0.05], 0.01, Some(substeps), || {})
             .expect("study runs")
