@@ -293,7 +293,10 @@ pub fn compare_pair(
     if !(h_sub.is_finite() && h_sub >= 0.0) {
         errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
     }
-    for (term, value) in [("geometric", budget.geometric), ("numerical", budget.numerical)] {
+    for (term, value) in [
+        ("geometric", budget.geometric),
+        ("numerical", budget.numerical),
+    ] {
         if !(value.is_finite() && value >= 0.0) {
             errors.push(format!(
                 "the {term} error budget must be finite and >= 0, got {value}"
