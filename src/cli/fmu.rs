@@ -60,7 +60,7 @@ fn inspect(file: &Path) -> anyhow::Result<super::Outcome> {
         match i.kind {
             Kind::Cs => println!(
                 "Co-Simulation: {binary}; inputs {} over a step{}",
-                first_order_hold(d)
+                d.takes_input_derivatives()
                     .then_some("first-order held (input derivatives)")
                     .unwrap_or("held"),
                 if i.variable_step {
@@ -99,20 +99,6 @@ fn inspect(file: &Path) -> anyhow::Result<super::Outcome> {
     println!("\n{}", text::table(&rows));
     println!("{}", skeleton(file, d));
     Ok(super::Outcome::Success)
-}
-
-/// Whether a Co-Simulation run of `d` takes input derivatives (the rule of `mapping::resolve`:
-/// FMI 2.0 `canInterpolateInputs`, FMI 3.0 inputs declared as derivatives of inputs).
-fn first_order_hold(d: &Description) -> bool {
-    match d.version {
-        crate::fmi::description::Version::Fmi2 => d
-            .interface(Kind::Cs)
-            .is_some_and(|i| i.can_interpolate_inputs),
-        crate::fmi::description::Version::Fmi3 => d
-            .variables
-            .iter()
-            .any(|v| v.causality == "input" && v.derivative_of.is_some()),
-    }
 }
 
 /// A `[fmu.NAME]` table with twincar's side filled in and the FMU's names to choose from.

@@ -117,6 +117,31 @@ impl Description {
         self.variables.iter().find(|v| v.name == name)
     }
 
+    /// The value reference a Co-Simulation importer sets the first derivative of the input
+    /// `input` (a value reference) through, for a first-order hold over each step: FMI 2.0 the
+    /// input's own, through fmi2SetRealInputDerivatives, where `canInterpolateInputs` is declared;
+    /// FMI 3.0 an input declared as its derivative. `None`: the input is held over a step.
+    pub fn input_derivative(&self, input: u32) -> Option<u32> {
+        match self.version {
+            Version::Fmi2 => self
+                .interface(Kind::Cs)
+                .is_some_and(|i| i.can_interpolate_inputs)
+                .then_some(input),
+            Version::Fmi3 => self
+                .variables
+                .iter()
+                .find(|u| u.causality == "input" && u.derivative_of == Some(input))
+                .map(|u| u.value_reference),
+        }
+    }
+
+    /// Whether a Co-Simulation run takes the derivative of any input ([`Self::input_derivative`]).
+    pub fn takes_input_derivatives(&self) -> bool {
+        self.variables
+            .iter()
+            .any(|v| v.causality == "input" && self.input_derivative(v.value_reference).is_some())
+    }
+
     /// The platform folder under `binaries/` this build of twincar loads from.
     pub fn platform(&self) -> &'static str {
         match self.version {

@@ -4,7 +4,7 @@
 //! missing variable is reported with the FMU's names of that kind, nearest first, before any of
 //! the FMU's code runs.
 
-use super::description::{Description, Kind, Variable, Version};
+use super::description::{Description, Kind, Variable};
 use super::FmiError;
 use crate::channels;
 use crate::engine::registry::edit_distance;
@@ -193,9 +193,6 @@ pub fn resolve(
 ) -> Result<Plan, FmiError> {
     let mut plan_inputs = Vec::new();
     let mut derivatives = Vec::new();
-    let interpolates = d
-        .interface(Kind::Cs)
-        .is_some_and(|i| i.can_interpolate_inputs);
     for (key, name) in inputs {
         let i = INPUTS
             .iter()
@@ -206,21 +203,9 @@ pub fn resolve(
         if kind != Kind::Cs || i >= 4 {
             continue;
         }
-        // The first-order hold: FMI 2.0 through fmi2SetRealInputDerivatives where
-        // canInterpolateInputs is declared; FMI 3.0 through an input declared as the height's
-        // derivative.
-        match d.version {
-            Version::Fmi2 if interpolates => derivatives.push((i, v.value_reference)),
-            Version::Fmi2 => {}
-            Version::Fmi3 => {
-                if let Some(der) = d
-                    .variables
-                    .iter()
-                    .find(|u| u.causality == "input" && u.derivative_of == Some(v.value_reference))
-                {
-                    derivatives.push((i, der.value_reference));
-                }
-            }
+        // The first-order hold, where the FMU takes the height's derivative.
+        if let Some(der) = d.input_derivative(v.value_reference) {
+            derivatives.push((i, der));
         }
     }
     let mut plan_outputs = Vec::new();
