@@ -119,18 +119,6 @@ pub(crate) fn check_vehicle(scenario: &Scenario, vehicle: &Vehicle) -> Result<()
     })
 }
 
-/// The coarsest numerical step among the scenario's builds (0 when none declares one): the
-/// tolerances scale with it. Each build says its own (`BuildSettings::step`): the multibody
-/// build's substep, an external build's declared `step`; the analytic and nonlinear builds add
-/// no step error worth a budget.
-pub fn h_sub(scenario: &Scenario, overrides: &Overrides) -> f64 {
-    scenario
-        .builds
-        .iter()
-        .map(|b| scenario.catalogue.step(b, overrides))
-        .fold(0.0, f64::max)
-}
-
 /// Runs every build of `scenario` and compares them.
 pub fn run(scenario: &Scenario, overrides: &Overrides) -> Result<Outcome, InputError> {
     let (vehicle, road) = load_inputs(scenario)?;

@@ -545,8 +545,10 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
         &format!("{command}\nstep = 1e-4"),
     ))
     .unwrap();
-    assert_eq!(harness::h_sub(&plain, &Overrides::default()), 0.0);
-    assert_eq!(harness::h_sub(&stepped, &Overrides::default()), 1e-4);
+    // Each build declares its own step: none without `step`.
+    let step = |s: &Scenario| s.catalogue.step(&s.builds[1], &Overrides::default());
+    assert_eq!(step(&plain), 0.0);
+    assert_eq!(step(&stepped), 1e-4);
     let outcome = harness::run(&stepped, &Overrides::default()).unwrap();
     let tolerances = Tolerances::default();
     // The pair's budget: the external build's step error, and the geometric floor a build of
@@ -564,6 +566,7 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
         budget.numerical,
         twincar::compare::error_budget(first_order_error(1e-4))
     );
+    assert_eq!(budget.h_sub, 1e-4);
     for c in &outcome.verdicts[0].channels {
         let expected = tolerances.resolve_budget(&c.channel, &budget, stepped.dt);
         let unstepped = tolerances.resolve(&c.channel, 0.0, 0.0, stepped.dt);
