@@ -86,6 +86,65 @@ fn simulate<'a>(engine: &'a str, out: &'a str) -> Vec<&'a str> {
     ]
 }
 
+/// The FMU build's cost (docs/fmi.md, "Measured agreement"): `check` of the shipped
+/// `sedan-fmu-export` scenario (the analytic build against its own exported FMU, run through the
+/// import path and the worker process) against `simulate --engine analytic` of the same samples,
+/// at the scenario's 3 s and at 30 s, so that the difference splits into a cost per run (the
+/// export, the worker's start, the archive) and a cost per step.
+fn fmu_build(unit: f64, dir: &std::path::Path) {
+    let scenarios = root().join("scenarios");
+    let text = std::fs::read_to_string(scenarios.join("sedan-fmu-export.toml"))
+        .expect("the shipped scenario")
+        .replace(
+            "\"vehicles/",
+            &format!("\"{}/vehicles/", scenarios.display()),
+        )
+        .replace("\"roads/", &format!("\"{}/roads/", scenarios.display()));
+    let trace = dir.join("fmu-analytic.csv").to_string_lossy().into_owned();
+    let mut rows = Vec::new();
+    for duration in [3.0, 30.0] {
+        let file = dir.join(format!("sedan-fmu-export-{duration}.toml"));
+        std::fs::write(
+            &file,
+            text.replace("duration = 3.0", &format!("duration = {duration:?}")),
+        )
+        .expect("a temporary scenario");
+        let file = file.to_string_lossy().into_owned();
+        let d = duration.to_string();
+        // 36 km/h is the scenario's 10 m/s.
+        let mut analytic = simulate("analytic", &trace);
+        analytic.extend(["--duration", &d, "--dt", "0.001"]);
+        let a = time_command(&analytic, 5);
+        let f = time_command(&["check", &file, "--no-report"], 5);
+        let samples = (duration / 1e-3).round() + 1.0;
+        println!(
+            "| {duration} s, {samples} samples: `simulate --engine analytic` | {a:.3} | {:.3} | {} |",
+            a / unit,
+            load()
+        );
+        println!(
+            "| {duration} s, {samples} samples: `check` analytic vs exported FMU | {f:.3} | {:.3} | {} |",
+            f / unit,
+            load()
+        );
+        rows.push((samples, a, f));
+    }
+    let [(n0, a0, f0), (n1, a1, f1)] = rows[..] else {
+        unreachable!("two durations")
+    };
+    let per_step = |t0: f64, t1: f64| (t1 - t0) / (n1 - n0) * 1e6;
+    println!(
+        "check with the FMU / analytic alone: {:.2} at {n0} samples, {:.2} at {n1}; per step \
+         {:.2} µs against {:.2} µs; per run {:.3} s against {:.3} s",
+        f0 / a0,
+        f1 / a1,
+        per_step(f0, f1),
+        per_step(a0, a1),
+        f0 - per_step(f0, f1) * 1e-6 * n0,
+        a0 - per_step(a0, a1) * 1e-6 * n0,
+    );
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument selects commands by substring.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
@@ -151,6 +210,12 @@ fn main() {
     println!("reference workload: {unit:.3} s");
     println!("| command | wall [s] | × reference | load average after |");
     println!("|---|---|---|---|");
+    if filter
+        .as_ref()
+        .is_none_or(|f| "fmu build".contains(f.as_str()))
+    {
+        fmu_build(unit, out.path());
+    }
     for (label, args, runs) in &commands {
         if filter.as_ref().is_some_and(|f| !label.contains(f.as_str())) {
             continue;

@@ -101,8 +101,16 @@ fn inspect(file: &Path) -> anyhow::Result<super::Outcome> {
     Ok(super::Outcome::Success)
 }
 
-/// A `[fmu.NAME]` table with twincar's side filled in and the FMU's names to choose from.
+/// A `[fmu.NAME]` table with twincar's side filled in and the FMU's names to choose from; where
+/// the FMU has a variable of the kind under twincar's own name (an FMU `twincar export fmu`
+/// wrote has them all), that name is filled in.
 fn skeleton(file: &Path, d: &Description) -> String {
+    let own = |key: &'static str, causality: &str| -> &'static str {
+        match d.variable(key) {
+            Some(v) if v.causality == causality && v.is_real() => key,
+            _ => "",
+        }
+    };
     let names = |causality: &str| -> String {
         d.variables
             .iter()
@@ -127,14 +135,14 @@ fn skeleton(file: &Path, d: &Description) -> String {
         names("input")
     );
     for k in INPUTS {
-        out += &format!("{k} = \"\"\n");
+        out += &format!("{k} = \"{}\"\n", own(k, "input"));
     }
     out += &format!(
         "\n[fmu.{name}.outputs]  # the FMU's outputs: {}\n# a channel may take {{ name = \"…\", scale = 1.0, offset = 0.0, deviation = false }}\n",
         names("output")
     );
     for (c, unit) in channels::NAMES.iter().zip(channels::UNITS) {
-        out += &format!("{c} = \"\"  # {unit}\n");
+        out += &format!("{c} = \"{}\"  # {unit}\n", own(c, "output"));
     }
     out += &format!(
         "\n[fmu.{name}.parameters]  # the FMU's parameters: {}\n# \"body.mass\" = \"\"",

@@ -15,6 +15,11 @@
 //! "body.mass" = "m_body"
 //! ```
 //!
+//! A table with `export = 2` (or 3) and no `path` is the FMU `twincar export fmu --fmi 2` writes
+//! for the car the build is given: the FMU twincar deploys, verified through the whole import
+//! path (archive, model description, mapping, worker process). Its names are twincar's own, so
+//! it takes no mapping tables.
+//!
 //! An FMU is native code from wherever the scenario came from, so it is run under the rules of
 //! an external command (`external.rs`): only with the user's consent (`external::consent`), and
 //! in a process of its own — twincar re-executes itself as `twincar fmu worker PLAN` under the
@@ -27,6 +32,7 @@ use super::external::{External, ExternalSettings};
 use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
 use crate::channels::{self, Traces};
+use crate::export;
 use crate::fmi::description::{Kind, Unpacked};
 use crate::fmi::mapping::{self, OutputSpec, Plan, INPUTS};
 use crate::road::WheelInputs;
@@ -39,8 +45,10 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FmuSettings {
-    /// The `.fmu` file, relative to the scenario file's folder.
-    pub path: PathBuf,
+    /// The `.fmu` file, relative to the scenario file's folder; none with [`Self::export`].
+    pub path: Option<PathBuf>,
+    /// Instead of a file: the FMU twincar exports (FMI 2 or 3) for the car the build runs.
+    pub export: Option<u8>,
     /// The interface to run, `cs` or `me`; default Co-Simulation when the FMU offers it.
     pub instance: Option<Instance>,
     /// twincar's wheel inputs (`height_fl` … `height_rr`, `rate_fl` … `rate_rr`) → the FMU's
@@ -88,6 +96,29 @@ pub(crate) const ENTRY: Entry = Entry {
 };
 
 impl FmuSettings {
+    /// The FMI version of the exported FMU this build runs, if it is one.
+    fn exported(&self) -> Option<export::Fmi> {
+        match self.export {
+            Some(2) => Some(export::Fmi::Two),
+            Some(3) => Some(export::Fmi::Three),
+            _ => None,
+        }
+    }
+
+    /// The mapping tables: the scenario's, or for the exported FMU twincar's own names, every
+    /// input (the rates too, so that the tyre damping reads the road's own rate, as the
+    /// analytic build does) and every channel.
+    fn tables(&self) -> (BTreeMap<String, String>, BTreeMap<String, OutputSpec>) {
+        if self.export.is_none() {
+            return (self.inputs.clone(), self.outputs.clone());
+        }
+        let inputs = INPUTS.iter().map(|k| (k.to_string(), k.to_string()));
+        let outputs = channels::NAMES
+            .iter()
+            .map(|c| (c.to_string(), OutputSpec::Name(c.to_string())));
+        (inputs.collect(), outputs.collect())
+    }
+
     /// The external-command settings the worker runs under (its timeout's rule is theirs).
     fn worker(&self, command: Vec<String>) -> ExternalSettings {
         ExternalSettings {
@@ -102,8 +133,46 @@ impl FmuSettings {
 
 impl BuildSettings for FmuSettings {
     fn check(&self) -> Result<(), (&'static str, String)> {
-        if self.path.as_os_str().is_empty() {
-            return Err(("path", "must name the .fmu file".into()));
+        match (&self.path, self.export) {
+            (Some(_), Some(_)) => {
+                return Err((
+                    "export",
+                    "names the FMU twincar exports, so the table takes no `path`".into(),
+                ))
+            }
+            (None, None) => {
+                return Err((
+                    "path",
+                    "must name the .fmu file (or `export = 2` or `3` ask for twincar's own FMU)"
+                        .into(),
+                ))
+            }
+            (Some(p), None) if p.as_os_str().is_empty() => {
+                return Err(("path", "must name the .fmu file".into()));
+            }
+            (None, Some(v)) if self.exported().is_none() => {
+                return Err((
+                    "export",
+                    format!("must be 2 or 3 (the FMI version), got {v}"),
+                ));
+            }
+            (None, Some(_)) => {
+                let tables = [
+                    ("inputs", self.inputs.is_empty()),
+                    ("outputs", self.outputs.is_empty()),
+                    ("parameters", self.parameters.is_empty()),
+                ];
+                if let Some((key, _)) = tables.iter().find(|(_, empty)| !empty) {
+                    return Err((
+                        key,
+                        "the exported FMU's names are twincar's own and its parameters the \
+                         car's, so `export` takes no mapping tables"
+                            .into(),
+                    ));
+                }
+                return self.worker(vec!["twincar".into()]).check();
+            }
+            (Some(_), None) => {}
         }
         if let Some(k) = self.inputs.keys().find(|k| !INPUTS.contains(&k.as_str())) {
             return Err((
@@ -184,6 +253,7 @@ impl BuildSettings for FmuSettings {
     fn json(&self) -> serde_json::Value {
         serde_json::json!({
             "path": self.path,
+            "export": self.export,
             "instance": self.instance.map(|i| i.kind().key()),
             "inputs": self.inputs,
             "outputs": self.outputs.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v.map()).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
@@ -192,8 +262,11 @@ impl BuildSettings for FmuSettings {
         })
     }
 
+    /// The exported FMU is none: its binary is this twincar's own library, built from the
+    /// same source, and the car it runs is data the other builds read too.
     fn foreign_code(&self) -> Option<Vec<String>> {
-        Some(vec![format!("FMU {}", self.path.display())])
+        let path = self.path.as_ref()?;
+        Some(vec![format!("FMU {}", path.display())])
     }
 
     fn clone_box(&self) -> Box<dyn BuildSettings> {
@@ -231,8 +304,35 @@ impl Fmu {
         vehicle: &Vehicle,
         inputs: &WheelInputs,
     ) -> Result<Traces, BuildError> {
-        let plan = self.plan(vehicle)?;
+        let (_folder, file) = self.file(vehicle)?;
+        let plan = self.plan(&file, vehicle)?;
         crate::fmi::run::run_plan(&plan, inputs).map_err(|e| self.fail(e))
+    }
+
+    /// The FMU file to run and the temporary folder it lives in for an exported FMU: `vehicle`
+    /// written as a vehicle file there (the form external builds receive) and exported from it
+    /// by [`export::write_fmu`], as `twincar export fmu` writes it.
+    fn file(&self, vehicle: &Vehicle) -> Result<(Option<tempfile::TempDir>, PathBuf), BuildError> {
+        let Some(fmi) = self.settings.exported() else {
+            let path = self
+                .settings
+                .path
+                .as_ref()
+                .expect("checked: path or export");
+            let file = self.dir.join(path);
+            return Ok((None, std::fs::canonicalize(&file).unwrap_or(file)));
+        };
+        let cannot = |e: &dyn std::fmt::Display| self.fail(format!("cannot export the FMU: {e}"));
+        let folder = tempfile::Builder::new()
+            .prefix("twincar-fmu-export-")
+            .tempdir()
+            .map_err(|e| cannot(&e))?;
+        let car = folder.path().join(export::VEHICLE_RESOURCE);
+        std::fs::write(&car, vehicle.to_toml()).map_err(|e| cannot(&e))?;
+        let file = folder.path().join(format!("{}.fmu", self.name));
+        let exe = std::env::current_exe().map_err(|e| cannot(&e))?;
+        export::write_fmu(&car, &file, fmi, &export::library_for(&exe)).map_err(|e| cannot(&e))?;
+        Ok((Some(folder), file))
     }
 
     fn fail(&self, message: impl std::fmt::Display) -> BuildError {
@@ -244,12 +344,10 @@ impl Fmu {
 
     /// The FMU file, the mapping checked against it and the vehicle's parameter values: what
     /// the worker runs.
-    pub fn plan(&self, vehicle: &Vehicle) -> Result<Plan, BuildError> {
-        let file = self.dir.join(&self.settings.path);
-        let file = std::fs::canonicalize(&file).unwrap_or(file);
-        let fmu = Unpacked::open(&file).map_err(|e| self.fail(e))?;
+    fn plan(&self, file: &Path, vehicle: &Vehicle) -> Result<Plan, BuildError> {
+        let fmu = Unpacked::open(file).map_err(|e| self.fail(e))?;
         let d = &fmu.description;
-        let kind = mapping::interface(&file, d, self.settings.instance.map(Instance::kind))
+        let kind = mapping::interface(file, d, self.settings.instance.map(Instance::kind))
             .map_err(|e| self.fail(e))?;
         fmu.library(d.interface(kind).expect("offered"))
             .map_err(|e| self.fail(e))?;
@@ -269,15 +367,9 @@ impl Fmu {
             }
             parameters.push((key.clone(), name.clone(), values[0]));
         }
-        mapping::resolve(
-            file.clone(),
-            d,
-            kind,
-            &self.settings.inputs,
-            &self.settings.outputs,
-            &parameters,
-        )
-        .map_err(|e| self.fail(format!("{}: {e}", file.display())))
+        let (inputs, outputs) = self.settings.tables();
+        mapping::resolve(file.to_path_buf(), d, kind, &inputs, &outputs, &parameters)
+            .map_err(|e| self.fail(format!("{}: {e}", file.display())))
     }
 }
 
@@ -287,7 +379,8 @@ impl Engine for Fmu {
     }
 
     fn run(&self, vehicle: &Vehicle, inputs: &WheelInputs) -> Result<Traces, BuildError> {
-        let plan = self.plan(vehicle)?;
+        let (_folder, file) = self.file(vehicle)?;
+        let plan = self.plan(&file, vehicle)?;
         let mut file = tempfile::Builder::new()
             .prefix("twincar-fmu-plan-")
             .suffix(".json")

@@ -53,6 +53,10 @@ pub struct Car {
     /// Their first time derivatives, m/s: the road is the line through the height with this
     /// slope until the next communication point (zero: the height is held).
     slopes: [f64; 4],
+    /// The road's rate under each wheel as the importer last gave it, m/s, if it did: the
+    /// output's tyre damping term and accelerations read it (twincar's analytic build reads the
+    /// road's own rate at the sample), else the slope, which differs by the road's curvature.
+    rates: [Option<f64>; 4],
     time: f64,
     running: Option<Running>,
 }
@@ -81,6 +85,7 @@ impl Car {
             values,
             heights: [0.0; 4],
             slopes: [0.0; 4],
+            rates: [None; 4],
             time: 0.0,
             running: None,
         }
@@ -95,6 +100,7 @@ impl Car {
                 Variable::Time => self.time,
                 Variable::Height(i) => self.heights[i],
                 Variable::Slope(i) => self.slopes[i],
+                Variable::Rate(i) => self.rate(i),
                 Variable::Parameter(i) => self.values[i],
                 Variable::Output(c) => {
                     let y = match &sample {
@@ -123,6 +129,7 @@ impl Car {
         match variable {
             Variable::Height(i) => self.heights[i] = value,
             Variable::Slope(i) => self.slopes[i] = value,
+            Variable::Rate(i) => self.rates[i] = Some(value),
             Variable::Parameter(_) if self.running.is_some() => {
                 // A changed mass or stiffness moves the static equilibrium the outputs are
                 // deviations from, so the parameters are fixed once the run has started.
@@ -224,12 +231,18 @@ impl Car {
         Ok(())
     }
 
-    /// The 18 channels now: from the state, the heights and, for the tyre damping, the road's
-    /// rate, which is the slope of the line the FMU holds.
+    /// The road's rate under wheel `i`: as the importer gave it, else the slope of the line the
+    /// FMU holds over the step.
+    fn rate(&self, i: usize) -> f64 {
+        self.rates[i].unwrap_or(self.slopes[i])
+    }
+
+    /// The 18 channels now: from the state, the heights and the road's rates.
     fn sample(&self) -> Result<Sample, CarError> {
+        let rates = std::array::from_fn(|i| self.rate(i));
         let at = |run: &Running| {
             let d = std::array::from_fn(|i| self.heights[i] - run.reference[i]);
-            run.outputs.sample(&run.x, &d, &self.slopes)
+            run.outputs.sample(&run.x, &d, &rates)
         };
         match &self.running {
             Some(run) => Ok(at(run)),

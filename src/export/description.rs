@@ -17,6 +17,7 @@ fn variables(fmi: Fmi, parameters: &[Parameter]) -> Vec<Variable> {
         // FMI 3.0 has no call for input derivatives: they are inputs of their own.
         all.extend((0..4).map(Variable::Slope));
     }
+    all.extend((0..4).map(Variable::Rate));
     all.extend((0..N_CHANNELS).map(Variable::Output));
     all
 }
@@ -26,7 +27,8 @@ fn variables(fmi: Fmi, parameters: &[Parameter]) -> Vec<Variable> {
 fn what(vehicle: &Vehicle, source: &str) -> String {
     let mut text = format!(
         "twincar's analytic 7-DOF linear model of {} ({source}), exact for any communication \
-         step; first-order hold of the road heights given their derivatives, held otherwise",
+         step; first-order hold of the road heights given their derivatives, held otherwise; the \
+         road's rates for the tyre damping as given, else the slope of the held line",
         vehicle.name
     );
     if !vehicle.is_linear() {
@@ -121,7 +123,7 @@ fn variable(v: Variable, fmi: Fmi, parameters: &[Parameter]) -> String {
     let (causality, variability, start, derivative) = match v {
         Variable::Time => ("independent", "continuous", None, None),
         Variable::Parameter(i) => ("parameter", "fixed", Some(parameters[i].start), None),
-        Variable::Height(_) => ("input", "continuous", Some(0.0), None),
+        Variable::Height(_) | Variable::Rate(_) => ("input", "continuous", Some(0.0), None),
         Variable::Slope(i) => (
             "input",
             "continuous",

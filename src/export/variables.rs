@@ -15,6 +15,9 @@ pub(crate) const HEIGHTS_VR: u32 = 101;
 /// The first of their derivatives (FMI 3.0 variables `der(height_fl)` …; FMI 2.0 sets them
 /// through `fmi2SetRealInputDerivatives` on the heights).
 pub(crate) const SLOPES_VR: u32 = 111;
+/// The first of the road's rates under the wheels, `rate_fl … rate_rr`: what the tyre damping
+/// reads at a communication point when the importer gives it (else the held line's slope).
+pub(crate) const RATES_VR: u32 = 121;
 /// The first parameter, in the order of [`super::parameters`].
 pub(crate) const PARAMETERS_VR: u32 = 1001;
 
@@ -27,6 +30,8 @@ pub(crate) enum Variable {
     /// A corner index.
     Height(usize),
     Slope(usize),
+    /// A corner index.
+    Rate(usize),
     /// An index into the parameters.
     Parameter(usize),
 }
@@ -44,6 +49,8 @@ impl Variable {
             Ok(Variable::Height(index(HEIGHTS_VR)))
         } else if within(SLOPES_VR, 4) {
             Ok(Variable::Slope(index(SLOPES_VR)))
+        } else if within(RATES_VR, 4) {
+            Ok(Variable::Rate(index(RATES_VR)))
         } else if within(PARAMETERS_VR, parameters) {
             Ok(Variable::Parameter(index(PARAMETERS_VR)))
         } else {
@@ -58,6 +65,7 @@ impl Variable {
             Variable::Output(c) => OUTPUTS_VR + c as u32,
             Variable::Height(i) => HEIGHTS_VR + i as u32,
             Variable::Slope(i) => SLOPES_VR + i as u32,
+            Variable::Rate(i) => RATES_VR + i as u32,
             Variable::Parameter(i) => PARAMETERS_VR + i as u32,
         }
     }
@@ -69,6 +77,7 @@ impl Variable {
             Variable::Output(c) => channels::NAMES[c].to_string(),
             Variable::Height(i) => format!("height_{}", Corner::ALL[i].suffix()),
             Variable::Slope(i) => format!("der(height_{})", Corner::ALL[i].suffix()),
+            Variable::Rate(i) => format!("rate_{}", Corner::ALL[i].suffix()),
             Variable::Parameter(i) => parameters[i].key.clone(),
         }
     }
@@ -79,7 +88,7 @@ impl Variable {
             Variable::Time => "s".to_string(),
             Variable::Output(c) => channels::UNITS[c].to_string(),
             Variable::Height(_) => "m".to_string(),
-            Variable::Slope(_) => "m/s".to_string(),
+            Variable::Slope(_) | Variable::Rate(_) => "m/s".to_string(),
             Variable::Parameter(i) => parameters[i].unit.clone(),
         }
     }

@@ -2,11 +2,14 @@
 
     python3 fmi_export.py FMU INPUTS.csv OUT.csv MODE [KEY=VALUE ...]
 
-INPUTS.csv: `time,height_fl,height_fr,height_rl,height_rr`, one row per communication point.
+INPUTS.csv: `time,height_fl,height_fr,height_rl,height_rr,rate_fl,rate_fr,rate_rl,rate_rr`, one
+row per communication point.
 MODE:
   foh       FMPy's FMU API, a Co-Simulation master loop that sets each height and its derivative
             over the coming step (FMI 2.0 fmi2SetRealInputDerivatives, FMI 3.0 the der(height_*)
             inputs): the first-order hold.
+  rates     the same loop setting the road's rates `rate_*` too, from the table, and each
+            communication point's inputs before reading its outputs.
   held      the same loop setting the heights only.
   simulate  FMPy's own master, fmpy.simulate_fmu, heights from the table (held).
   validate  fmpy.validate_fmu: prints its problems, exit 1 if any.
@@ -38,10 +41,12 @@ vr = {v.name: v.valueReference for v in md.modelVariables}
 outputs = [v.name for v in md.modelVariables if v.causality == "output"]
 corners = ["fl", "fr", "rl", "rr"]
 heights = [f"height_{c}" for c in corners]
+rates = [f"rate_{c}" for c in corners]
 with open(inputs_path) as f:
     rows = [list(map(float, r)) for r in list(csv.reader(f))[1:]]
 t = np.array([r[0] for r in rows])
 h = np.array([r[1:5] for r in rows])
+rate = np.array([r[5:9] for r in rows])
 dt = t[1] - t[0]
 
 
@@ -83,19 +88,28 @@ else:
     set_reals([vr[k] for k in params], list(params.values()))
     fmu.enterInitializationMode()
 height_vrs = [vr[n] for n in heights]
+rate_vrs = [vr[n] for n in rates]
 set_reals(height_vrs, list(h[0]))
+if mode == "rates":
+    set_reals(rate_vrs, list(rate[0]))
 fmu.exitInitializationMode()
 out_vrs = [vr[n] for n in outputs]
 table = [get_reals(out_vrs)]
 for k in range(len(t) - 1):
     set_reals(height_vrs, list(h[k]))
-    if mode == "foh":
+    if mode == "rates":
+        set_reals(rate_vrs, list(rate[k]))
+    if mode in ("foh", "rates"):
         slopes = list((h[k + 1] - h[k]) / dt)
         if fmi3:
             set_reals([vr[f"der({n})"] for n in heights], slopes)
         else:
             fmu.setRealInputDerivatives(height_vrs, [1] * 4, slopes)
     fmu.doStep(currentCommunicationPoint=t[k], communicationStepSize=dt)
+    if mode == "rates":
+        # The outputs feed through from the inputs: this importer sets the communication
+        # point's inputs before it reads them.
+        set_reals(height_vrs + rate_vrs, list(h[k + 1]) + list(rate[k + 1]))
     table.append(get_reals(out_vrs))
 fmu.terminate()
 fmu.freeInstance()

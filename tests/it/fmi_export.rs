@@ -1,5 +1,7 @@
 //! `twincar export fmu`: the exported FMU run by a third-party importer (FMPy, driven by
-//! `fmi_export.py`) against `twincar simulate --engine analytic` on the same road samples.
+//! `fmi_export.py`) against `twincar simulate --engine analytic` on the same road samples, and
+//! through twincar's own import path (`[fmu.NAME] export = 2`, the shipped
+//! `sedan-fmu-export` scenario).
 //! FMPy and numpy must be installed (`pip install fmpy numpy`, as `.ci/run` does); a test fails
 //! saying so when they are not.
 
@@ -7,7 +9,8 @@ use crate::common::nrmse;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use twincar::channels::NAMES;
-use twincar::{Vehicle, WheelInputs};
+use twincar::engine::fmu::{Fmu, FmuSettings};
+use twincar::{Corner, Engine, Traces, Vehicle, WheelInputs};
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/it/fmi_export.py");
 const VEHICLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/vehicles");
@@ -89,17 +92,16 @@ impl Case {
         let car = Vehicle::load(vehicle).unwrap();
         let road = twincar::road::load(Path::new(BUMP)).unwrap();
         let inputs = WheelInputs::sample(road.as_ref(), &car, SPEED, DT, n);
-        let mut csv = String::from("time,height_fl,height_fr,height_rl,height_rr\n");
+        let mut csv = String::from(
+            "time,height_fl,height_fr,height_rl,height_rr,rate_fl,rate_fr,rate_rl,rate_rr\n",
+        );
         for k in 0..n {
-            let h = inputs.heights_at(k);
-            csv += &format!(
-                "{:?},{:?},{:?},{:?},{:?}\n",
-                inputs.time(k),
-                h[0],
-                h[1],
-                h[2],
-                h[3]
-            );
+            let row: Vec<String> = std::iter::once(inputs.time(k))
+                .chain(inputs.heights_at(k))
+                .chain(inputs.rate.iter().map(|r| r[k]))
+                .map(|x| format!("{x:?}"))
+                .collect();
+            csv += &(row.join(",") + "\n");
         }
         std::fs::write(dir.path().join("inputs.csv"), csv).unwrap();
         Case {
@@ -239,29 +241,44 @@ fn a_parameter_set_in_the_fmu_is_the_same_change_in_the_vehicle_file() {
 
 /// The SUV has anti-roll bars, damper curves, stops and tyres that lift off: the FMU is its
 /// linearisation, which is what the analytic build runs. Its tyres are damped, and the tyre
-/// damping's term reads the road's rate: the FMU's is the slope of the line it holds over the
-/// step just taken, the analytic build's the road's own slope at the sample, so the tyre
+/// damping's term reads the road's rate. An importer that gives the FMU the road's rates
+/// (`rate_*`) gets the analytic build's result; one that does not gets the slope of the line the
+/// FMU holds over the step just taken instead of the road's own slope at the sample, so the tyre
 /// channels differ by exactly c_t times the difference of the two rates.
 #[test]
-fn the_exported_suv_is_its_linearisation_up_to_the_road_rate_of_its_damped_tyres() {
+fn the_exported_suv_is_its_linearisation_and_its_damped_tyres_read_the_rates_given() {
     let suv = Path::new(VEHICLES).join("suv.toml");
     let car = Vehicle::load(&suv).unwrap();
     assert!(!car.is_linear() && car.anti_roll()[0].stiffness > 0.0);
+    assert!(Corner::ALL
+        .iter()
+        .all(|c| car.corner(*c).tyre_damping > 0.0));
     let case = Case::new(&suv);
-    let mut want = case.analytic();
+    let analytic = case.analytic();
+    for fmi in ["2", "3"] {
+        let (name, w) = worst(&errors(&case.run(fmi, "rates", &[]), &analytic));
+        assert!(w <= 1e-9, "FMI {fmi}, rates given: {name} NRMSE {w:e}");
+    }
+    let mut slopes = analytic.clone();
     let inputs = &case.inputs;
-    for (k, row) in want.iter_mut().enumerate().skip(1) {
-        for corner in twincar::Corner::ALL {
+    for (k, row) in slopes.iter_mut().enumerate().skip(1) {
+        for corner in Corner::ALL {
             let i = corner.index();
             let slope = (inputs.height[i][k] - inputs.height[i][k - 1]) / DT;
             let c_t = car.corner(corner).tyre_damping;
             row[1 + twincar::channels::tyre(corner)] += c_t * (slope - inputs.rate[i][k]);
         }
     }
+    let without = case.run("2", "foh", &[]);
+    let (name, w) = worst(&errors(&without, &slopes));
+    assert!(w <= 1e-9, "no rates: {name} NRMSE {w:e}");
+    // And the difference is one the comparison sees.
+    let (_, moved) = worst(&errors(&without, &analytic));
+    assert!(
+        moved > 1e-6,
+        "the rates moved the tyre loads by {moved:e} only"
+    );
     let fmu = case.path("car2.fmu");
-    let fmu_got = case.run("2", "foh", &[]);
-    let (name, w) = worst(&errors(&fmu_got, &want));
-    assert!(w <= 1e-9, "{name} NRMSE {w:e}");
     let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
     let mut md = String::new();
     std::io::Read::read_to_string(
@@ -293,4 +310,156 @@ fn export_refuses_to_write_over_its_vehicle_file() {
         std::fs::read_to_string(&file).unwrap(),
         std::fs::read_to_string(sedan()).unwrap()
     );
+}
+
+/// The build of a `[fmu.exported]` table, run in this process.
+fn exported_build(table: &str) -> Result<Fmu, twincar::BuildError> {
+    let doc: toml::Table = toml::from_str(table).unwrap();
+    let settings: FmuSettings = doc["fmu"]["exported"].clone().try_into().unwrap();
+    Fmu::new("exported", settings, Path::new("/"))
+}
+
+/// The worst NRMSE over the channels of `got` against `want`.
+fn worst_traces(got: &Traces, want: &Traces) -> (&'static str, f64) {
+    let e: Vec<(&'static str, f64)> = NAMES
+        .iter()
+        .zip(got.columns.iter().zip(&want.columns))
+        .map(|(name, (g, w))| (*name, nrmse(g, w)))
+        .collect();
+    worst(&e)
+}
+
+fn bump(vehicle: &Vehicle) -> WheelInputs {
+    let road = twincar::road::load(Path::new(BUMP)).unwrap();
+    WheelInputs::sample(road.as_ref(), vehicle, SPEED, DT, 2000)
+}
+
+/// `export = 2` and `export = 3` are the FMU `twincar export fmu` writes, run through twincar's
+/// own import path: the same traces as that file mapped by the skeleton `fmu inspect` prints
+/// (every name filled, as the FMU's are twincar's), and the analytic build's to round-off, the
+/// SUV's damped tyres included (the import sets the rates).
+#[test]
+fn the_export_build_is_the_exported_file_through_the_import_path_and_the_analytic_build() {
+    let dir = tempfile::tempdir().unwrap();
+    for (vehicle, fmi) in [("sedan", 2), ("sedan", 3), ("suv", 2)] {
+        let file = Path::new(VEHICLES).join(format!("{vehicle}.toml"));
+        let car = Vehicle::load(&file).unwrap().linearised();
+        let inputs = bump(&car);
+        let analytic = twincar::Analytic::default().run(&car, &inputs).unwrap();
+        let built = exported_build(&format!("[fmu.exported]\nexport = {fmi}\n"))
+            .unwrap()
+            .run_in_process(&car, &inputs)
+            .unwrap();
+        let (name, w) = worst_traces(&built, &analytic);
+        assert!(w <= 1e-9, "{vehicle} FMI {fmi}: {name} NRMSE {w:e}");
+        if vehicle != "sedan" {
+            continue;
+        }
+        // The file a user deploys, mapped by the skeleton `fmu inspect` prints for it.
+        let fmu = dir.path().join(format!("{vehicle}{fmi}.fmu"));
+        let (fmu_s, fmi_s) = (fmu.to_str().unwrap(), fmi.to_string());
+        twincar(&[
+            "export",
+            "fmu",
+            file.to_str().unwrap(),
+            "--out",
+            fmu_s,
+            "--fmi",
+            &fmi_s,
+        ]);
+        let out = Command::new(env!("CARGO_BIN_EXE_twincar"))
+            .args(["fmu", "inspect", fmu_s])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        let skeleton = &text[text.find("[fmu.").expect("a skeleton")..];
+        let unfilled = skeleton
+            .lines()
+            .any(|l| !l.starts_with('#') && l.contains("= \"\""));
+        assert!(!unfilled, "every name filled: {skeleton}");
+        let doc: toml::Table = toml::from_str(skeleton).unwrap();
+        let (name, table) = doc["fmu"].as_table().unwrap().iter().next().unwrap();
+        let settings: FmuSettings = table.clone().try_into().unwrap();
+        let deployed = Fmu::new(name, settings, dir.path())
+            .unwrap()
+            .run_in_process(&car, &inputs)
+            .unwrap();
+        assert_eq!(deployed.columns, built.columns, "FMI {fmi}");
+    }
+}
+
+/// The export build exports the car it is given, so a sweep point (here a heavier body) is that
+/// point's FMU.
+#[test]
+fn the_export_build_follows_the_car_it_is_given() {
+    let base = Vehicle::load(sedan()).unwrap();
+    let mut heavier = base.clone();
+    heavier.body.mass *= 1.1;
+    let inputs = bump(&base);
+    let build = exported_build("[fmu.exported]\nexport = 2\n").unwrap();
+    let got = build.run_in_process(&heavier, &inputs).unwrap();
+    let want = twincar::Analytic::default().run(&heavier, &inputs).unwrap();
+    let (name, w) = worst_traces(&got, &want);
+    assert!(w <= 1e-9, "{name} NRMSE {w:e}");
+    let base_run = build.run_in_process(&base, &inputs).unwrap();
+    let (_, moved) = worst_traces(&got, &base_run);
+    assert!(
+        moved > 1e-3,
+        "body.mass +10 % moved the FMU by {moved:e} only"
+    );
+}
+
+/// The shipped scenario passes `check` at its 1e-9 tolerance, found by searching a folder and
+/// without `--allow-external`: its binary is twincar's own library, not foreign code.
+#[test]
+fn the_shipped_export_scenario_passes_without_consent() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let text = std::fs::read_to_string(scenarios.join("sedan-fmu-export.toml"))
+        .unwrap()
+        .replace(
+            "\"vehicles/",
+            &format!("\"{}/vehicles/", scenarios.display()),
+        )
+        .replace("\"roads/", &format!("\"{}/roads/", scenarios.display()));
+    std::fs::write(dir.path().join("sedan-fmu-export.toml"), text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .args(["check", dir.path().to_str().unwrap(), "--no-report"])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(stdout.contains("analytic vs exported  PASS"), "{stdout}");
+    assert!(!stderr.contains("external"), "{stderr}");
+}
+
+/// The export form's own rules, each refused with its key before anything runs.
+#[test]
+fn the_export_form_refuses_a_path_a_mapping_and_an_unknown_version() {
+    for (table, key, rule) in [
+        ("export = 4", "export", "must be 2 or 3"),
+        (
+            "export = 2\npath = \"car.fmu\"",
+            "export",
+            "takes no `path`",
+        ),
+        (
+            "export = 2\n[fmu.exported.outputs]\nheave = \"z\"",
+            "outputs",
+            "takes no mapping tables",
+        ),
+        ("instance = \"cs\"", "path", "must name the .fmu file"),
+    ] {
+        let message = exported_build(&format!("[fmu.exported]\n{table}\n"))
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            message.contains(&format!("key `{key}`")) && message.contains(rule),
+            "{table}: {message}"
+        );
+    }
 }
