@@ -257,6 +257,7 @@ fn the_exported_suv_is_its_linearisation_and_its_damped_tyres_read_the_rates_giv
     let analytic = case.analytic();
     for fmi in ["2", "3"] {
         let (name, w) = worst(&errors(&case.run(fmi, "rates", &[]), &analytic));
+        eprintln!("SUV, FMI {fmi}, rates given: worst {name} {w:e}");
         assert!(w <= 1e-9, "FMI {fmi}, rates given: {name} NRMSE {w:e}");
     }
     let mut slopes = analytic.clone();
@@ -351,6 +352,7 @@ fn the_export_build_is_the_exported_file_through_the_import_path_and_the_analyti
             .run_in_process(&car, &inputs)
             .unwrap();
         let (name, w) = worst_traces(&built, &analytic);
+        eprintln!("{vehicle}, export = {fmi}: worst {name} {w:e}");
         assert!(w <= 1e-9, "{vehicle} FMI {fmi}: {name} NRMSE {w:e}");
         if vehicle != "sedan" {
             continue;
