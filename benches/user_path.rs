@@ -102,7 +102,7 @@ fn fmu_build(unit: f64, dir: &std::path::Path) {
         .replace("\"roads/", &format!("\"{}/roads/", scenarios.display()));
     let trace = dir.join("fmu-analytic.csv").to_string_lossy().into_owned();
     let mut rows = Vec::new();
-    for duration in [3.0, 30.0] {
+    for duration in [3.0_f64, 30.0] {
         let file = dir.join(format!("sedan-fmu-export-{duration}.toml"));
         std::fs::write(
             &file,

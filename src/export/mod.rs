@@ -198,7 +198,10 @@ pub fn write_fmu(vehicle: &Path, out: &Path, fmi: Fmi, library: &Path) -> Result
         error: e.to_string(),
     };
     let mut zip = zip::ZipWriter::new(output.create(out)?);
-    let options = zip::write::SimpleFileOptions::default();
+    // Deflate's fastest level: `twincar export fmu` of the sedan (a 1.9 MB library) takes 35 ms
+    // instead of the default level's 105 ms, for an FMU of 963 kB instead of 759 kB; a build with
+    // `export = 2` exports once a run.
+    let options = zip::write::SimpleFileOptions::default().compression_level(Some(1));
     let entries = [
         ("modelDescription.xml".to_string(), xml.as_bytes()),
         (
