@@ -140,13 +140,11 @@ impl BuildSettings for FmuSettings {
                     "names the FMU twincar exports, so the table takes no `path`".into(),
                 ))
             }
-            (None, None) => {
-                return Err((
-                    "path",
-                    "must name the .fmu file (or `export = 2` or `3` ask for twincar's own FMU)"
-                        .into(),
-                ))
-            }
+            (None, None) => return Err((
+                "path",
+                "must name the .fmu file (or ask for twincar's own FMU with `export = 2` or `3`)"
+                    .into(),
+            )),
             (Some(p), None) if p.as_os_str().is_empty() => {
                 return Err(("path", "must name the .fmu file".into()));
             }
