@@ -61,20 +61,30 @@ pub use crate::engine::registry::Overrides;
 /// Loads the scenario's vehicle and road.
 pub fn load_inputs(scenario: &Scenario) -> Result<(Vehicle, Box<dyn Road>), InputError> {
     let vehicle = scenario.load_vehicle()?;
-    let road = match &scenario.road {
-        RoadRef::File(path) => crate::road::load(path)?,
+    Ok((vehicle, Box::new(road_spec(scenario)?.build()?)))
+}
+
+/// The scenario's road as written: its road file, or its inline `[road]` table.
+pub fn road_spec(scenario: &Scenario) -> Result<crate::road::RoadSpec, InputError> {
+    match &scenario.road {
+        RoadRef::File(path) => crate::road::RoadSpec::load(path),
         RoadRef::Inline(table) => {
             // An inline road is a road file's content; errors are placed in the scenario's
             // `road` table.
             let text = toml::to_string(table)
                 .map_err(|e| InputError::new(&scenario.file, "table `road`", e.to_string()))?;
-            let spec = crate::road::RoadSpec::from_toml(&text, &scenario.file).map_err(|e| {
+            crate::road::RoadSpec::from_toml(&text, &scenario.file).map_err(|e| {
                 InputError::new(&e.file, format!("table `road`, {}", e.location), e.rule)
-            })?;
-            Box::new(spec.build()?)
+            })
         }
-    };
-    Ok((vehicle, road))
+    }
+}
+
+/// The frequency a scenario excites its car at, Hz: its speed over the wavelength of a road of
+/// one sine ([`crate::road::RoadSpec::wavelength`]); `None` for any other road.
+pub fn excitation_frequency(scenario: &Scenario) -> Option<f64> {
+    let wavelength = road_spec(scenario).ok()?.wavelength()?;
+    Some(scenario.speed / wavelength)
 }
 
 /// The per-wheel inputs every build of the scenario consumes, once the run is known to fit: its

@@ -982,11 +982,19 @@ pub fn plot(table: &Table, varied: usize) -> Result<String, crate::report::plot:
         "{}: {} vs {}",
         table.meta.sweep, table.meta.plot, table.header[1]
     );
+    // A column without a unit (a scale factor, an agreement metric) is a ratio: [-].
+    let labelled = |h: &str| {
+        if channels::header_name(h) == h {
+            format!("{h} [-]")
+        } else {
+            h.to_string()
+        }
+    };
     line_chart(
         &Axes {
             title: &title,
-            x_label: &table.header[1],
-            y_label: &table.header[y_col],
+            x_label: &labelled(&table.header[1]),
+            y_label: &labelled(&table.header[y_col]),
             log_x: false,
             log_y: false,
         },

@@ -256,6 +256,7 @@ pub(crate) fn write_reports(
         .collect();
     let mut reports = Vec::new();
     for (k, o) in outcomes.iter().enumerate() {
+        let excitation = harness::excitation_frequency(&o.scenario);
         for (v, (i, j)) in o.verdicts.iter().zip(harness::pairs(o.runs.len())) {
             let pair = (o.runs.len() > 2).then(|| (o.runs[i].0.as_str(), o.runs[j].0.as_str()));
             reports.push(ScenarioReport {
@@ -266,6 +267,7 @@ pub(crate) fn write_reports(
                 settings: &settings[k],
                 // The runs' validity warnings are already in each verdict (harness::compare_runs).
                 warnings: &[],
+                excitation,
             });
         }
     }

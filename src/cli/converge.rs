@@ -222,7 +222,7 @@ fn write(
         &plot::Axes {
             title: &title,
             x_label: "h_sub [s]",
-            y_label: "NRMSE, worst body channel",
+            y_label: "NRMSE, worst body channel [-]",
             log_x: true,
             log_y: true,
         },

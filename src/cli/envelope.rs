@@ -155,7 +155,7 @@ fn write(
         &plot::Axes {
             title: &title,
             x_label: "peak road input [m]",
-            y_label: "NRMSE, worst body channel",
+            y_label: "NRMSE, worst body channel [-]",
             log_x: true,
             log_y: true,
         },

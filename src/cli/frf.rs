@@ -79,9 +79,10 @@ fn charts(frf: &Frf, dir: &Path) -> anyhow::Result<Vec<(PathBuf, String)>> {
     for (o, (output, unit)) in OUTPUTS.iter().enumerate() {
         let magnitudes: Vec<Vec<f64>> = wheels.iter().map(|&i| frf.magnitude(i, o)).collect();
         let phases: Vec<Vec<f64>> = wheels.iter().map(|&i| frf.phase_deg(i, o)).collect();
+        let magnitude = format!("|{output}| per road input [{unit}]");
         for (quantity, values, y_label, log_y) in [
-            ("magnitude", &magnitudes, *unit, true),
-            ("phase", &phases, "phase (deg)", false),
+            ("magnitude", &magnitudes, magnitude.as_str(), true),
+            ("phase", &phases, "phase [deg]", false),
         ] {
             let series: Vec<Series> = wheels
                 .iter()
@@ -94,7 +95,7 @@ fn charts(frf: &Frf, dir: &Path) -> anyhow::Result<Vec<(PathBuf, String)>> {
             let title = format!("{output} per unit road input at one wheel: {quantity}");
             let axes = Axes {
                 title: &title,
-                x_label: "frequency (Hz)",
+                x_label: "frequency [Hz]",
                 y_label,
                 log_x: true,
                 log_y,

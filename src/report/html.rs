@@ -1,30 +1,15 @@
-//! Self-contained HTML pages: a report per scenario (verdict table, settings, warnings, an
-//! overlay and difference plot for every channel, all SVG inline) and an index over scenarios.
+//! The HTML pages: a report per compared pair (verdict table, settings, warnings, the
+//! interactive plots of every channel and the worst channel's static SVG) and an index over them;
+//! their style and scripts are the report's `assets/`.
 
 use super::plot::{overlay_with_difference, Axes, Series};
 use super::provenance;
-use super::{live, Columns, ScenarioReport};
+use super::{live, sine, Columns, ScenarioReport};
 use crate::compare::{
     format_against, format_limit, ChannelVerdict, Check, Counts, ScenarioVerdict, Status, METRICS,
 };
 use crate::warning;
 use std::fmt::Write;
-
-const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}\
-table{border-collapse:collapse;margin:0.5em 0 1.5em}\
-th,td{border:1px solid #ccc;padding:3px 8px;text-align:right;vertical-align:top}\
-th{background:#f0f0f0}td.name,th.name{text-align:left}\
-td small{color:#666}\
-.pass{background:#d7f0db}.fail{background:#f7d4d4}.error{background:#f9e0b0}\
-.warn{background:#ffe066}\
-td.bad{background:#f7d4d4;font-weight:bold}\
-.badge{padding:2px 10px;border-radius:4px;font-weight:bold}\
-pre{background:#f6f6f6;padding:0.5em}section{margin-bottom:2em}\
-html.live .static{display:none}\
-summary{font-size:1.2em;font-weight:bold;margin:0.8em 0;cursor:pointer}\
-.chart .u-legend{font-size:13px;text-align:left}.chart .u-title{font-size:14px}\
-input.filter{margin:0.5em 0;padding:3px 6px;width:20em}th.sort{cursor:pointer}\
-@media print{input.filter,.hint{display:none}section{break-inside:avoid}}";
 
 /// Escapes text for HTML element content and attribute values.
 pub fn escape(text: &str) -> String {
@@ -42,11 +27,14 @@ pub fn escape(text: &str) -> String {
     out
 }
 
-fn page(title: &str, body: &str) -> String {
+/// A page `root` (a relative path, "" or "../…") below the report's root, which holds the style.
+fn page(title: &str, body: &str, root: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}</body>\n</html>\n",
-        escape(title)
+         <title>{}</title>\n<link rel=\"stylesheet\" href=\"{root}{}/report.css\">\n</head>\n\
+         <body>\n{body}</body>\n</html>\n",
+        escape(title),
+        super::ASSETS
     )
 }
 
@@ -181,13 +169,15 @@ fn static_plot(report: &ScenarioReport, channel: &str) -> String {
 
 /// The channel's plot containers, which the page's script fills: both builds over time, their
 /// difference below on its own axis, and their PSDs.
-fn channel_plot(has_data: bool) -> &'static str {
+fn channel_plot(has_data: bool, traces: &str) -> String {
     if has_data {
-        "<div class=\"chart\"><div class=\"time\"></div><div class=\"diff\"></div>\
-         <div class=\"psd\"></div></div>\n<noscript><p>The plots are drawn by the page's script; \
-         the samples are in <a href=\"traces.csv\">traces.csv</a>.</p></noscript>\n"
+        format!(
+            "<div class=\"chart\"><div class=\"time\"></div><div class=\"diff\"></div>\
+             <div class=\"psd\"></div></div>\n<noscript><p>The plots are drawn by the page's \
+             script; the samples are in <a href=\"{traces}\">traces.csv</a>.</p></noscript>\n"
+        )
     } else {
-        "<p>No build has a trace of this channel.</p>\n"
+        "<p>No build has a trace of this channel.</p>\n".into()
     }
 }
 
@@ -218,18 +208,22 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
     } else {
         String::new()
     };
+    // One `../` per level of the report's folder below the index; the scenario's folder, which
+    // holds traces.csv and the builds' plotted traces, is the first level.
+    let depth = report.folder.split('/').count();
+    let root = "../".repeat(depth);
+    let scenario = "../".repeat(depth - 1);
+    let traces = format!("{scenario}traces.csv");
     let _ = writeln!(
         body,
         "<p>Reference build <b>{}</b>, candidate build <b>{}</b>{substep}. \
-         <a href=\"traces.csv\">traces.csv</a> (the samples) · <a href=\"{}index.html\">all \
+         <a href=\"{traces}\">traces.csv</a> (every build's samples) · <a href=\"{root}index.html\">all \
          scenarios</a></p>\n<p class=\"hint\">Plots: drag to zoom (every channel's time axis \
          follows), wheel to zoom, shift-drag to pan, double-click to reset, click a legend entry \
          to hide its trace; the cursor's values show in the legends. Plotted traces keep every \
          peak of a {}-column display.</p>",
         escape(&v.reference),
         escape(&v.candidate),
-        // One `../` per level of the report's folder below the index.
-        "../".repeat(report.folder.split('/').count()),
         live::COLUMNS,
     );
     body.push_str(&provenance_line());
@@ -298,6 +292,10 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
     body.push_str("</table>\n");
 
     tolerances_table(&mut body, v);
+    let columns = Columns::of(report);
+    if let (Some(frequency), Some(columns)) = (report.excitation, &columns) {
+        excitation_table(&mut body, v, columns, frequency);
+    }
 
     let mut settings = Vec::new();
     flatten("", report.settings, &mut settings);
@@ -319,7 +317,6 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
         body.push_str("</table>\n</details>\n");
     }
 
-    let columns = Columns::of(report);
     let worst = worst_nrmse(v).map(|(c, _, _)| c);
     body.push_str("<h2>Channels</h2>\n");
     for c in &v.channels {
@@ -340,18 +337,21 @@ pub fn scenario_html(report: &ScenarioReport) -> String {
                 .iter()
                 .any(|k| k.name == c.channel && k.per_build.iter().all(Option::is_some))
         });
-        body.push_str(channel_plot(has_data));
+        body.push_str(&channel_plot(has_data, &traces));
         if worst.is_some_and(|w| w.channel == c.channel) {
             body.push_str(&static_plot(report, &c.channel));
         }
         body.push_str("</div>\n</section>\n");
     }
     if let Some(columns) = &columns {
-        body.push_str(&live::scripts(columns, |name| {
-            read_out_digits(v, columns, name)
-        }));
+        body.push_str(&live::scripts(
+            columns,
+            |name| read_out_digits(v, columns, name),
+            &root,
+            &scenario,
+        ));
     }
-    page(&format!("twincar: {}", v.scenario), &body)
+    page(&format!("twincar: {}", v.scenario), &body, &root)
 }
 
 /// The limits each channel was judged by, as resolved from the scenario's tolerances and the
@@ -397,6 +397,59 @@ fn tolerances_table(body: &mut String, v: &ScenarioVerdict) {
         body.push_str("</tr>\n");
     }
     body.push_str("</table>\n</details>\n");
+}
+
+/// Each channel's response at a sine road's excitation frequency: both builds' amplitudes, the
+/// candidate's gain and phase against the reference (over the whole periods of the compared
+/// span, [`sine::gain_phase`]).
+fn excitation_table(body: &mut String, v: &ScenarioVerdict, columns: &Columns, frequency: f64) {
+    let [r, c] = columns.builds.as_slice() else {
+        return;
+    };
+    let _ = writeln!(
+        body,
+        "<h2>Response at the excitation frequency, {} Hz</h2>\n<p>The road is one sine: each \
+         channel fitted with a sine of its frequency (least squares over whole periods of the \
+         compared span). The phase is positive where {} leads {}.</p>\n<table>\n<tr>\
+         <th class=\"name\">channel</th><th>amplitude, {r}</th><th>amplitude, {c}</th>\
+         <th>gain {c} / {r}</th><th>phase [°]</th></tr>",
+        format_limit(frequency),
+        escape(c),
+        escape(r),
+        r = escape(r),
+        c = escape(c),
+    );
+    for column in &columns.channels {
+        let ([Some(reference), Some(candidate)], Some(channel)) = (
+            column.per_build.as_slice(),
+            v.channels.iter().find(|k| k.channel == column.name),
+        ) else {
+            continue;
+        };
+        let unit = if column.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", escape(column.unit))
+        };
+        // Each figure with the digits that tell it from its counterpart: the two amplitudes
+        // apart, the gain from 1, the phase from 0.
+        let cells = match sine::gain_phase(&columns.grid, reference, candidate, frequency) {
+            Some(x) => format!(
+                "<td>{}{unit}</td><td>{}{unit}</td><td>{}</td><td>{}</td>",
+                format_against(x.reference, Some(x.candidate)),
+                format_against(x.candidate, Some(x.reference)),
+                format_against(x.gain, Some(1.0)),
+                format_against(x.phase.to_degrees(), Some(0.0)),
+            ),
+            None => "<td colspan=\"4\">no response at this frequency</td>".into(),
+        };
+        let _ = writeln!(
+            body,
+            "<tr><td class=\"name\">{}</td>{cells}</tr>",
+            escape(&channel.channel)
+        );
+    }
+    body.push_str("</table>\n");
 }
 
 /// Significant digits of a channel's plot read-out: enough to show its absolute-error limit
@@ -546,5 +599,5 @@ pub(crate) fn index_html(rows: &[(&ScenarioVerdict, String)]) -> String {
     }
     body.push_str("</table>\n");
     body.push_str(INDEX_JS);
-    page("twincar comparison", &body)
+    page("twincar comparison", &body, "")
 }

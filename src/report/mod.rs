@@ -3,12 +3,17 @@
 //! ```text
 //! <target>/summary.json          the counts and every ScenarioVerdict
 //! <target>/junit.xml             one testsuite per scenario, one testcase per channel
-//! <target>/index.html            one row per scenario, linking to its report
+//! <target>/index.html            one row per comparison, linking to its report
 //! <target>/.twincar-report       the marker: twincar wrote this folder and may replace it
-//! <target>/<scenario>/report.html
-//! <target>/<scenario>/traces.csv
-//! <target>/<scenario>/<reference>-vs-<candidate>/…   instead, for scenarios of three or more builds
+//! <target>/assets/               the pages' style and scripts (uPlot, page.js), once
+//! <target>/<scenario>/traces.csv every build's traces on one grid, each build once
+//! <target>/<scenario>/builds/<build>.js   a build's plotted traces and PSDs, once
+//! <target>/<scenario>/report.html         the comparison: its verdict and its difference
+//! <target>/<scenario>/<reference>-vs-<candidate>/report.html   instead, for three builds or more
 //! ```
+//!
+//! A build's traces are stored once per scenario however many pairs it takes part in; each pair's
+//! page carries only its own difference (computed from the full traces, then decimated).
 //!
 //! The folder is written whole by [`crate::io::Output`]: staged beside the target and swapped in
 //! at the end, so a run that fails midway leaves the previous report, or nothing, but never half
@@ -19,6 +24,7 @@ pub mod junit;
 mod live;
 pub mod plot;
 pub mod provenance;
+pub mod sine;
 pub mod text;
 
 use crate::channels::format_number;
@@ -110,6 +116,10 @@ pub struct ScenarioReport<'a> {
     pub warnings: &'a [String],
     /// Its folder inside the report, from [`report_folder`].
     pub folder: String,
+    /// The frequency a sine road excites the car at, Hz
+    /// ([`crate::harness::excitation_frequency`]): the page gives each channel's gain and phase
+    /// there.
+    pub excitation: Option<f64>,
 }
 
 /// What traces.csv of each scenario holds.
@@ -123,13 +133,19 @@ pub enum TracesMode {
     Full,
 }
 
-/// Evenly spaced rows a compact traces.csv keeps (besides each column's extremes): at 55 columns
-/// about 0.3 MB a scenario, against up to 57 MB in full.
+/// Evenly spaced rows a compact traces.csv keeps (besides each column's and each pair's
+/// difference's extremes): a scenario of three builds (55 columns) takes 0.28–0.42 MB, against up
+/// to 57 MB in full.
 pub const COMPACT_ROWS: usize = 250;
 
 /// Names a report keeps for its own files, which no scenario's folder may take.
-pub(crate) const RESERVED_NAMES: [&str; 4] =
-    ["index.html", "summary.json", "junit.xml", crate::io::MARKER];
+pub(crate) const RESERVED_NAMES: [&str; 5] = [
+    "index.html",
+    "summary.json",
+    "junit.xml",
+    ASSETS,
+    crate::io::MARKER,
+];
 
 /// The longest file name most file systems take, in bytes.
 pub(crate) const NAME_MAX: usize = 255;
@@ -243,26 +259,80 @@ pub fn write_report(
         .iter()
         .map(|s| (s.verdict, format!("{}/report.html", s.folder)))
         .collect();
+    let assets = dir.join(ASSETS);
+    fs::create_dir_all(&assets).map_err(io_error(&assets))?;
+    for (name, contents) in live::ASSET_FILES {
+        write_file(&assets.join(name), contents)?;
+    }
     write_file(&dir.join("index.html"), html::index_html(&rows))?;
     for s in scenarios {
         let sub = dir.join(&s.folder);
         fs::create_dir_all(&sub).map_err(io_error(&sub))?;
         write_file(&sub.join("report.html"), html::scenario_html(s))?;
-        write_traces_csv(&sub.join("traces.csv"), s, traces)?;
+    }
+    for pairs in by_scenario(scenarios) {
+        let sub = dir.join(scenario_folder(&pairs[0].folder));
+        write_traces_csv(&sub.join("traces.csv"), &pairs, traces)?;
+        let Some(columns) = Columns::of_scenario(&pairs) else {
+            continue;
+        };
+        let builds = sub.join(BUILDS);
+        fs::create_dir_all(&builds).map_err(io_error(&builds))?;
+        for (k, name) in columns.builds.iter().enumerate() {
+            write_file(
+                &builds.join(build_script(name)),
+                live::build_script(&columns, k),
+            )?;
+        }
     }
     Ok(out.commit()?)
 }
 
-/// Every compared channel of a scenario on one time grid: the reference grid over the span both
-/// builds cover (the candidate linearly interpolated onto it), or the one build's own grid when
-/// only one has a trace. traces.csv and the page's plots read it, so they show the same samples.
+/// The report's folder of the page scripts and styles every page loads (uPlot, the page's
+/// script), written once rather than into each of 47 pages (60 kB each).
+pub(crate) const ASSETS: &str = "assets";
+
+/// A scenario folder's folder of its builds' plotted traces, one script per build, which each of
+/// the scenario's pair pages loads: a build's traces are stored once however many pairs it is in.
+pub(crate) const BUILDS: &str = "builds";
+
+/// The file name of a build's plotted traces in [`BUILDS`].
+pub(crate) fn build_script(build: &str) -> String {
+    format!("{}.js", folder_name(build))
+}
+
+/// The scenario's folder of a page's folder (from [`report_folder`]): its first component.
+pub(crate) fn scenario_folder(folder: &str) -> &str {
+    folder.split('/').next().unwrap_or(folder)
+}
+
+/// The reports grouped by scenario folder, in their order: the pairs of one scenario together.
+fn by_scenario<'r, 'a>(scenarios: &'r [ScenarioReport<'a>]) -> Vec<Vec<&'r ScenarioReport<'a>>> {
+    let mut groups: Vec<Vec<&ScenarioReport>> = Vec::new();
+    for s in scenarios {
+        let folder = scenario_folder(&s.folder);
+        match groups
+            .iter_mut()
+            .find(|g| scenario_folder(&g[0].folder) == folder)
+        {
+            Some(group) => group.push(s),
+            None => groups.push(vec![s]),
+        }
+    }
+    groups
+}
+
+/// Compared channels of builds on one time grid: the first build's grid over the span every
+/// build covers (the others linearly interpolated onto it). A pair's columns ([`Columns::of`])
+/// give its difference and its page's read-out; a scenario's ([`Columns::of_scenario`]) give
+/// traces.csv and each build's plotted traces.
 pub(crate) struct Columns<'a> {
-    /// The builds that have a trace, reference first.
+    /// The builds that have a trace, in order (a pair's reference first).
     pub builds: Vec<&'a str>,
     /// The common time grid, s.
     pub grid: Vec<f64>,
     /// Per channel (in the verdict's order): its name, its unit, each build's values on the grid
-    /// (`None` when that build lacks the channel) and, with two builds, candidate − reference.
+    /// (`None` when that build lacks the channel) and, for a pair, candidate − reference.
     pub channels: Vec<Column<'a>>,
 }
 
@@ -275,17 +345,47 @@ pub(crate) struct Column<'a> {
 }
 
 impl<'a> Columns<'a> {
-    /// The columns of `scenario`; `None` when neither build has a trace.
-    pub(crate) fn of(scenario: &ScenarioReport<'a>) -> Option<Self> {
-        let builds: Vec<(&str, &Trace)> = [scenario.reference, scenario.candidate]
-            .into_iter()
+    /// The columns of one compared pair, with its difference computed from the full traces;
+    /// `None` when neither build has a trace or they share no span.
+    pub(crate) fn of(pair: &ScenarioReport<'a>) -> Option<Self> {
+        let mut columns = Self::on_grid(&[pair.reference, pair.candidate], pair.verdict)?;
+        for c in &mut columns.channels {
+            c.diff = match c.per_build.as_slice() {
+                [Some(r), Some(c)] => Some(c.iter().zip(r).map(|(c, r)| c - r).collect()),
+                _ => None,
+            };
+        }
+        Some(columns)
+    }
+
+    /// The columns of every build of a scenario's `pairs`, each build once, in the order the
+    /// pairs name them.
+    pub(crate) fn of_scenario(pairs: &[&ScenarioReport<'a>]) -> Option<Self> {
+        let mut builds: Vec<&Build> = Vec::new();
+        for p in pairs {
+            for b in [p.reference, p.candidate] {
+                if !builds.iter().any(|k| k.name == b.name) {
+                    builds.push(b);
+                }
+            }
+        }
+        Self::on_grid(&builds, pairs.first()?.verdict)
+    }
+
+    fn on_grid(builds: &[&Build<'a>], verdict: &'a ScenarioVerdict) -> Option<Self> {
+        let builds: Vec<(&str, &Trace)> = builds
+            .iter()
             .filter_map(|b| b.outcome.as_ref().ok().map(|t| (b.name, t)))
             .collect();
         let &(_, first) = builds.first()?;
-        let grid: Vec<f64> = match builds.get(1) {
-            Some((_, second)) => first.time[compared_range(first.time, second.time)].to_vec(),
-            None => first.time.to_vec(),
-        };
+        let span = builds.iter().fold(0..first.time.len(), |span, (_, t)| {
+            let r = compared_range(first.time, t.time);
+            span.start.max(r.start)..span.end.min(r.end)
+        });
+        let grid: Vec<f64> = first.time.get(span)?.to_vec();
+        if grid.is_empty() {
+            return None;
+        }
         let on_grid = |trace: &Trace, channel: &str| -> Option<Vec<f64>> {
             let s = trace.signal(channel)?;
             if s.time.len() != s.values.len() || s.time.is_empty() {
@@ -293,23 +393,16 @@ impl<'a> Columns<'a> {
             }
             Some(resample(s, &grid))
         };
-        let channels = scenario
-            .verdict
+        let channels = verdict
             .channels
             .iter()
             .map(|c| {
                 let name = c.channel.as_str();
-                let per_build: Vec<Option<Vec<f64>>> =
-                    builds.iter().map(|(_, t)| on_grid(t, name)).collect();
-                let diff = match per_build.as_slice() {
-                    [Some(r), Some(c)] => Some(c.iter().zip(r).map(|(c, r)| c - r).collect()),
-                    _ => None,
-                };
                 Column {
                     name,
                     unit: crate::channels::unit_of(name).unwrap_or(""),
-                    per_build,
-                    diff,
+                    per_build: builds.iter().map(|(_, t)| on_grid(t, name)).collect(),
+                    diff: None,
                 }
             })
             .collect();
@@ -321,17 +414,19 @@ impl<'a> Columns<'a> {
     }
 }
 
-/// Writes traces.csv: `time`, then for every channel `<channel>_<reference>`,
-/// `<channel>_<candidate>` and `<channel>_diff` (candidate − reference), on the grid of
-/// [`Columns`]. When neither build has a trace, no file is written. A channel missing from a
+/// Writes a scenario's traces.csv: `time`, then for every channel `<channel>_<build>` of each
+/// build of its `pairs` (each once), on the grid of [`Columns::of_scenario`]. The difference of
+/// two builds is the difference of their columns (every value is written to the last digit); the
+/// compact rows keep the rows of each pair's largest and smallest difference besides each
+/// column's extremes. When no build has a trace, no file is written. A channel missing from a
 /// build gets empty cells. Headers carry units (`roll_acc_analytic [rad/s^2]`); `traces` picks
 /// every row or the compact selection.
 pub fn write_traces_csv(
     path: &Path,
-    scenario: &ScenarioReport,
+    pairs: &[&ScenarioReport],
     traces: TracesMode,
 ) -> Result<(), ReportError> {
-    let Some(all) = Columns::of(scenario) else {
+    let Some(all) = Columns::of_scenario(pairs) else {
         return Ok(());
     };
     let mut header = vec![crate::channels::column_header("time", "s")];
@@ -344,18 +439,27 @@ pub fn write_traces_csv(
             ));
             columns.push(values);
         }
-        if all.builds.len() == 2 {
-            header.push(crate::channels::column_header(
-                &format!("{}_diff", c.name),
-                c.unit,
-            ));
-            columns.push(&c.diff);
-        }
     }
     let grid = &all.grid;
     let rows = match traces {
         TracesMode::Full => (0..grid.len()).collect(),
-        TracesMode::Compact => compact_rows(grid.len(), columns.iter().copied().flatten()),
+        TracesMode::Compact => {
+            let index = |name: &str| all.builds.iter().position(|b| *b == name);
+            let differences: Vec<Vec<f64>> = pairs
+                .iter()
+                .filter_map(|p| Some((index(p.reference.name)?, index(p.candidate.name)?)))
+                .flat_map(|(r, c)| {
+                    all.channels.iter().filter_map(move |k| {
+                        let (r, c) = (k.per_build[r].as_ref()?, k.per_build[c].as_ref()?);
+                        Some(c.iter().zip(r).map(|(c, r)| c - r).collect())
+                    })
+                })
+                .collect();
+            compact_rows(
+                grid.len(),
+                columns.iter().copied().flatten().chain(&differences),
+            )
+        }
     };
     let csv_error = |source| ReportError::Csv {
         path: path.to_path_buf(),

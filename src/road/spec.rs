@@ -399,6 +399,18 @@ impl Check<'_> {
 }
 
 impl RoadSpec {
+    /// The wavelength of a road of one sine of fixed wavelength, m (a scenario's report gives
+    /// each channel's gain and phase at the frequency it excites); `None` for any other road.
+    pub fn wavelength(&self) -> Option<f64> {
+        match self.layers.as_slice() {
+            [LayerSpec::Sine(Sine {
+                sweep: Sweep::Fixed { wavelength },
+                ..
+            })] => Some(*wavelength),
+            _ => None,
+        }
+    }
+
     /// Reads and checks the road file at `path` without reading the files it names.
     pub fn load(path: impl AsRef<Path>) -> Result<RoadSpec, InputError> {
         let path = path.as_ref();

@@ -46,6 +46,7 @@ fn folder_size(dir: &Path) -> u64 {
 
 #[test]
 fn the_shipped_check_report_works_offline_in_headless_chromium() {
+    let started = std::time::Instant::now();
     let chromium = tool(
         "TWINCAR_CHROMIUM",
         &["chromium", "chromium-browser"],
@@ -93,6 +94,8 @@ fn the_shipped_check_report_works_offline_in_headless_chromium() {
         "{result:#}"
     );
     let mut slowest = (0.0, "");
+    // The pages of 18 channels of a 52 s run, whose time to interactive has a 1 s target.
+    let mut long_runs = Vec::new();
     for p in pages {
         let page = p["page"].as_str().unwrap();
         for key in ["errors", "remote", "broken"] {
@@ -104,19 +107,60 @@ fn the_shipped_check_report_works_offline_in_headless_chromium() {
             assert_eq!(zoom["plots"], 36, "{page}: {zoom}");
             assert_eq!(zoom["linked"], true, "{page}: {zoom}");
             let ms = p["interactiveMs"].as_f64().unwrap();
+            if ["suv-iso8608-c", "truck-measured-544m"]
+                .iter()
+                .any(|s| page.contains(&format!("/{s}/")))
+            {
+                long_runs.push(format!("{ms} ms {page}"));
+            }
             if ms > slowest.0 {
                 slowest = (ms, page);
             }
         }
     }
+    // The index's filter and sort, driven by typed text and clicks on its headings.
+    let index = &pages
+        .iter()
+        .find(|p| p["page"].as_str().unwrap().ends_with("/index.html"))
+        .unwrap()["index"];
+    assert_eq!(index["headings"][5], "worst NRMSE / limit", "{index:#}");
+    let filter = &index["filter"];
+    let shown = filter["shown"].as_array().unwrap();
+    assert!(
+        !shown.is_empty() && shown.len() as u64 == filter["matching"].as_u64().unwrap(),
+        "{filter:#}"
+    );
+    assert!(
+        shown
+            .iter()
+            .all(|s| s.as_str().unwrap().contains("iso8608")),
+        "{filter:#}"
+    );
+    assert!(shown.len() < filter["rows"].as_u64().unwrap() as usize);
+    let numbers = |key: &str| -> Vec<f64> {
+        index[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (up, down) = (numbers("up"), numbers("down"));
+    assert!(up.windows(2).all(|w| w[0] <= w[1]), "{up:?}");
+    assert!(down.windows(2).all(|w| w[0] >= w[1]), "{down:?}");
+    assert_eq!(index["namesInOrder"], true, "{index:#}");
+    assert!(index["names"].as_array().unwrap().len() == pages.len() - 1);
     for shot in ["index.png", "report.png"] {
         assert!(shots.join(shot).exists(), "{shot} not written");
     }
     // Reported, not asserted (no timed assertions in tests).
     eprintln!(
-        "report {size} bytes, {} pages; slowest page interactive after {} ms ({})",
+        "report {size} bytes, {} pages; slowest page interactive after {} ms ({}); 52 s pages \
+         interactive after: {}; the test took {:.1} s",
         pages.len(),
         slowest.0,
-        slowest.1
+        slowest.1,
+        long_runs.join(", "),
+        started.elapsed().as_secs_f64()
     );
 }

@@ -71,7 +71,7 @@ fn agreeing_builds_exit_0_with_a_full_report() {
         .descendants()
         .any(|n| n.has_tag_name("failure") || n.has_tag_name("error")));
 
-    // report.html shows every channel with a plot; traces.csv has both builds and the difference.
+    // report.html shows every channel with a plot; traces.csv has both builds.
     let html = std::fs::read_to_string(out.join("bump/report.html")).unwrap();
     for name in twincar::channels::NAMES {
         assert!(html.contains(name), "report.html lacks {name}");
@@ -86,7 +86,6 @@ fn agreeing_builds_exit_0_with_a_full_report() {
         "time [s]",
         "roll_acc_analytic [rad/s^2]",
         "roll_acc_multibody [rad/s^2]",
-        "roll_acc_diff [rad/s^2]",
     ] {
         assert!(
             header.split(',').any(|c| c == col),

@@ -8,12 +8,12 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn shipped(path: &str) -> String {
+pub(crate) fn shipped(path: &str) -> String {
     root().join(path).to_string_lossy().into_owned()
 }
 
 /// A short scenario (a 1 cm bump 1 m ahead, 0.6 s) for the commands that run studies.
-fn short_scenario(dir: &Path) -> PathBuf {
+pub(crate) fn short_scenario(dir: &Path) -> PathBuf {
     let path = dir.join("short.toml");
     std::fs::write(
         &path,

@@ -26,6 +26,7 @@ mod multibody;
 mod nonlinear;
 mod output;
 mod parts;
+mod plot_style;
 mod report;
 mod ride;
 mod road_cli;

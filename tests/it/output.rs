@@ -465,6 +465,7 @@ fn scenario_names_that_collide_with_report_files_or_are_too_long_are_refused_at_
     for (name, rule) in [
         ("index.html", "a name the report keeps for its own file"),
         ("summary.json", "a name the report keeps for its own file"),
+        ("assets", "a name the report keeps for its own file"),
         (long.as_str(), "file names are limited to 255"),
     ] {
         let s = scenario(

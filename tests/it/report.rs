@@ -75,6 +75,7 @@ fn report_of<'a>(
         settings: &NO_SETTINGS,
         warnings: &[],
         folder,
+        excitation: None,
     }
 }
 
@@ -199,6 +200,7 @@ fn scenario_html_shows_every_channel_with_a_plot() {
         settings: &settings,
         warnings: &warnings,
         folder: "bump".into(),
+        excitation: None,
     };
     let page = html::scenario_html(&report);
     assert!(page.contains("bump &amp; &lt;grind&gt;"));
@@ -219,8 +221,17 @@ fn scenario_html_shows_every_channel_with_a_plot() {
         let unit = twincar::channels::unit_of(channel).unwrap();
         assert!(page[start..end].contains(&format!("<h3>{channel} [{unit}]")));
     }
-    // The data and the plotting library are in the page: it opens with no network.
-    assert!(page.contains("id=\"twincar-data\"") && page.contains("uPlot"));
+    // The difference's data is in the page; the plotting library and the builds' traces are
+    // files of the report, loaded by relative paths: it opens with no network.
+    assert!(page.contains("id=\"twincar-data\""));
+    for file in [
+        "../assets/uPlot.iife.min.js",
+        "../assets/page.js",
+        "builds/analytic.js",
+        "builds/multibody.js",
+    ] {
+        assert!(page.contains(&format!("<script src=\"{file}\">")), "{file}");
+    }
     assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     assert!(page.contains("road.height"));
     assert!(page.contains("road profile resampled"));
@@ -370,14 +381,14 @@ fn overlay_difference_panel_is_candidate_minus_reference() {
 }
 
 #[test]
-fn traces_csv_has_both_builds_and_the_difference() {
+fn traces_csv_has_every_build_once_on_the_reference_grid() {
     let f = fixture();
     let (r, c) = f.builds();
     let v = verdict(&r, &c, "bump");
     let report = report_of(&v, &r, &c, "bump".into());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("traces.csv");
-    write_traces_csv(&path, &report, TracesMode::Full).unwrap();
+    write_traces_csv(&path, &[&report], TracesMode::Full).unwrap();
     let mut reader = csv::Reader::from_path(&path).unwrap();
     let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(
@@ -386,13 +397,10 @@ fn traces_csv_has_both_builds_and_the_difference() {
             "time [s]",
             "heave_analytic [m]",
             "heave_multibody [m]",
-            "heave_diff [m]",
             "roll_analytic [rad]",
             "roll_multibody [rad]",
-            "roll_diff [rad]",
             "tyre_fl_analytic [N]",
             "tyre_fl_multibody [N]",
-            "tyre_fl_diff [N]"
         ]
     );
     let rows: Vec<Vec<f64>> = reader
@@ -403,10 +411,83 @@ fn traces_csv_has_both_builds_and_the_difference() {
     assert_eq!(rows.len(), 1981);
     assert!((rows[0][0] - 0.02).abs() < 1e-12);
     for row in &rows {
-        assert!((row[3] - (row[2] - row[1])).abs() < 1e-15);
-        // Roll is 30 % large in the candidate: its difference is 0.3 of the reference, up to the
-        // interpolation of a 1.3 Hz wave at 2 ms, (2π·1.3·0.002)²/8 ≈ 3.3e-5 relative.
-        assert!((row[6] - 0.3 * row[4]).abs() < 1e-4 * 0.002 + 1e-12);
+        // The reference's own samples: the wave itself at the row's time.
+        let wave = |a: f64| a * (2.0 * PI * 1.3 * row[0]).sin() * (-0.3 * row[0]).exp();
+        assert!((row[1] - wave(0.01)).abs() < 1e-15);
+        // Roll is 30 % large in the candidate: their difference is 0.3 of the reference, up to
+        // the interpolation of a 1.3 Hz wave at 2 ms, (2π·1.3·0.002)²/8 ≈ 3.3e-5 relative.
+        assert!(((row[4] - row[3]) - 0.3 * row[3]).abs() < 1e-4 * 0.002 + 1e-12);
+    }
+}
+
+/// Three builds of one scenario: the analytic reference, the multibody candidate, and a third
+/// whose heave is 2 % large, compared in three pairs.
+#[test]
+fn a_scenario_of_three_builds_stores_each_builds_traces_once() {
+    let f = fixture();
+    let (r, c) = f.builds();
+    let third: Vec<Vec<f64>> = f
+        .reference
+        .iter()
+        .zip([1.02, 1.0, 1.0])
+        .map(|(v, k)| v.iter().map(|x| k * x).collect())
+        .collect();
+    let n = build("nonlinear", &f.t_ref, &third);
+    let pairs = [(&r, &c), (&r, &n), (&c, &n)];
+    let verdicts: Vec<ScenarioVerdict> = pairs
+        .iter()
+        .map(|(a, b)| verdict(a, b, &format!("three [{} vs {}]", a.name, b.name)))
+        .collect();
+    let reports: Vec<ScenarioReport> = pairs
+        .iter()
+        .zip(&verdicts)
+        .map(|((a, b), v)| report_of(v, a, b, report_folder("three", Some((a.name, b.name)))))
+        .collect();
+    let parent = tempfile::tempdir().unwrap();
+    let target = parent.path().join("report");
+    write_report(Output::folder(&target).unwrap(), &reports, TracesMode::Full).unwrap();
+    assert_eq!(
+        entries(&target.join("three")),
+        [
+            "analytic-vs-multibody",
+            "analytic-vs-nonlinear",
+            "builds",
+            "multibody-vs-nonlinear",
+            "traces.csv"
+        ]
+    );
+    assert_eq!(
+        entries(&target.join("three/builds")),
+        ["analytic.js", "multibody.js", "nonlinear.js"]
+    );
+    for (a, b) in pairs.iter().map(|(a, b)| (a.name, b.name)) {
+        let folder = target.join(format!("three/{a}-vs-{b}"));
+        assert_eq!(entries(&folder), ["report.html"]);
+        let page = fs::read_to_string(folder.join("report.html")).unwrap();
+        for file in [
+            format!("../builds/{a}.js"),
+            format!("../builds/{b}.js"),
+            "../../assets/page.js".into(),
+        ] {
+            assert!(page.contains(&format!("<script src=\"{file}\">")), "{file}");
+        }
+        assert!(page.contains("href=\"../traces.csv\""));
+    }
+    let mut reader = csv::Reader::from_path(target.join("three/traces.csv")).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header.len(), 1 + 3 * CHANNELS.len(), "{header:?}");
+    assert_eq!(
+        &header[1..4],
+        [
+            "heave_analytic [m]",
+            "heave_multibody [m]",
+            "heave_nonlinear [m]"
+        ]
+    );
+    for record in reader.records() {
+        let row: Vec<f64> = record.unwrap().iter().map(|v| v.parse().unwrap()).collect();
+        // The third build on the reference's grid is the reference's samples scaled exactly.
+        assert_eq!(row[3], 1.02 * row[1]);
     }
 }
 
@@ -432,6 +513,7 @@ fn report_folder_is_complete() {
         settings: &settings,
         warnings: &[],
         folder: report_folder("bump/10 mm", None),
+        excitation: None,
     }];
     let parent = tempfile::tempdir().unwrap();
     let target = parent.path().join("report");
@@ -441,6 +523,7 @@ fn report_folder_is_complete() {
         entries(&target),
         [
             MARKER,
+            "assets",
             "bump_10_mm",
             "index.html",
             "junit.xml",
@@ -449,7 +532,7 @@ fn report_folder_is_complete() {
     );
     assert_eq!(
         entries(&target.join("bump_10_mm")),
-        ["report.html", "traces.csv"]
+        ["builds", "report.html", "traces.csv"]
     );
     let index = fs::read_to_string(target.join("index.html")).unwrap();
     assert!(index.contains("href=\"bump_10_mm/report.html\""));
@@ -519,6 +602,7 @@ fn colliding_scenario_folders_are_refused() {
             settings,
             warnings: &[],
             folder: report_folder(&v.scenario, None),
+            excitation: None,
         }
     }
     let parent = tempfile::tempdir().unwrap();
@@ -569,7 +653,7 @@ fn compact_traces_csv_keeps_the_extremes_of_the_full_one() {
     let dir = tempfile::tempdir().unwrap();
     let read = |mode| -> Vec<Vec<f64>> {
         let path = dir.path().join("traces.csv");
-        write_traces_csv(&path, &report, mode).unwrap();
+        write_traces_csv(&path, &[&report], mode).unwrap();
         let mut reader = csv::Reader::from_path(&path).unwrap();
         reader
             .records()
@@ -587,6 +671,21 @@ fn compact_traces_csv_keeps_the_extremes_of_the_full_one() {
                 })
         };
         assert_eq!(extremes(&compact), extremes(&full), "column {k}");
+    }
+    // The difference of the two builds' columns, which traces.csv leaves to its reader, keeps
+    // its extremes too: the rows where the builds differ most are kept.
+    for k in (1..full[0].len()).step_by(2) {
+        let extremes = |rows: &[Vec<f64>]| {
+            rows.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r[k + 1] - r[k]), hi.max(r[k + 1] - r[k]))
+                })
+        };
+        assert_eq!(
+            extremes(&compact),
+            extremes(&full),
+            "difference of column {k}"
+        );
     }
     // Every compact row is a row of the full table.
     assert!(compact.iter().all(|row| full.contains(row)));
@@ -609,6 +708,7 @@ fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
         settings: &settings,
         warnings: &[],
         folder: report_folder("three", Some(("analytic", "multibody"))),
+        excitation: None,
     }];
     let parent = tempfile::tempdir().unwrap();
     let target = parent.path().join("report");
@@ -618,7 +718,10 @@ fn pair_reports_nest_under_their_scenario_and_link_back_to_the_index() {
         TracesMode::Compact,
     )
     .unwrap();
-    assert_eq!(entries(&target.join("three")), ["analytic-vs-multibody"]);
+    assert_eq!(
+        entries(&target.join("three")),
+        ["analytic-vs-multibody", "builds", "traces.csv"]
+    );
     let page = fs::read_to_string(target.join("three/analytic-vs-multibody/report.html")).unwrap();
     assert!(page.contains("href=\"../../index.html\""));
     let index = fs::read_to_string(target.join("index.html")).unwrap();
@@ -679,6 +782,7 @@ fn a_build_error_keeps_its_kind_in_json_html_and_junit() {
         settings: &settings,
         warnings: &[],
         folder: "pothole".into(),
+        excitation: None,
     };
     let page = html::scenario_html(&report);
     assert!(page.contains("<h2>Build errors</h2>"));
@@ -717,4 +821,44 @@ fn a_build_error_keeps_its_kind_in_json_html_and_junit() {
         Some("failed")
     );
     assert_eq!(property("build_error.nonlinear.time"), None);
+}
+
+/// The page of a sine road gives each channel's gain and phase at its frequency: the candidate's
+/// roll is the reference's × 1.3 on a coarser grid, its heave and tyre load the same, so the
+/// fit's gains are 1.3 and 1 and the phases 0, up to the interpolation of a 1.3 Hz wave at 2 ms
+/// ((2π·1.3·0.002)²/8 ≈ 3.3e-5 relative).
+#[test]
+fn a_sine_roads_page_gives_each_channels_gain_and_phase() {
+    let f = fixture();
+    let (r, c) = f.builds();
+    let v = verdict(&r, &c, "sine");
+    let mut report = report_of(&v, &r, &c, "sine".into());
+    let page = html::scenario_html(&report);
+    assert!(!page.contains("excitation frequency"));
+    report.excitation = Some(1.3);
+    let page = html::scenario_html(&report);
+    let table = &page[page
+        .find("<h2>Response at the excitation frequency, 1.3 Hz</h2>")
+        .expect("no response table")..];
+    let table = &table[..table.find("</table>").unwrap()];
+    for (channel, gain) in [("heave", 1.0), ("roll", 1.3), ("tyre_fl", 1.0)] {
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("<tr><td class=\"name\">{channel}</td>")))
+            .unwrap_or_else(|| panic!("no row for {channel}: {table}"));
+        let cells: Vec<f64> = row
+            .split("<td>")
+            .skip(1)
+            .map(|c| {
+                let text = c.split("</td>").next().unwrap();
+                text.split(' ').next().unwrap().parse().unwrap()
+            })
+            .collect();
+        let [reference, candidate, shown_gain, phase] = cells[..] else {
+            panic!("{row}");
+        };
+        assert!((shown_gain - gain).abs() < 1e-3 * gain, "{row}");
+        assert!((candidate / reference - gain).abs() < 2e-3 * gain, "{row}");
+        assert!(phase.abs() < 0.01, "{row}");
+    }
 }

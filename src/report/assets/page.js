@@ -1,24 +1,37 @@
-// twincar's report page: draws every channel's time and frequency plots from the page's own
-// data with uPlot (inlined before this script), links the time axes of all channels (drag to
-// zoom, wheel to zoom, shift-drag to pan, double-click to reset), and shows both builds and
-// their difference under the cursor. The plotted samples are a display decimation (every peak
-// kept); traces.csv holds the samples.
-(function () {
+// twincar's report page: draws every channel's time and frequency plots with uPlot (loaded
+// before this script) from its builds' traces (each build's script in the scenario's builds/
+// folder, stored in window.twincarBuilds) and the page's own difference data; links the time
+// axes of all channels (drag to zoom, wheel to zoom, shift-drag to pan, double-click to reset),
+// and shows both builds and their difference under the cursor. The plotted samples are a display
+// decimation (every peak kept); traces.csv holds the samples.
+(async function () {
   "use strict";
   const data = JSON.parse(document.getElementById("twincar-data").textContent);
   document.documentElement.classList.add("live");
 
-  // An encoded array: offset o, step s, little-endian u16 codes in base64, 65535 a gap.
-  function decode(e) {
-    if (!e) return null;
-    const b = atob(e.d);
-    const out = new Array(b.length / 2);
-    for (let i = 0; i < out.length; i++) {
-      const q = b.charCodeAt(2 * i) | (b.charCodeAt(2 * i + 1) << 8);
-      const v = e.o + q * e.s;
-      out[i] = q === 65535 ? null : v;
-    }
-    return out;
+  // A file's packed codes: base64 of a zlib stream of the low bytes then the high bytes of each
+  // code's difference from the one before (mod 2^16); an array is offset o, step s, n codes from
+  // index i, 65535 a gap.
+  async function unpack(packed) {
+    const bin = atob(packed), z = new Uint8Array(bin.length);
+    for (let k = 0; k < bin.length; k++) z[k] = bin.charCodeAt(k);
+    const inflated = new Blob([z]).stream().pipeThrough(new DecompressionStream("deflate"));
+    const planes = new Uint8Array(await new Response(inflated).arrayBuffer());
+    const half = planes.length / 2, codes = new Uint16Array(half);
+    for (let k = 0; k < half; k++) codes[k] = planes[k] | (planes[half + k] << 8);
+    return codes;
+  }
+  function decoder(codes) {
+    return (e) => {
+      if (!e) return null;
+      const out = new Array(e.n);
+      let q = 0;
+      for (let k = 0; k < e.n; k++) {
+        q = (q + codes[e.i + k]) & 65535;
+        out[k] = q === 65535 ? null : e.o + q * e.s;
+      }
+      return out;
+    };
   }
 
   function sig(v, digits) {
@@ -79,16 +92,34 @@
     }, true);
   }
 
+  // Each build's traces, unpacked once; a page lacking one is an error the console shows.
+  const builds = await Promise.all(data.builds.map(async (name) => {
+    const b = window.twincarBuilds && window.twincarBuilds[name];
+    if (!b) throw new Error("twincar: the traces of build " + name + " did not load");
+    const decode = decoder(await unpack(b.codes));
+    return { x: decode(b.x), f: decode(b.f), channels: b.channels, decode };
+  }));
+  const decode = decoder(await unpack(data.codes));
+  // The builds' traces on one x: the scenario's builds share a grid, so their abscissae are the
+  // same and the join only guards the general case.
+  const same = (a, b) => a.length === b.length && a.every((v, i) => v === b[i]);
+  function aligned(tables) {
+    return tables.every((t) => same(t[0], tables[0][0]))
+      ? [tables[0][0]].concat(...tables.map((t) => t.slice(1)))
+      : uPlot.join(tables);
+  }
   const x = decode(data.x);
+  const f = decode(data.f);
   let shared = null;
 
   // A channel's plots are drawn when its section nears the viewport (54 plots at once took
   // 1.8 s in headless Chromium), and all of them before printing.
   function draw(ch, el) {
     const unit = ch.unit ? " [" + ch.unit + "]" : "";
-    const ys = ch.ys.map((e) => decode(e));
-    const builds = data.builds.map((name, i) => Object.assign(
-      { label: name, value: (u, v) => sig(v, ch.digits) + unit }, styles[i]));
+    const traces = builds.map((b) => b.channels[ch.name]);
+    if (traces.some((t) => !t)) return;
+    const value = (u, v) => sig(v, ch.digits) + unit;
+    const series = data.builds.map((name, i) => Object.assign({ label: name, value, spanGaps: true }, styles[i]));
     const timeOpts = (height, series, yLabel) => ({
       width: width(), height,
       cursor: { sync: { key: "twincar-time" }, drag: { x: true, y: false } },
@@ -97,27 +128,27 @@
       series: [{ label: "time [s]", value: (u, v) => sig(v, 6) }].concat(series),
       hooks: { setScale: [(u, key) => { if (key === "x") linkX(u); }], ready: [wheelAndPan] },
     });
-    const top = new uPlot(timeOpts(240, builds.slice(0, ys.length > 1 && data.builds.length > 1 ? 2 : 1),
-      ch.name + unit), [x].concat(ys.slice(0, data.builds.length)), el.querySelector(".time"));
+    const top = new uPlot(timeOpts(240, series, ch.name + unit),
+      aligned(builds.map((b, i) => [b.x, b.decode(traces[i].y)])), el.querySelector(".time"));
     timePlots.push(top);
     allPlots.push(top);
     if (shared) top.setScale("x", shared);
-    if (ch.ys.length > data.builds.length) {
-      const diff = new uPlot(timeOpts(170, [Object.assign({
-        label: data.builds[1] + " − " + data.builds[0],
-        value: (u, v) => sig(v, ch.digits) + unit,
-      }, diffStyle)], "difference" + unit), [x, ys[ys.length - 1]], el.querySelector(".diff"));
+    const diffLabel = data.builds[1] + " − " + data.builds[0];
+    if (ch.diff) {
+      const diff = new uPlot(timeOpts(170, [Object.assign({ label: diffLabel, value }, diffStyle)],
+        "difference" + unit), [x, decode(ch.diff.y)], el.querySelector(".diff"));
       timePlots.push(diff);
       allPlots.push(diff);
       if (shared) diff.setScale("x", shared);
     }
-    if (ch.psd) {
-      const f = decode(ch.psd.f);
-      // log10 of each PSD on a linear axis labelled in decades: spectra span 20 decades and
-      // more (1e-26 m²/Hz at 100 Hz), below what uPlot's log axis ticks.
-      const psds = ch.psd.ys.map((e) => decode(e));
-      const labels = data.builds.concat(psds.length > data.builds.length
-        ? [data.builds[1] + " − " + data.builds[0]] : []);
+    // log10 of each PSD on a linear axis labelled in decades: spectra span 20 decades and more
+    // (1e-26 m²/Hz at 100 Hz), below what uPlot's log axis ticks.
+    const spectra = [], labels = [], looks = [];
+    traces.forEach((t, i) => {
+      if (t.psd) { spectra.push([builds[i].f, builds[i].decode(t.psd)]); labels.push(data.builds[i]); looks.push(styles[i]); }
+    });
+    if (ch.diff && ch.diff.psd) { spectra.push([f, decode(ch.diff.psd)]); labels.push(diffLabel); looks.push(diffStyle); }
+    if (spectra.length) {
       const pUnit = !ch.unit ? " [1/Hz]" : /^[A-Za-z]+$/.test(ch.unit) ? " [" + ch.unit + "²/Hz]"
         : " [(" + ch.unit + ")²/Hz]";
       allPlots.push(new uPlot({
@@ -128,10 +159,10 @@
           label: "PSD" + pUnit, size: 70, incrs: [1, 2, 5, 10, 20],
           values: (u, splits) => splits.map((v) => "1e" + v),
         }],
-        series: [{ label: "frequency [Hz]", value: (u, v) => sig(v, 4) }].concat(psds.map((_, i) =>
-          Object.assign({ label: labels[i], value: (u, v) => (v == null ? "–" : sig(Math.pow(10, v), 3)) + pUnit },
-            i < styles.length && i < data.builds.length ? styles[i] : diffStyle))),
-      }, [f].concat(psds), el.querySelector(".psd")));
+        series: [{ label: "frequency [Hz]", value: (u, v) => sig(v, 4) }].concat(labels.map((label, i) =>
+          Object.assign({ label, spanGaps: true,
+            value: (u, v) => (v == null ? "–" : sig(Math.pow(10, v), 3)) + pUnit }, looks[i]))),
+      }, aligned(spectra), el.querySelector(".psd")));
     }
   }
 

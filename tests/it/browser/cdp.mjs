@@ -125,6 +125,37 @@ async function visit(path, shot) {
     return { plots: t.timePlots.length, allPlots: t.allPlots.length, drawnFirst, drawnAfterScroll,
              linked, drawAllMs, range: [lo, hi], last: [t.timePlots.at(-1).scales.x.min, t.timePlots.at(-1).scales.x.max] };
   })()`);
+  // The index: type into its filter box and click its headings as a user does (real input
+  // events), then read which rows show and in what order.
+  let index = null;
+  if (await evaluate("!!document.getElementById('index')")) {
+    const rowsNow = `[...document.getElementById('index').rows].slice(1)`;
+    const click = async (selector) => {
+      const r = await evaluate(`(() => { const b = document.querySelector(${JSON.stringify(selector)}).getBoundingClientRect(); return [b.x + b.width / 2, b.y + b.height / 2]; })()`);
+      for (const type of ["mousePressed", "mouseReleased"])
+        await send("Input.dispatchMouseEvent", { type, x: r[0], y: r[1], button: "left", clickCount: 1 }, sessionId);
+    };
+    await click("#filter");
+    await send("Input.insertText", { text: "iso8608" }, sessionId);
+    const filter = await evaluate(`(() => { const rows = ${rowsNow};
+      return { rows: rows.length,
+               shown: rows.filter(r => r.style.display !== 'none').map(r => r.cells[0].textContent),
+               matching: rows.filter(r => r.textContent.toLowerCase().includes('iso8608')).length }; })()`);
+    await evaluate("(() => { const f = document.getElementById('filter'); f.value = ''; f.dispatchEvent(new Event('input')); })()");
+    // The worst-NRMSE column (a number in data-v) and the scenario column (text).
+    const column = (i) => `${rowsNow}.map(r => { const c = r.cells[${i}]; return c.dataset.v !== undefined ? parseFloat(c.dataset.v) : c.textContent.trim(); })`;
+    const heading = (i) => `#index tr:first-child th:nth-child(${i + 1})`;
+    const nrmse = 5;
+    await click(heading(nrmse));
+    const up = await evaluate(column(nrmse));
+    await click(heading(nrmse));
+    const down = await evaluate(column(nrmse));
+    await click(heading(0));
+    const names = await evaluate(column(0));
+    // In the order a person reads text (the browser's collation), each name after the one above.
+    const namesInOrder = names.every((n, i) => i === 0 || names[i - 1].localeCompare(n) <= 0);
+    index = { filter, up, down, names, namesInOrder, headings: await evaluate("[...document.querySelectorAll('#index th')].map(t => t.textContent)") };
+  }
   if (shot) {
     if (zoom && zoom.plots) await evaluate(`(async () => {
       const a = window.twincar.timePlots[0];
@@ -137,7 +168,7 @@ async function visit(path, shot) {
   }
   listeners.splice(listeners.indexOf(listener), 1);
   await send("Target.closeTarget", { targetId });
-  return { page: path, errors, remote, broken, interactiveMs, pageMs, zoom };
+  return { page: path, errors, remote, broken, interactiveMs, pageMs, zoom, index };
 }
 
 let result;
