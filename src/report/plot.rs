@@ -476,9 +476,12 @@ pub fn stacked(panels: &[(Axes, &[Series])]) -> Result<String, PlotError> {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
         let areas = root.split_evenly((panels.len(), 1));
+        // The colours run on across the panels: no two quantities of one document share one.
+        let mut colours = COLOURS.iter().copied().cycle();
         for ((area, (axes, _)), (all, _)) in areas.iter().zip(panels).zip(&prepared) {
             let y = bounds(all, |p| p.1, axes.log_y);
-            panel_scaled(area, axes, x, y, all, &COLOURS)?;
+            let own: Vec<RGBColor> = colours.by_ref().take(all.len()).collect();
+            panel_scaled(area, axes, x, y, all, &own)?;
         }
         root.present().map_err(drawing_error)?;
     }
@@ -514,7 +517,13 @@ pub fn overlay_with_difference(
         });
     };
     let (grid, diff) = (aligned.grid, aligned.difference());
-    let diff_label = format!("{} − {}", cs.label, rs.label);
+    // The difference is in the channel's unit: the y label's bracket, when it has one.
+    let unit = axes
+        .y_label
+        .rfind(" [")
+        .filter(|_| axes.y_label.ends_with(']'))
+        .map_or("", |i| &axes.y_label[i..]);
+    let diff_label = format!("{} − {}{unit}", cs.label, rs.label);
     let diff_series = Series {
         label: "",
         x: grid,
