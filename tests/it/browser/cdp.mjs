@@ -114,8 +114,12 @@ async function visit(path, shot) {
     await tick();
     const on = p => Math.abs(p.scales.x.min - lo) < 1e-9 && Math.abs(p.scales.x.max - hi) < 1e-9;
     const drawnFirst = t.timePlots.length, linkedFirst = t.timePlots.every(on);
+    // Scrolled to the end, the plots not yet drawn are; when all were drawn already (empty
+    // sections all lie in the observer's margin) there is nothing to wait for: waiting out the
+    // 5 s took 6 s of the 7 s a page.
+    const expected = document.querySelectorAll(".chart .time, .chart .diff").length;
     window.scrollTo(0, document.body.scrollHeight);
-    for (let k = 0; k < 100 && t.timePlots.length === drawnFirst; k++) await tick();
+    for (let k = 0; k < 100 && t.timePlots.length === drawnFirst && drawnFirst < expected; k++) await tick();
     const drawnAfterScroll = t.timePlots.length;
     const start = performance.now();
     t.drawAll();
