@@ -213,11 +213,18 @@ fn sensitivity(
     .map(String::from)
     .to_vec()];
     rows.extend(result.rows.iter().map(|r| {
+        let threshold = |d| {
+            if r.in_model {
+                percent(d)
+            } else {
+                "not in the model".into()
+            }
+        };
         vec![
             r.key.clone(),
-            percent(&r.minus),
+            threshold(&r.minus),
             by(&r.minus),
-            percent(&r.plus),
+            threshold(&r.plus),
             by(&r.plus),
             r.runs.to_string(),
             format!("{:.1} s", r.seconds),
@@ -227,6 +234,7 @@ fn sensitivity(
     let worst = result
         .rows
         .iter()
+        .filter(|r| r.in_model)
         .flat_map(|r| [(&r.minus, r), (&r.plus, r)])
         .map(|(d, r)| (d.as_ref().map_or(f64::INFINITY, |d| d.size), &r.key))
         .fold(None, |acc: Option<(f64, &String)>, x| match acc {
@@ -246,6 +254,20 @@ fn sensitivity(
             result.searched.len(),
             format_value(100.0 * (bracket.resolution - 1.0)),
             correct_model(&result.correct)
+        );
+    }
+    let absent: Vec<&str> = result
+        .rows
+        .iter()
+        .filter(|r| !r.in_model)
+        .map(|r| r.key.as_str())
+        .collect();
+    if !absent.is_empty() {
+        println!(
+            "not in the model: {}: an error of {} % leaves the linear model's matrices of every \
+             scenario's car unchanged, so no scenario can catch it",
+            absent.join(", "),
+            format_value(100.0 * bracket.largest)
         );
     }
     Ok(if result.correct.iter().all(|j| j.passed) {

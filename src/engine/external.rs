@@ -141,9 +141,12 @@ impl BuildSettings for ExternalSettings {
     }
 
     /// Nothing is measured of a command twincar cannot see into: its declared step gets the
-    /// first-order bound of an implicit integrator.
+    /// first-order bound of an implicit integrator, no step the allowance for an unstated error.
     fn numerical_error(&self, _: &Overrides, _: &crate::vehicle::Vehicle) -> f64 {
-        crate::compare::first_order_error(self.step.unwrap_or(0.0))
+        self.step.map_or(
+            crate::compare::UNSTATED_ERROR,
+            crate::compare::first_order_error,
+        )
     }
 
     fn json(&self) -> serde_json::Value {

@@ -57,6 +57,11 @@ pub struct Detection {
 pub struct Row {
     /// The parameter's dotted key.
     pub key: String,
+    /// Whether the parameter enters the linear model of any searched scenario's car: an error of
+    /// [`Bracket::largest`] changes its matrices ([`enters_model`]). A parameter that does not
+    /// (the yaw inertia: the 7-DOF model has no yaw freedom) has no threshold to search for, and
+    /// no scenario is run for it.
+    pub in_model: bool,
     /// The parameter too small (negative error); `None`: not caught at [`Bracket::largest`].
     pub minus: Option<Detection>,
     /// The parameter too large (positive error).
@@ -78,6 +83,19 @@ pub struct Sensitivity {
     pub searched: Vec<String>,
     /// One per parameter, in the order asked for.
     pub rows: Vec<Row>,
+}
+
+/// Whether an error of `size` in `parameter` changes the linear model of `p`'s car: its mass,
+/// damping, stiffness and road matrices, gravity forces or corner arms. A parameter the matrices
+/// do not read (the yaw inertia; a tyre damping of 0, which no relative error changes) cannot be
+/// caught through the analytic build, whatever the scenario.
+fn enters_model(p: &Prepared, (section, key): (&'static str, &'static str), size: f64) -> bool {
+    let fault = Fault::Parameter(ParameterError {
+        section,
+        key,
+        relative: size,
+    });
+    fault.apply(&p.vehicle).1 != crate::model::Model::new(&p.vehicle)
 }
 
 /// Whether scenario `s` catches `fault`: a pair with the analytic build does not pass.
@@ -173,11 +191,18 @@ pub fn sensitivity(
         .map(|&parameter| {
             let start = Instant::now();
             let mut runs = 0;
+            // Only the scenarios whose car's model the parameter enters can catch its error.
+            let cases: Vec<(&Scenario, &Prepared)> = cases
+                .iter()
+                .filter(|(_, p)| enters_model(p, parameter, bracket.largest))
+                .copied()
+                .collect();
             let minus = search(&cases, parameter, -1.0, bracket, &mut runs);
             let plus = search(&cases, parameter, 1.0, bracket, &mut runs);
             tick();
             Row {
                 key: format!("{}.{}", parameter.0, parameter.1),
+                in_model: !cases.is_empty(),
                 minus,
                 plus,
                 runs,

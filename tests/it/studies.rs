@@ -555,13 +555,23 @@ fn a_linear_car_has_no_events_to_report() {
 fn sensitivity_finds_a_mass_error_and_no_yaw_inertia_error() {
     use twincar::study::sensitivity::{self, DEFAULT_BRACKET};
     let scenarios = shipped(&["sedan-bump-left.toml"]);
-    let keys = [("body", "mass"), ("body", "yaw_inertia")];
+    let keys = [
+        ("body", "mass"),
+        ("body", "yaw_inertia"),
+        ("front", "tyre_damping"),
+    ];
     let result = sensitivity::sensitivity(&scenarios, &keys, DEFAULT_BRACKET, || {}).unwrap();
     assert!(result.correct.iter().all(|j| j.passed));
-    let (mass, yaw) = (&result.rows[0], &result.rows[1]);
-    // The linear 7-DOF model has no yaw freedom: no error in the yaw inertia can show, however
-    // large.
-    assert_eq!((&yaw.minus, &yaw.plus), (&None, &None));
+    let (mass, yaw, tyre_damping) = (&result.rows[0], &result.rows[1], &result.rows[2]);
+    // The linear 7-DOF model has no yaw freedom, and the sedan's tyres no damping (0 N s/m, which
+    // no relative error changes): neither is in its model, so neither is searched, rather than
+    // reported as an error too small to catch.
+    for absent in [yaw, tyre_damping] {
+        assert!(!absent.in_model, "{}", absent.key);
+        assert_eq!((&absent.minus, &absent.plus), (&None, &None));
+        assert_eq!(absent.runs, 0, "{}", absent.key);
+    }
+    assert!(mass.in_model);
     // The mass sets the static tyre loads (tyre_* are totals) and the heave mode: an error of
     // 1 % is far above what the exact pair resolves.
     for d in [&mass.minus, &mass.plus] {
