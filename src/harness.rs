@@ -242,13 +242,13 @@ pub fn budget(
 ) -> Budget {
     let catalogue = &scenario.catalogue;
     let linear = |name: &str| catalogue.is_linear(name);
-    let rotation = match (linear(&a.0), linear(&b.0)) {
+    let geometric = match (linear(&a.0), linear(&b.0)) {
         (true, false) => rotation(&b.1),
         (false, true) => rotation(&a.1),
         _ => 0.0,
     };
     Budget {
-        rotation,
+        geometric: compare::geometric_floor(geometric),
         numerical: compare::error_budget(
             catalogue.numerical_error(&a.0, overrides, vehicle)
                 + catalogue.numerical_error(&b.0, overrides, vehicle),

@@ -4,21 +4,14 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The numerical error (an NRMSE) of a build that neither solves its equations to rounding nor
-/// states its error (an external build without `step`, an FMU): the NRMSE whose budget
-/// ([`error_budget`]) is 0.03, the allowance every pair had before the builds' errors were
-/// measured. A pair whose builds all state their error (analytic, nonlinear, multibody, an
-/// external build with `step`) is judged at those errors and its geometric floor alone.
-pub const UNSTATED_ERROR: f64 = 0.03 / (NUMERICAL_SHAPE * 2.0 * std::f64::consts::SQRT_2);
-/// How much more than a sine's amplitude error 2√2·NRMSE a numerical error needs from the limits
-/// on a transient: the largest ratio, over the shipped scenarios' multibody-vs-nonlinear channels,
-/// of the error a limit needs (the largest of 2√2·NRMSE, peak error, √(2(1 − correlation)) and the
-/// tube's largest error over half the range) to 2√2 times the build's stated NRMSE. Measured 3.2
-/// on the sedan's left bump (the correlation of wheel_fr: a short response in a long record has a
-/// standard deviation far below its range/(2√2)) and 2.9 on the SUV's lift-off (the tube of
-/// heave_acc, raw across events); up to 1.8 on the other bumps, the swept sine and the Belgian
-/// block, under 1 on the sines, the ISO 8608 road and the truck's.
-pub const NUMERICAL_SHAPE: f64 = 3.3;
+/// The allowance, as an NRMSE, for a build whose numerical error on the car at hand nobody
+/// measured: an external build without `step`, an FMU, and the multibody build, whose error is
+/// measured on the shipped cars only (random cars within ±30 % of the sedan reach 2.5 times that
+/// NRMSE, and a bump's correlation needs up to 11 times it: docs/metrics.md). 0.03/(2√2), an
+/// amplitude error of 3 % ([`error_budget`]). Builds that solve their equations to rounding
+/// (analytic, nonlinear) and an external build with `step` (a bound, not a measurement) carry
+/// none, so the linear model against the nonlinear build is judged at the geometric floor alone.
+pub const UNMEASURED_ERROR: f64 = 0.03 / (2.0 * std::f64::consts::SQRT_2);
 /// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
 pub(crate) const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
 /// Lightest modal damping ratio of a passenger car's body and wheel-hop modes.
@@ -201,7 +194,7 @@ impl Tolerances {
             Some(own) => own.over(&self.all),
             None => self.all.clone(),
         };
-        let (epsilon, h_sub) = (budget.epsilon(channel), budget.h_sub);
+        let (epsilon, h_sub) = (budget.epsilon(), budget.h_sub);
         let floor = tol.floor.unwrap_or_else(|| default_floor(channel));
         let lag = tol.lag.unwrap_or(dt_out + h_sub / (2.0 * ZETA_MIN));
         Limits {
@@ -226,10 +219,10 @@ impl Tolerances {
 
 /// Relative amplitude error budget ε of a comparison whose builds have the numerical error
 /// `numerical_error` (an NRMSE): the amplitude error 2√2·NRMSE that gives that NRMSE on a sine,
-/// times [`NUMERICAL_SHAPE`] for what a transient's limits need beyond a sine's. A build that
-/// solves its equations to rounding adds nothing. Derivation in docs/metrics.md.
+/// so that the default NRMSE limit ε/(2√2) is `numerical_error` itself. Derivation in
+/// docs/metrics.md.
 pub fn error_budget(numerical_error: f64) -> f64 {
-    NUMERICAL_SHAPE * 2.0 * std::f64::consts::SQRT_2 * numerical_error
+    2.0 * std::f64::consts::SQRT_2 * numerical_error
 }
 
 /// The NRMSE an implicit first-order integrator at `step` may show, from theory alone (a build
@@ -240,49 +233,28 @@ pub fn first_order_error(step: f64) -> f64 {
     OMEGA_MAX / (2.0 * ZETA_MIN) * step / (2.0 * std::f64::consts::SQRT_2)
 }
 
-/// The measured geometric floor per radian of body rotation of `channel`: the largest relative
-/// error, over the shipped scenarios, between the linear model and the nonlinear build (finite
-/// rotations, the same car) in channels of that quantity, divided by the nonlinear build's peak
-/// |roll| or |pitch|, rad. The error (the largest of 2√2·NRMSE, peak error, √(2(1 − correlation))
-/// and the tube's largest error over half the range) is second order in the motion (a rotation φ
-/// moves a corner by r·φ²/2 on top of the linear r·φ), so relative to the first-order response it
-/// grows as φ. Chosen by the quantity the channel's name denotes, as the floors are: one ratio over
-/// all channels would hold every channel to the pitch's 0.95, 4 to 17 times what the others need
-/// (docs/metrics.md, "Each pair's budget").
-pub fn geometric_per_radian(channel: &str) -> f64 {
-    let quantity = channel.split('_').next().unwrap_or(channel);
-    let is_acc = channel.ends_with("_acc");
-    match (quantity, is_acc) {
-        // The 8 Hz in-phase sine: pitch is itself small there (1.2e-4 rad) and its departure
-        // comes from the heave, not from the pitch's own square.
-        ("pitch", false) => 0.95,
-        // The ISO 8608 C road's tube (2.2e-2 rad); 0.19 on the sedan's left bump.
-        ("roll", false) => 0.21,
-        // The 8 Hz anti-phase sine's roll_acc peak, and the 8 Hz in-phase pitch_acc peak (0.17).
-        ("roll" | "pitch", true) => 0.18,
-        // The sedan's left bump (peak error), 0.07 on the SUV's.
-        ("heave", false) => 0.092,
-        // The 1 Hz in-phase sine's peak.
-        ("heave", true) => 0.056,
-        // The sedan's left bump (correlation), susp_fr.
-        ("susp", false) => 0.13,
-        // The sedan's left bump (correlation), wheel_rr and tyre_rr.
-        ("wheel" | "tyre", false) => 0.115,
-        // A channel of no known quantity: the largest ratio of any.
-        _ => 0.95,
-    }
-}
+/// The measured geometric floor per radian of body rotation: the largest relative error, over
+/// the shipped scenarios and their channels, between the linear model and the nonlinear build
+/// (finite rotations, the same car), divided by the nonlinear build's peak |roll| or |pitch|,
+/// rad. The error is second order in the motion (a rotation φ moves a corner by r·φ²/2 on top of
+/// the linear r·φ), so relative to the first-order response it grows as φ: measured 0.03 to 0.29
+/// on the bumps and sines and 0.95 on the 8 Hz in-phase sine's pitch, a channel that is itself
+/// small there (docs/metrics.md, "Error budget"). One ratio over all channels: per channel
+/// quantity the shipped scenarios need 0.056 (heave_acc) to 0.21 (roll), but random cars need up
+/// to 2.8 times that in a bump's wheel and suspension correlation, more than the margin allows.
+pub const GEOMETRIC_PER_RADIAN: f64 = 0.95;
 /// The geometric floor enters a pair's budget this many times over: the measured bound is a
 /// largest value over shipped roads and cars, and a new road or car may move it.
 pub const GEOMETRIC_MARGIN: f64 = 2.0;
 
-/// The terms a pair of builds' default limits are sized for (docs/metrics.md, "Error budget").
+/// The terms a pair of builds' default limits are sized for, each a relative amplitude error
+/// (docs/metrics.md, "Error budget").
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Budget {
-    /// The body rotation the geometric floor grows with, rad: between the linear model and a
-    /// build with finite rotations, the peak |roll| or |pitch| of the latter's run
-    /// ([`geometric_floor`]); 0 between two builds that both have them or both lack them.
-    pub rotation: f64,
+    /// The geometric floor: between the linear model and a build with finite rotations, the
+    /// second-order effect of the rotations ([`geometric_floor`]); 0 between two builds that both
+    /// have them or both lack them.
+    pub geometric: f64,
     /// The builds' numerical error as a relative amplitude error: [`error_budget`] of the sum of
     /// the two builds' measured numerical errors (NRMSE).
     pub numerical: f64,
@@ -296,23 +268,23 @@ impl Budget {
     /// (an NRMSE), the coarser stepping at `h_sub`.
     pub fn numerical(h_sub: f64, numerical_error: f64) -> Budget {
         Budget {
-            rotation: 0.0,
+            geometric: 0.0,
             numerical: error_budget(numerical_error),
             h_sub,
         }
     }
 
-    /// The relative amplitude error the pair may show in `channel`: its geometric floor with the
-    /// margin plus the numerical term (which carries its own).
-    pub fn epsilon(&self, channel: &str) -> f64 {
-        GEOMETRIC_MARGIN * geometric_floor(channel, self.rotation) + self.numerical
+    /// The relative amplitude error the pair may show: the geometric floor with its margin plus
+    /// the numerical term (which carries its own).
+    pub fn epsilon(&self) -> f64 {
+        GEOMETRIC_MARGIN * self.geometric + self.numerical
     }
 }
 
-/// The geometric floor of `channel` in a run whose body rotates by at most `rotation` rad (the
-/// peak |roll| or |pitch| of the build with finite rotations), a relative error.
-pub fn geometric_floor(channel: &str, rotation: f64) -> f64 {
-    geometric_per_radian(channel) * rotation
+/// The geometric floor of a run whose body rotates by at most `rotation` rad (the peak |roll| or
+/// |pitch| of the build with finite rotations).
+pub fn geometric_floor(rotation: f64) -> f64 {
+    GEOMETRIC_PER_RADIAN * rotation
 }
 
 /// Default absolute floor for a channel, chosen by the quantity its name denotes (the project's

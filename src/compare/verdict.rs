@@ -294,12 +294,12 @@ pub fn compare_pair(
         errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
     }
     for (term, value) in [
-        ("rotation", budget.rotation),
+        ("geometric", budget.geometric),
         ("numerical", budget.numerical),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             errors.push(format!(
-                "the error budget's {term} must be finite and >= 0, got {value}"
+                "the {term} error budget must be finite and >= 0, got {value}"
             ));
         }
     }

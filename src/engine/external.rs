@@ -141,10 +141,10 @@ impl BuildSettings for ExternalSettings {
     }
 
     /// Nothing is measured of a command twincar cannot see into: its declared step gets the
-    /// first-order bound of an implicit integrator, no step the allowance for an unstated error.
+    /// first-order bound of an implicit integrator, no step the allowance for an unmeasured error.
     fn numerical_error(&self, _: &Overrides, _: &crate::vehicle::Vehicle) -> f64 {
         self.step.map_or(
-            crate::compare::UNSTATED_ERROR,
+            crate::compare::UNMEASURED_ERROR,
             crate::compare::first_order_error,
         )
     }

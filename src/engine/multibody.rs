@@ -229,8 +229,10 @@ impl BuildSettings for MultibodySettings {
         self.overridden(overrides).substep()
     }
 
+    /// The measured NRMSE, plus the allowance for what it does not cover
+    /// (`compare::UNMEASURED_ERROR`): it is measured on the shipped cars, not on the car at hand.
     fn numerical_error(&self, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
-        self.overridden(overrides).numerical_error(vehicle)
+        crate::compare::UNMEASURED_ERROR + self.overridden(overrides).numerical_error(vehicle)
     }
 
     fn fixed_step(&self) -> Option<f64> {

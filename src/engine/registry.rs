@@ -97,13 +97,13 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
 
     /// The build's numerical error on `vehicle`, as an NRMSE, that the comparison's tolerances
     /// add to their budget (`compare::error_budget`): 0 for a build that solves its equations to
-    /// rounding ([`BuildSettings::exact`]), else the allowance for an error nobody stated
-    /// (`compare::UNSTATED_ERROR`) unless the build measures or declares its own.
+    /// rounding ([`BuildSettings::exact`]), else the allowance for an error nobody measured
+    /// (`compare::UNMEASURED_ERROR`) unless the build measures or declares its own.
     fn numerical_error(&self, _overrides: &Overrides, _vehicle: &Vehicle) -> f64 {
         if self.exact() {
             0.0
         } else {
-            crate::compare::UNSTATED_ERROR
+            crate::compare::UNMEASURED_ERROR
         }
     }
 

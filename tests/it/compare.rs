@@ -432,26 +432,25 @@ fn zero_channel_is_judged_by_staying_within_its_floor() {
 
 #[test]
 fn default_limits_follow_the_numerical_error() {
-    // ε = S·2√2·e for a numerical error e (NRMSE), S = 3.3 the transient's need over a sine's, so
-    // the NRMSE limit ε/(2√2) is 3.3·e: a build that solves its equations to rounding adds
-    // nothing, a build whose error nobody stated the old 3 % allowance. A first-order implicit
-    // integrator's theoretical e at step h is (2π·12 / (2·0.25))·h/(2√2) = 150.80·h/(2√2):
-    // ε(1 ms) = 3.3 · 0.150796 = 0.497628.
+    // ε = 2√2·e for a numerical error e (NRMSE), so the NRMSE limit ε/(2√2) is e itself: a
+    // build that solves its equations to rounding adds nothing, a build whose error nobody measured
+    // the old 3 % allowance. A first-order implicit integrator's theoretical e at step h is
+    // (2π·12 / (2·0.25))·h/(2√2) = 150.80·h/(2√2): ε(1 ms) = 0.150796.
     assert_eq!(error_budget(0.0), 0.0);
-    assert!((error_budget(1e-3) - 3.3 * 8f64.sqrt() * 1e-3).abs() < 1e-15);
-    assert!((error_budget(twincar::compare::UNSTATED_ERROR) - 0.03).abs() < 1e-15);
+    assert!((error_budget(1e-3) - 8f64.sqrt() * 1e-3).abs() < 1e-15);
+    assert!((error_budget(twincar::compare::UNMEASURED_ERROR) - 0.03).abs() < 1e-15);
     let e = first_order_error(1e-3);
-    let epsilon = 3.3 * 0.150796;
-    assert!((error_budget(e) - epsilon).abs() < 1e-5);
+    let epsilon = 0.150796;
+    assert!((error_budget(e) - epsilon).abs() < 1e-6);
     let l = Tolerances::default().resolve("heave", 1e-3, e, 2e-3);
-    assert!((l.nrmse.unwrap() - epsilon / 8f64.sqrt()).abs() < 1e-5);
-    assert!((l.peak_error.unwrap() - epsilon).abs() < 1e-5);
-    assert!((l.tube_rel - epsilon / 2.0).abs() < 1e-5);
+    assert!((l.nrmse.unwrap() - epsilon / 8f64.sqrt()).abs() < 1e-6);
+    assert!((l.peak_error.unwrap() - epsilon).abs() < 1e-6);
+    assert!((l.tube_rel - epsilon / 2.0).abs() < 1e-6);
     assert_eq!(l.tube_abs, 1e-5);
     assert_eq!(l.tube_slack, 2e-3);
     // Lag: one output step plus h/(2ζ) = 2h.
     assert!((l.lag.unwrap() - 4e-3).abs() < 1e-15);
-    assert!((l.correlation.unwrap() - (1.0 - epsilon * epsilon / 2.0)).abs() < 1e-5);
+    assert!((l.correlation.unwrap() - (1.0 - epsilon * epsilon / 2.0)).abs() < 1e-6);
     assert_eq!(l.max_abs_error, None);
     assert_eq!(l.peak_time_shift, None);
 }
