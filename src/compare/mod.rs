@@ -28,7 +28,7 @@ pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
     default_floor, error_budget, first_order_error, geometric_floor, Budget, ChannelTolerances,
-    Limits, ToleranceError, Tolerances,
+    Limits, ToleranceError, Tolerances, UNMEASURED_ERROR,
 };
 pub use verdict::{
     compare_channel, compare_pair, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,

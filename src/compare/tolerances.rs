@@ -4,10 +4,14 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Relative amplitude error budget that is not a build's numerical error: the analytic model's
-/// linearisation (finite rotations) against the exact builds, output sampling. An allowance,
-/// not yet a measurement of the geometric floor.
-pub(crate) const EPSILON_BASE: f64 = 0.03;
+/// The allowance, as an NRMSE, for a build whose numerical error on the car at hand nobody
+/// measured: an external build without `step`, an FMU, and the multibody build, whose error is
+/// measured on the shipped cars only (random cars within ±30 % of the sedan reach 2.5 times that
+/// NRMSE, and a bump's correlation needs up to 11 times it: docs/metrics.md). 0.03/(2√2), an
+/// amplitude error of 3 % ([`error_budget`]). Builds that solve their equations to rounding
+/// (analytic, nonlinear) and an external build with `step` (a bound, not a measurement) carry
+/// none, so the linear model against the nonlinear build is judged at the geometric floor alone.
+pub const UNMEASURED_ERROR: f64 = 0.03 / (2.0 * std::f64::consts::SQRT_2);
 /// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
 pub(crate) const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
 /// Lightest modal damping ratio of a passenger car's body and wheel-hop modes.
@@ -214,11 +218,11 @@ impl Tolerances {
 }
 
 /// Relative amplitude error budget ε of a comparison whose builds have the numerical error
-/// `numerical_error` (an NRMSE): the allowance [`EPSILON_BASE`] plus the amplitude error
-/// 2√2·NRMSE that gives that NRMSE on a sine, so that the default NRMSE limit ε/(2√2) is
-/// EPSILON_BASE/(2√2) + `numerical_error`. Derivation in docs/metrics.md.
+/// `numerical_error` (an NRMSE): the amplitude error 2√2·NRMSE that gives that NRMSE on a sine,
+/// so that the default NRMSE limit ε/(2√2) is `numerical_error` itself. Derivation in
+/// docs/metrics.md.
 pub fn error_budget(numerical_error: f64) -> f64 {
-    EPSILON_BASE + 2.0 * std::f64::consts::SQRT_2 * numerical_error
+    2.0 * std::f64::consts::SQRT_2 * numerical_error
 }
 
 /// The NRMSE an implicit first-order integrator at `step` may show, from theory alone (a build
@@ -235,7 +239,9 @@ pub fn first_order_error(step: f64) -> f64 {
 /// rad. The error is second order in the motion (a rotation φ moves a corner by r·φ²/2 on top of
 /// the linear r·φ), so relative to the first-order response it grows as φ: measured 0.03 to 0.29
 /// on the bumps and sines and 0.95 on the 8 Hz in-phase sine's pitch, a channel that is itself
-/// small there (docs/metrics.md, "Error budget").
+/// small there (docs/metrics.md, "Error budget"). One ratio over all channels: per channel
+/// quantity the shipped scenarios need 0.056 (heave_acc) to 0.21 (roll), but random cars need up
+/// to 2.8 times that in a bump's wheel and suspension correlation, more than the margin allows.
 pub const GEOMETRIC_PER_RADIAN: f64 = 0.95;
 /// The geometric floor enters a pair's budget this many times over: the measured bound is a
 /// largest value over shipped roads and cars, and a new road or car may move it.
