@@ -93,6 +93,8 @@ fn build<'a>(name: &'a str, t: &'a [f64], values: &'a [Vec<f64>]) -> Build<'a> {
     }
 }
 
+/// The fixture's candidate stands for a build whose error nobody measured, so its pair is judged
+/// with that allowance: heave's small error passes, roll's gross one fails.
 fn verdict(reference: &Build, candidate: &Build, scenario: &str) -> ScenarioVerdict {
     compare_scenario(
         scenario,
@@ -100,7 +102,7 @@ fn verdict(reference: &Build, candidate: &Build, scenario: &str) -> ScenarioVerd
         reference,
         candidate,
         1e-4,
-        0.0,
+        twincar::compare::UNMEASURED_ERROR,
         &Tolerances::default(),
     )
 }
