@@ -1,6 +1,7 @@
 //! The response of both builds at a sine road's excitation frequency: per channel each build's
 //! amplitude there, and the candidate's gain and phase against the reference.
 
+use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 
 /// `y ≈ a·sin(ωt) + b·cos(ωt) + c` by least squares over the samples of `t` in the whole periods
@@ -17,26 +18,23 @@ pub fn fit(t: &[f64], y: &[f64], frequency: f64) -> Option<(f64, f64)> {
     let end = t0 + periods / frequency;
     let w = 2.0 * PI * frequency;
     // Normal equations of the three columns sin, cos, 1.
-    let mut m = [[0.0; 3]; 3];
-    let mut r = [0.0; 3];
+    let mut m = Matrix3::zeros();
+    let mut r = Vector3::zeros();
     let mut n = 0;
     for (&tk, &yk) in t.iter().zip(y).filter(|(&tk, _)| tk <= end * (1.0 + 1e-15)) {
         if !yk.is_finite() {
             return None;
         }
-        let row = [(w * (tk - t0)).sin(), (w * (tk - t0)).cos(), 1.0];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += row[i] * row[j];
-            }
-            r[i] += row[i] * yk;
-        }
+        let row = Vector3::new((w * (tk - t0)).sin(), (w * (tk - t0)).cos(), 1.0);
+        m += row * row.transpose();
+        r += row * yk;
         n += 1;
     }
     if n < 3 {
         return None;
     }
-    let [a, b, _] = solve3(m, r)?;
+    let x = m.lu().solve(&r)?;
+    let (a, b) = (x[0], x[1]);
     // Phase against sin(ω t) with t from zero, not from the window's start.
     Some((a.hypot(b), b.atan2(a) - w * t0))
 }
@@ -75,31 +73,6 @@ pub struct Response {
     pub gain: f64,
     /// Candidate's phase less the reference's, rad.
     pub phase: f64,
-}
-
-/// Gaussian elimination with partial pivoting of a 3×3 system; `None` when singular.
-fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> Option<[f64; 3]> {
-    for col in 0..3 {
-        let pivot = (col..3).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
-        if m[pivot][col].abs() < 1e-300 {
-            return None;
-        }
-        m.swap(col, pivot);
-        r.swap(col, pivot);
-        for row in col + 1..3 {
-            let k = m[row][col] / m[col][col];
-            for j in col..3 {
-                m[row][j] -= k * m[col][j];
-            }
-            r[row] -= k * r[col];
-        }
-    }
-    let mut x = [0.0; 3];
-    for i in (0..3).rev() {
-        let s: f64 = (i + 1..3).map(|j| m[i][j] * x[j]).sum();
-        x[i] = (r[i] - s) / m[i][i];
-    }
-    Some(x)
 }
 
 #[cfg(test)]
