@@ -4,11 +4,11 @@
 //! build's worker process: it runs one plan under the external contract (docs/external.md).
 
 use crate::channels;
-use crate::fmi::description::{Description, Kind, Unpacked};
+use crate::engine::external;
+use crate::fmi::description::{Archive, Description, Kind};
 use crate::fmi::mapping::INPUTS;
 use crate::fmi::{run, Plan};
 use crate::report::text;
-use crate::road::WheelInputs;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
@@ -42,7 +42,7 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
 }
 
 fn inspect(file: &Path) -> anyhow::Result<super::Outcome> {
-    let fmu = Unpacked::open(file)?;
+    let fmu = Archive::open(file)?;
     let d = &fmu.description;
     let version = match d.version {
         crate::fmi::description::Version::Fmi2 => "FMI 2.0",
@@ -151,49 +151,17 @@ fn skeleton(file: &Path, d: &Description) -> String {
     out
 }
 
-/// The worker: the plan's FMU over the external contract's inputs, its traces written.
+/// The worker: the plan's FMU over the inputs the build handed over, its traces handed back
+/// (`engine::external`'s binary hand-over).
 fn worker(plan_file: &Path) -> anyhow::Result<super::Outcome> {
     let plan: Plan = serde_json::from_slice(
         &std::fs::read(plan_file).with_context(|| format!("reading {}", plan_file.display()))?,
     )?;
     let inputs_file = std::env::var_os("TWINCAR_INPUTS").context("TWINCAR_INPUTS is not set")?;
     let out_file = std::env::var_os("TWINCAR_OUT").context("TWINCAR_OUT is not set")?;
-    let inputs = read_inputs(Path::new(&inputs_file))?;
+    let inputs =
+        external::read_binary_inputs(Path::new(&inputs_file)).map_err(anyhow::Error::msg)?;
     let traces = run::run_plan(&plan, &inputs)?;
-    let file = std::fs::File::create(&out_file)?;
-    traces.write_csv(std::io::BufWriter::new(file))?;
+    external::write_binary_traces(Path::new(&out_file), &traces)?;
     Ok(super::Outcome::Success)
-}
-
-/// The external contract's `inputs.csv`: `time`, `height_*`, `rate_*` on a uniform grid.
-fn read_inputs(path: &Path) -> anyhow::Result<WheelInputs> {
-    let mut reader = csv::Reader::from_path(path)?;
-    let header = reader.headers()?.clone();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column `{name}`", path.display()))
-    };
-    let time = column("time")?;
-    let cols: Vec<usize> = INPUTS.iter().map(|n| column(n)).collect::<Result<_, _>>()?;
-    let mut t = Vec::new();
-    let mut height: [Vec<f64>; 4] = Default::default();
-    let mut rate: [Vec<f64>; 4] = Default::default();
-    for record in reader.records() {
-        let record = record?;
-        let number = |j: usize| -> anyhow::Result<f64> { Ok(record[j].trim().parse()?) };
-        t.push(number(time)?);
-        for i in 0..4 {
-            height[i].push(number(cols[i])?);
-            rate[i].push(number(cols[4 + i])?);
-        }
-    }
-    let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
-    Ok(WheelInputs {
-        dt,
-        speed: 0.0,
-        height,
-        rate,
-    })
 }

@@ -11,6 +11,9 @@
 //! ([`consent`]), sees a cleared environment but for an allow-list, runs in its own process group
 //! that is killed as a whole when it finishes, times out or twincar is interrupted, and its
 //! standard error and `traces.csv` are read with bounded memory.
+//!
+//! twincar's own worker (`twincar fmu worker`, the FMU build) runs under the same containment;
+//! only its hand-over differs: raw binary columns instead of CSV (`External::worker`).
 
 use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
@@ -18,7 +21,7 @@ use crate::channels::{self, Traces, N_CHANNELS};
 use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use serde::Deserialize;
-use std::io::Read;
+use std::io::{BufWriter, Read, Write};
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -459,7 +462,234 @@ impl<R: Read> Read for Capped<R> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The hand-over
+
+/// How the inputs and the traces travel between twincar and the command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Handover {
+    /// The contract's CSV files (docs/external.md), which any program reads and writes.
+    Csv,
+    /// twincar's own worker (`twincar fmu worker`): raw little-endian f64 columns under a checked
+    /// header ([`write_columns`]). The CSV's number formatting and parsing on both sides were a
+    /// fifth of an FMU build's time (perf of 30 001 samples of the sedan's exported FMU).
+    Binary,
+}
+
+impl Handover {
+    /// The inputs' and the traces' file names in the work folder.
+    fn files(self) -> (&'static str, &'static str) {
+        match self {
+            Handover::Csv => ("inputs.csv", "traces.csv"),
+            Handover::Binary => ("inputs.bin", "traces.bin"),
+        }
+    }
+}
+
+/// The inputs' columns, in the files of both hand-overs: `time`, `height_fl` … `height_rr`,
+/// `rate_fl` … `rate_rr`.
+fn input_columns() -> Vec<String> {
+    let mut names = vec!["time".to_string()];
+    for prefix in ["height", "rate"] {
+        names.extend(Corner::ALL.map(|c| format!("{prefix}_{}", c.suffix())));
+    }
+    names
+}
+
+/// The traces' columns in a binary hand-over: `time` and the channels, bare names.
+fn trace_columns() -> Vec<String> {
+    std::iter::once("time")
+        .chain(channels::NAMES)
+        .map(str::to_string)
+        .collect()
+}
+
+/// The first bytes of a binary hand-over file: the format and its version.
+const MAGIC: &[u8; 8] = b"twincar\x01";
+
+/// Bytes of a binary hand-over file before its names: the magic, the row count (u64), the
+/// names' length (u32).
+const FIXED_HEADER: u64 = 20;
+
+/// Writes `rows` rows of `names.len()` columns, `row(k, values)` filling row `k`: the magic, the
+/// row count, the column names joined by newlines with their length before them, then the
+/// values row by row, each a little-endian f64.
+fn write_columns(
+    out: impl Write,
+    names: &[String],
+    rows: usize,
+    mut row: impl FnMut(usize, &mut [f64]),
+) -> std::io::Result<()> {
+    let mut w = BufWriter::new(out);
+    let joined = names.join("\n");
+    let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
+    w.write_all(MAGIC)?;
+    w.write_all(&(rows as u64).to_le_bytes())?;
+    w.write_all(&name_len.to_le_bytes())?;
+    w.write_all(joined.as_bytes())?;
+    let mut values = vec![0.0; names.len()];
+    for k in 0..rows {
+        row(k, &mut values);
+        for v in &values {
+            w.write_all(&v.to_le_bytes())?;
+        }
+    }
+    w.flush()
+}
+
+/// A binary hand-over file being read. [`Columns::open`] checks the header against the columns
+/// expected and the file's length against the rows the header announces, so that a truncated or
+/// overlong file, or one of other columns, is refused before a value is read.
+struct Columns<R> {
+    inner: R,
+    rows: usize,
+    row: Vec<u8>,
+}
+
+impl<R: Read> Columns<R> {
+    /// `inner` holds `len` bytes, which must be a header naming `names` and its rows.
+    fn open(mut inner: R, len: u64, names: &[String]) -> Result<Columns<R>, String> {
+        let mut fixed = [0u8; FIXED_HEADER as usize];
+        inner
+            .read_exact(&mut fixed)
+            .map_err(|_| format!("{len} bytes is shorter than the header"))?;
+        if fixed[..8] != MAGIC[..] {
+            return Err("not a twincar hand-over file (it does not begin as one)".into());
+        }
+        let rows = u64::from_le_bytes(fixed[8..16].try_into().expect("8 bytes"));
+        let name_len = u32::from_le_bytes(fixed[16..20].try_into().expect("4 bytes")) as u64;
+        let expected = names.join("\n");
+        // Read at most what the expected names and a little more take: the length is the file's
+        // word, not yet trusted.
+        let mut got = Vec::new();
+        (&mut inner)
+            .take(name_len.min(expected.len() as u64 + 256))
+            .read_to_end(&mut got)
+            .map_err(|e| e.to_string())?;
+        if got != expected.as_bytes() {
+            return Err(format!(
+                "its columns are `{}`, not `{}`",
+                String::from_utf8_lossy(&got).replace('\n', ", "),
+                expected.replace('\n', ", ")
+            ));
+        }
+        let width = names.len() as u64 * 8;
+        let need = rows
+            .checked_mul(width)
+            .and_then(|b| b.checked_add(FIXED_HEADER + name_len));
+        match need {
+            Some(need) if need == len => {}
+            Some(need) if need > len => {
+                return Err(format!(
+                    "truncated: {len} bytes, where the {rows} rows its header announces take {need}"
+                ))
+            }
+            Some(need) => {
+                return Err(format!(
+                    "{} bytes past the last of the {rows} rows its header announces",
+                    len - need
+                ))
+            }
+            None => {
+                return Err(format!(
+                    "its header announces {rows} rows, more than it can hold"
+                ))
+            }
+        }
+        Ok(Columns {
+            inner,
+            rows: usize::try_from(rows).map_err(|e| e.to_string())?,
+            row: vec![0; names.len() * 8],
+        })
+    }
+
+    /// Reads the next row into `values`.
+    fn next(&mut self, values: &mut [f64]) -> Result<(), String> {
+        self.inner
+            .read_exact(&mut self.row)
+            .map_err(|e| format!("ends within a row: {e}"))?;
+        for (v, b) in values.iter_mut().zip(self.row.chunks_exact(8)) {
+            *v = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+        }
+        Ok(())
+    }
+}
+
+/// Opens the binary hand-over file `path` of columns `names`, its length what the reading is
+/// bounded by.
+fn open_columns(
+    path: &Path,
+    names: &[String],
+) -> Result<Columns<std::io::Take<std::fs::File>>, String> {
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let len = file
+        .metadata()
+        .map_err(|e| format!("cannot read: {e}"))?
+        .len();
+    // Taken to `len`: a file still growing (a leftover writer) is read no further.
+    Columns::open(file.take(len), len, names)
+}
+
+/// The worker's side of the binary hand-over: the inputs twincar wrote to `path`.
+pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
+    let names = input_columns();
+    let mut columns = open_columns(path, &names).map_err(|e| format!("{}: {e}", path.display()))?;
+    let n = columns.rows;
+    let mut time = Vec::with_capacity(n);
+    let mut height: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
+    let mut rate: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
+    let mut row = vec![0.0; names.len()];
+    for _ in 0..n {
+        columns
+            .next(&mut row)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        time.push(row[0]);
+        for i in 0..4 {
+            height[i].push(row[1 + i]);
+            rate[i].push(row[5 + i]);
+        }
+    }
+    Ok(WheelInputs {
+        dt: if n > 1 { time[1] - time[0] } else { 0.0 },
+        speed: 0.0,
+        height,
+        rate,
+    })
+}
+
+/// The worker's side of the binary hand-over: `traces` written to `path`.
+pub(crate) fn write_binary_traces(path: &Path, traces: &Traces) -> std::io::Result<()> {
+    write_columns(
+        std::fs::File::create(path)?,
+        &trace_columns(),
+        traces.len(),
+        |k, row| {
+            row[0] = traces.time[k];
+            for (v, col) in row[1..].iter_mut().zip(&traces.columns) {
+                *v = col[k];
+            }
+        },
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
 // The build
+
+/// Why a row of traces is refused: its time, where the file is at fault, or a non-finite value,
+/// where the build diverged.
+enum RowError {
+    Time(String),
+    Diverged(BuildError),
+}
+
+impl RowError {
+    /// The build's error, a time's placed by `place` (the row or line) in the file `bad` names.
+    fn at(self, bad: &dyn Fn(String) -> BuildError, place: &str) -> BuildError {
+        match self {
+            RowError::Time(what) => bad(format!("{place}{what}")),
+            RowError::Diverged(e) => e,
+        }
+    }
+}
 
 /// A build run by a user's command under the external contract (docs/external.md).
 #[derive(Debug, Clone)]
@@ -468,6 +698,7 @@ pub struct External {
     settings: ExternalSettings,
     /// Folder against which a relative program path resolves (the scenario file's folder).
     base_dir: PathBuf,
+    handover: Handover,
 }
 
 impl External {
@@ -477,6 +708,17 @@ impl External {
             name: name.to_string(),
             settings,
             base_dir: base_dir.to_path_buf(),
+            handover: Handover::Csv,
+        }
+    }
+
+    /// twincar's own worker `name` (`twincar fmu worker`) under the same containment, its inputs
+    /// and traces handed over as binary columns: the worker's side is [`read_binary_inputs`] and
+    /// [`write_binary_traces`].
+    pub(crate) fn worker(name: &str, settings: ExternalSettings, base_dir: &Path) -> External {
+        External {
+            handover: Handover::Binary,
+            ..External::new(name, settings, base_dir)
         }
     }
 
@@ -494,12 +736,21 @@ impl External {
         inputs: &WheelInputs,
     ) -> std::io::Result<()> {
         std::fs::write(dir.join("vehicle.toml"), vehicle.to_toml())?;
-        let mut w = csv::Writer::from_path(dir.join("inputs.csv"))?;
-        let mut header = vec!["time".to_string()];
-        for prefix in ["height", "rate"] {
-            header.extend(Corner::ALL.map(|c| format!("{prefix}_{}", c.suffix())));
+        let file = dir.join(self.handover.files().0);
+        if self.handover == Handover::Binary {
+            return write_columns(
+                std::fs::File::create(file)?,
+                &input_columns(),
+                inputs.len(),
+                |k, row| {
+                    row[0] = inputs.time(k);
+                    row[1..5].copy_from_slice(&inputs.heights_at(k));
+                    row[5..].copy_from_slice(&inputs.rates_at(k));
+                },
+            );
         }
-        w.write_record(&header)?;
+        let mut w = csv::Writer::from_path(file)?;
+        w.write_record(input_columns())?;
         for k in 0..inputs.len() {
             let mut row = vec![channels::format_number(inputs.time(k))];
             row.extend(inputs.heights_at(k).map(channels::format_number));
@@ -535,10 +786,11 @@ impl External {
                     || self.settings.env.iter().any(|e| *e == k)
             })
             .collect();
+        let (inputs, traces) = self.handover.files();
         for (k, file) in [
             ("TWINCAR_VEHICLE", "vehicle.toml"),
-            ("TWINCAR_INPUTS", "inputs.csv"),
-            ("TWINCAR_OUT", "traces.csv"),
+            ("TWINCAR_INPUTS", inputs),
+            ("TWINCAR_OUT", traces),
         ] {
             env.retain(|(name, _)| name != k);
             env.push((k.into(), dir.join(file).into_os_string()));
@@ -669,37 +921,86 @@ impl External {
                 })
             };
             let t = number(time_col)?;
-            let k = traces.len();
-            if k >= inputs.len()
-                || (t - inputs.time(k)).abs() > 1e-9 * inputs.time(k).abs().max(1.0)
-            {
-                return Err(bad(format!(
-                    "line {line}: time {t} is not the input instant {} (one row per row of inputs.csv)",
-                    if k < inputs.len() { inputs.time(k).to_string() } else { "(none left)".into() }
-                )));
-            }
             let mut sample = [0.0; N_CHANNELS];
             for (s, &j) in sample.iter_mut().zip(&cols) {
                 *s = number(j)?;
-                if !s.is_finite() {
-                    return Err(BuildError::Diverged {
-                        build: self.name.clone(),
-                        time: t,
-                        body: header[j].to_string(),
-                        quantity: format!("non-finite value {s}"),
-                    });
-                }
             }
-            traces.push(t, &sample);
+            self.accept(&mut traces, inputs, t, &sample)
+                .map_err(|e| e.at(&bad, &format!("line {line}: ")))?;
         }
-        if traces.len() != inputs.len() {
+        self.all_rows(&traces, inputs).map_err(bad)?;
+        Ok(traces)
+    }
+
+    /// Reads the worker's binary traces at `path`: as [`Self::read_traces`], the rows checked
+    /// one by one, the header and the file's length before any.
+    fn read_binary_traces(&self, path: &Path, inputs: &WheelInputs) -> Result<Traces, BuildError> {
+        let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
+        let names = trace_columns();
+        let mut columns = open_columns(path, &names).map_err(bad)?;
+        if columns.rows != inputs.len() {
             return Err(bad(format!(
                 "{} rows of traces for {} input instants",
-                traces.len(),
+                columns.rows,
                 inputs.len()
             )));
         }
+        let mut traces = Traces::with_capacity(inputs.len());
+        let mut row = vec![0.0; names.len()];
+        for k in 0..columns.rows {
+            columns
+                .next(&mut row)
+                .map_err(|e| bad(format!("row {}: {e}", k + 1)))?;
+            let sample: [f64; N_CHANNELS] = row[1..].try_into().expect("the channels");
+            self.accept(&mut traces, inputs, row[0], &sample)
+                .map_err(|e| e.at(&bad, &format!("row {}: ", k + 1)))?;
+        }
+        self.all_rows(&traces, inputs).map_err(bad)?;
         Ok(traces)
+    }
+
+    /// Appends the row at time `t` to `traces` if it is the next input instant and every value
+    /// is finite.
+    fn accept(
+        &self,
+        traces: &mut Traces,
+        inputs: &WheelInputs,
+        t: f64,
+        sample: &[f64; N_CHANNELS],
+    ) -> Result<(), RowError> {
+        let k = traces.len();
+        if k >= inputs.len() || (t - inputs.time(k)).abs() > 1e-9 * inputs.time(k).abs().max(1.0) {
+            return Err(RowError::Time(format!(
+                "time {t} is not the input instant {} (one row per row of the inputs)",
+                if k < inputs.len() {
+                    inputs.time(k).to_string()
+                } else {
+                    "(none left)".into()
+                }
+            )));
+        }
+        if let Some((j, v)) = sample.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(RowError::Diverged(BuildError::Diverged {
+                build: self.name.clone(),
+                time: t,
+                body: channels::NAMES[j].to_string(),
+                quantity: format!("non-finite value {v}"),
+            }));
+        }
+        traces.push(t, sample);
+        Ok(())
+    }
+
+    /// Every input instant has its row.
+    fn all_rows(&self, traces: &Traces, inputs: &WheelInputs) -> Result<(), String> {
+        if traces.len() == inputs.len() {
+            return Ok(());
+        }
+        Err(format!(
+            "{} rows of traces for {} input instants",
+            traces.len(),
+            inputs.len()
+        ))
     }
 
     fn run_in(
@@ -711,7 +1012,11 @@ impl External {
         self.write_request(dir, vehicle, inputs)
             .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
         self.run_command(dir, inputs.len())?;
-        let mut traces = self.read_traces(&dir.join("traces.csv"), inputs)?;
+        let out = dir.join(self.handover.files().1);
+        let mut traces = match self.handover {
+            Handover::Csv => self.read_traces(&out, inputs)?,
+            Handover::Binary => self.read_binary_traces(&out, inputs)?,
+        };
         traces.warn_on_lift_off();
         Ok(traces)
     }

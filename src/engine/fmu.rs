@@ -33,7 +33,7 @@ use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
 use crate::channels::{self, Traces};
 use crate::export;
-use crate::fmi::description::{Kind, Unpacked};
+use crate::fmi::description::{Archive, Kind};
 use crate::fmi::mapping::{self, OutputSpec, Plan, INPUTS};
 use crate::road::WheelInputs;
 use crate::vehicle::{fields, Vehicle};
@@ -260,6 +260,13 @@ impl BuildSettings for FmuSettings {
         })
     }
 
+    /// The exported FMU runs twincar's analytic car (its damper curves' slopes at rest, its
+    /// parts linear): against it a car with parts is a linearisation check, as against the
+    /// analytic build.
+    fn linear(&self) -> bool {
+        self.export.is_some()
+    }
+
     /// The exported FMU is none: its binary is this twincar's own library, built from the
     /// same source, and the car it runs is data the other builds read too.
     fn foreign_code(&self) -> Option<Vec<String>> {
@@ -343,7 +350,8 @@ impl Fmu {
     /// The FMU file, the mapping checked against it and the vehicle's parameter values: what
     /// the worker runs.
     fn plan(&self, file: &Path, vehicle: &Vehicle) -> Result<Plan, BuildError> {
-        let fmu = Unpacked::open(file).map_err(|e| self.fail(e))?;
+        // Read in place: the worker unpacks the archive, once.
+        let fmu = Archive::open(file).map_err(|e| self.fail(e))?;
         let d = &fmu.description;
         let kind = mapping::interface(file, d, self.settings.instance.map(Instance::kind))
             .map_err(|e| self.fail(e))?;
@@ -395,7 +403,7 @@ impl Engine for Fmu {
             file.path().display().to_string(),
         ];
         let shown = format!("`{}`", command.join(" "));
-        let worker = External::new(&self.name, self.settings.worker(command), &self.dir);
+        let worker = External::worker(&self.name, self.settings.worker(command), &self.dir);
         worker.run(vehicle, inputs).map_err(|e| match e {
             // The worker's command line is twincar's business: name the FMU instead.
             BuildError::Failed { build, message } => BuildError::Failed {

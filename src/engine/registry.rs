@@ -58,7 +58,8 @@ pub(crate) struct Entry {
     /// Whether the build runs every car linearised at static equilibrium (`Vehicle::linearised`)
     /// rather than the parts it is given. Against such a build, a car with nonlinear parts is a
     /// linearisation check, not an equation check (`harness::check_of`). A build not known to be
-    /// linear (an external command, an FMU) is not.
+    /// linear (an external command, an FMU) is not, unless its settings say so
+    /// ([`BuildSettings::linear`]).
     pub linear: bool,
 }
 
@@ -124,6 +125,12 @@ pub(crate) trait BuildSettings: Any + std::fmt::Debug + Send + Sync {
     /// shows it (`external::consent`); None for twincar's own builds.
     fn foreign_code(&self) -> Option<Vec<String>> {
         None
+    }
+
+    /// Whether these settings make a build of a kind not linear ([`Entry::linear`]) one that
+    /// runs every car linearised: an FMU twincar exported is the analytic car.
+    fn linear(&self) -> bool {
+        false
     }
 
     /// The settings as run, for reports (unused for a build with [`Table::None`]).
@@ -421,10 +428,11 @@ impl Catalogue {
         }
     }
 
-    /// Whether the build `name` runs every car linearised ([`Entry::linear`]); false for an
-    /// unknown name.
+    /// Whether the build `name` runs every car linearised ([`Entry::linear`], or its settings'
+    /// [`BuildSettings::linear`]); false for an unknown name.
     pub fn is_linear(&self, name: &str) -> bool {
-        self.get(name).is_some_and(|b| b.entry.linear)
+        self.get(name)
+            .is_some_and(|b| b.entry.linear || b.settings.linear())
     }
 
     /// The settings of the build `name` if they are of type `T`.

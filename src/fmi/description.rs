@@ -1,7 +1,7 @@
-//! An FMU as a file: the archive unpacked into a folder of its own and its `modelDescription.xml`
-//! read (FMI 2.0 and 3.0): the variables with their causality, variability and unit, the
-//! interfaces offered (Co-Simulation, Model Exchange) and where this platform's binary is.
-//! Nothing here runs the FMU's code.
+//! An FMU as a file: its `modelDescription.xml` read from the archive (FMI 2.0 and 3.0): the
+//! variables with their causality, variability and unit, the interfaces offered (Co-Simulation,
+//! Model Exchange) and where this platform's binary is; the archive unpacked into a folder of
+//! its own for the run. Nothing here runs the FMU's code.
 
 use super::FmiError;
 use std::io::Read;
@@ -181,37 +181,66 @@ const LIBRARY_EXTENSION: &str = if cfg!(target_os = "macos") {
     "so"
 };
 
-/// An FMU unpacked into a folder of its own (removed when dropped) with its description read.
-#[derive(Debug)]
-pub struct Unpacked {
+/// An FMU's archive read where it lies: its model description and the names of its entries,
+/// nothing unpacked. What the build's plan and `fmu inspect` need; the worker that runs the FMU
+/// unpacks it ([`Archive::unpack`]), once.
+pub struct Archive {
     /// The `.fmu` file.
     pub file: PathBuf,
-    /// The folder it is unpacked in.
-    pub dir: tempfile::TempDir,
     /// Its model description.
     pub description: Description,
+    entries: Vec<String>,
+    zip: zip::ZipArchive<std::fs::File>,
 }
 
-impl Unpacked {
-    /// Unpacks `file` and reads its model description.
-    pub fn open(file: &Path) -> Result<Unpacked, FmiError> {
-        let bad = |what: String| FmiError::Malformed {
-            file: file.to_path_buf(),
-            what,
-        };
+impl Archive {
+    /// Opens `file` and reads its model description from the archive.
+    pub fn open(file: &Path) -> Result<Archive, FmiError> {
+        let bad = |what: String| malformed(file, what);
         let archive = std::fs::File::open(file).map_err(|e| FmiError::Missing {
             file: file.to_path_buf(),
             cause: e.to_string(),
         })?;
         let mut zip = zip::ZipArchive::new(archive)
             .map_err(|e| bad(format!("not a zip archive (an FMU is one): {e}")))?;
+        let entries = zip.file_names().map(str::to_string).collect();
+        let mut xml = String::new();
+        zip.by_name("modelDescription.xml")
+            .map_err(|e| e.to_string())
+            .and_then(|entry| {
+                entry
+                    .take(MAX_UNPACKED)
+                    .read_to_string(&mut xml)
+                    .map_err(|e| e.to_string())
+            })
+            .map_err(|e| bad(format!("no readable modelDescription.xml: {e}")))?;
+        let description = parse(&xml).map_err(|e| bad(format!("modelDescription.xml: {e}")))?;
+        Ok(Archive {
+            file: file.to_path_buf(),
+            description,
+            entries,
+            zip,
+        })
+    }
+
+    /// The path inside the archive of this platform's binary of `interface`, or why there is
+    /// none (the platforms the FMU has).
+    pub fn library(&self, interface: &Interface) -> Result<String, FmiError> {
+        binary_in(&self.file, &self.description, &self.entries, interface)
+    }
+
+    /// Unpacks the archive into a folder of its own.
+    pub fn unpack(mut self) -> Result<Unpacked, FmiError> {
+        let file = self.file;
+        let bad = |what: String| malformed(&file, what);
         let dir = tempfile::Builder::new()
             .prefix("twincar-fmu-")
             .tempdir()
             .map_err(|e| bad(format!("cannot make a folder to unpack it in: {e}")))?;
         let mut total = 0u64;
-        for i in 0..zip.len() {
-            let mut entry = zip
+        for i in 0..self.zip.len() {
+            let mut entry = self
+                .zip
                 .by_index(i)
                 .map_err(|e| bad(format!("entry {i}: {e}")))?;
             // `enclosed_name` refuses absolute paths and `..`: nothing lands outside `dir`.
@@ -234,52 +263,79 @@ impl Unpacked {
             std::io::copy(&mut (&mut entry).take(MAX_UNPACKED), &mut out)
                 .map_err(|e| bad(format!("entry `{}`: {e}", entry.name())))?;
         }
-        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
-            .map_err(|e| bad(format!("no readable modelDescription.xml: {e}")))?;
-        let description = parse(&xml).map_err(|e| bad(format!("modelDescription.xml: {e}")))?;
         Ok(Unpacked {
-            file: file.to_path_buf(),
+            file,
             dir,
-            description,
+            description: self.description,
+            entries: self.entries,
         })
+    }
+}
+
+/// An FMU unpacked into a folder of its own (removed when dropped) with its description read.
+#[derive(Debug)]
+pub struct Unpacked {
+    /// The `.fmu` file.
+    pub file: PathBuf,
+    /// The folder it is unpacked in.
+    pub dir: tempfile::TempDir,
+    /// Its model description.
+    pub description: Description,
+    entries: Vec<String>,
+}
+
+impl Unpacked {
+    /// Unpacks `file` and reads its model description.
+    pub fn open(file: &Path) -> Result<Unpacked, FmiError> {
+        Archive::open(file)?.unpack()
     }
 
     /// This platform's binary of `interface`, or why there is none (the platforms the FMU has).
     pub fn library(&self, interface: &Interface) -> Result<PathBuf, FmiError> {
-        let platform = self.description.platform();
-        let path = self
-            .dir
-            .path()
-            .join("binaries")
-            .join(platform)
-            .join(format!(
-                "{}.{LIBRARY_EXTENSION}",
-                interface.model_identifier
-            ));
-        if path.is_file() {
-            return Ok(path);
-        }
-        let mut has: Vec<String> = std::fs::read_dir(self.dir.path().join("binaries"))
-            .map(|d| {
-                d.filter_map(|e| e.ok())
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .collect()
-            })
-            .unwrap_or_default();
-        has.sort();
-        Err(FmiError::NoBinary {
-            file: self.file.clone(),
-            wanted: format!(
-                "binaries/{platform}/{}.{LIBRARY_EXTENSION}",
-                interface.model_identifier
-            ),
-            has: if has.is_empty() {
-                "no binaries at all (a source-only FMU is not compiled by twincar)".into()
-            } else {
-                format!("binaries for {}", has.join(", "))
-            },
-        })
+        let inside = binary_in(&self.file, &self.description, &self.entries, interface)?;
+        Ok(self.dir.path().join(inside))
     }
+}
+
+fn malformed(file: &Path, what: String) -> FmiError {
+    FmiError::Malformed {
+        file: file.to_path_buf(),
+        what,
+    }
+}
+
+/// The archive path of this platform's binary of `interface` among the archive's `entries`, or
+/// why there is none (the platforms under `binaries/`).
+fn binary_in(
+    file: &Path,
+    d: &Description,
+    entries: &[String],
+    interface: &Interface,
+) -> Result<String, FmiError> {
+    let wanted = format!(
+        "binaries/{}/{}.{LIBRARY_EXTENSION}",
+        d.platform(),
+        interface.model_identifier
+    );
+    if entries.iter().any(|e| *e == wanted) {
+        return Ok(wanted);
+    }
+    let mut has: Vec<&str> = entries
+        .iter()
+        .filter_map(|e| e.strip_prefix("binaries/")?.split('/').next())
+        .filter(|p| !p.is_empty())
+        .collect();
+    has.sort();
+    has.dedup();
+    Err(FmiError::NoBinary {
+        file: file.to_path_buf(),
+        wanted,
+        has: if has.is_empty() {
+            "no binaries at all (a source-only FMU is not compiled by twincar)".into()
+        } else {
+            format!("binaries for {}", has.join(", "))
+        },
+    })
 }
 
 /// Reads a model description (FMI 2.0 or 3.0).
