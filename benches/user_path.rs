@@ -40,7 +40,7 @@ fn machine() -> String {
     format!("{cpu}, {cores} cores")
 }
 
-fn load() -> String {
+fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|t| t.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
         .unwrap_or_else(|_| "unknown".into())
@@ -86,66 +86,207 @@ fn simulate<'a>(engine: &'a str, out: &'a str) -> Vec<&'a str> {
     ]
 }
 
-/// The FMU build's cost (docs/fmi.md, "Measured agreement"): `check` of the shipped
-/// `sedan-fmu-export` scenario (the analytic build against its own exported FMU, run through the
-/// import path and the worker process) against `simulate --engine analytic` of the same samples,
-/// at the scenario's 3 s and at 30 s, so that the difference splits into a cost per run (the
-/// export, the worker's start, the archive) and a cost per step.
+/// The FMU build's cost against the analytic build's, like for like: `Engine::run` of each build
+/// of the shipped scenarios `sedan-fmu-export` (the analytic build against its own exported FMU,
+/// through the import path and the worker process) and `sedan-fmu-import` (the independent C FMU
+/// car7) on the same wheel inputs, at 3 s, 30 s and 300 s of road, fitted to a cost per run and a
+/// cost per step; beside them the FMU's own compute (the time inside `doStep`) and the FMU run in
+/// this process (`Fmu::run_in_process`: no worker, no hand-over). The FMU build's worker is this
+/// bench's own program re-executed (`main` runs twincar's command line when asked to be the
+/// worker), as it is `twincar` itself in a user's run.
 fn fmu_build(unit: f64, dir: &std::path::Path) {
+    use twincar::engine::fmu::{Fmu, FmuSettings};
+    use twincar::fmi::description::{Kind, Unpacked};
+    use twincar::{Engine, Overrides, Scenario};
     let scenarios = root().join("scenarios");
-    let text = std::fs::read_to_string(scenarios.join("sedan-fmu-export.toml"))
-        .expect("the shipped scenario")
-        .replace(
-            "\"vehicles/",
-            &format!("\"{}/vehicles/", scenarios.display()),
-        )
-        .replace("\"roads/", &format!("\"{}/roads/", scenarios.display()));
-    let trace = dir.join("fmu-analytic.csv").to_string_lossy().into_owned();
-    let mut rows = Vec::new();
-    for duration in [3.0_f64, 30.0] {
-        let file = dir.join(format!("sedan-fmu-export-{duration}.toml"));
-        std::fs::write(
-            &file,
-            text.replace("duration = 3.0", &format!("duration = {duration:?}")),
-        )
-        .expect("a temporary scenario");
-        let file = file.to_string_lossy().into_owned();
-        let d = duration.to_string();
-        // 36 km/h is the scenario's 10 m/s.
-        let mut analytic = simulate("analytic", &trace);
-        analytic.extend(["--duration", &d, "--dt", "0.001"]);
-        let a = time_command(&analytic, 5);
-        let f = time_command(&["check", &file, "--no-report"], 5);
-        let samples = (duration / 1e-3).round() + 1.0;
-        println!(
-            "| {duration} s, {samples} samples: `simulate --engine analytic` | {a:.3} | {:.3} | {} |",
-            a / unit,
-            load()
-        );
-        println!(
-            "| {duration} s, {samples} samples: `check` analytic vs exported FMU | {f:.3} | {:.3} | {} |",
-            f / unit,
-            load()
-        );
-        rows.push((samples, a, f));
-    }
-    let [(n0, a0, f0), (n1, a1, f1)] = rows[..] else {
-        unreachable!("two durations")
+    let load = |name: &str, duration: f64| {
+        let file = scenarios.join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&file)
+            .expect("the shipped scenario")
+            .replace("duration = 3.0", &format!("duration = {duration:?}"));
+        Scenario::from_toml(&text, &file).expect("the shipped scenario reads")
     };
-    let per_step = |t0: f64, t1: f64| (t1 - t0) / (n1 - n0) * 1e6;
+    let durations = [3.0_f64, 30.0, 300.0];
+    // Per duration: samples, then each build's best `Engine::run` time.
+    let labels = [
+        "analytic",
+        "exported FMU (worker)",
+        "exported FMU in process",
+        "car7 FMU (worker)",
+        "car7 FMU in process",
+    ];
+    let mut times: Vec<(f64, Vec<f64>)> = Vec::new();
+    let mut inside: Vec<(f64, f64, f64)> = Vec::new();
+    for duration in durations {
+        let export = load("sedan-fmu-export", duration);
+        let import = load("sedan-fmu-import", duration);
+        let (vehicle, road) = twincar::harness::load_inputs(&export).expect("its inputs");
+        let inputs = twincar::harness::wheel_inputs(&export, &vehicle, road.as_ref())
+            .expect("its wheel inputs");
+        let overrides = Overrides::default();
+        let build = |s: &Scenario, name: &str| s.engine(name, &overrides).expect("the build");
+        let in_process = |table: &str, s: &Scenario| {
+            let settings: FmuSettings = toml::from_str(table).expect("an FMU table");
+            Fmu::new("fmu", settings, s.dir()).expect("the FMU build")
+        };
+        let exported = in_process("export = 2", &export);
+        let car7_table = std::fs::read_to_string(scenarios.join("sedan-fmu-import.toml"))
+            .expect("the shipped scenario");
+        let car7_table = car7_table
+            .split("[fmu.car7]")
+            .nth(1)
+            .expect("its car7 table")
+            .split("\n[tolerance")
+            .next()
+            .expect("the table before the tolerances")
+            .replace("[fmu.car7.", "[");
+        let car7 = in_process(&car7_table, &import);
+        let runs = if duration > 100.0 { 2 } else { 5 };
+        let best = |run: &dyn Fn()| {
+            (0..runs)
+                .map(|_| {
+                    let start = Instant::now();
+                    run();
+                    start.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let run = |e: &dyn Engine| {
+            std::hint::black_box(e.run(&vehicle, &inputs).expect("the build runs"));
+        };
+        let builds: [&dyn Fn(); 5] = [
+            &|| run(build(&export, "analytic").as_ref()),
+            &|| run(build(&export, "exported").as_ref()),
+            &|| {
+                std::hint::black_box(exported.run_in_process(&vehicle, &inputs).expect("runs"));
+            },
+            &|| run(build(&import, "car7").as_ref()),
+            &|| {
+                std::hint::black_box(car7.run_in_process(&vehicle, &inputs).expect("runs"));
+            },
+        ];
+        let t: Vec<f64> = builds.iter().map(|b| best(*b)).collect();
+        let n = inputs.len() as f64;
+        for (label, t) in labels.iter().zip(&t) {
+            println!(
+                "| Engine::run, {duration} s ({n} samples): {label} | {t:.4} | {:.4} | {} |",
+                t / unit,
+                load_average()
+            );
+        }
+        // The FMU's own compute: the exported FMU of this car, and car7's file.
+        let car = dir.join("exported-car.toml");
+        std::fs::write(&car, vehicle.to_toml()).expect("a vehicle file");
+        let fmu = dir.join("exported.fmu");
+        let exe = std::env::current_exe().expect("this bench's program");
+        twincar::export::write_fmu(
+            &car,
+            &fmu,
+            twincar::export::Fmi::Two,
+            &twincar::export::library_for(&exe),
+        )
+        .expect("the export");
+        let step = |file: &std::path::Path, heights: [&str; 4]| -> f64 {
+            let unpacked = Unpacked::open(file).expect("the FMU unpacks");
+            let d = &unpacked.description;
+            let interface = d.interface(Kind::Cs).expect("Co-Simulation");
+            let library = unpacked.library(interface).expect("its binary");
+            let resources = unpacked.dir.path().join("resources");
+            let vrs: Vec<u32> = heights
+                .iter()
+                .map(|h| d.variable(h).expect("the input").value_reference)
+                .collect();
+            (0..runs)
+                .map(|_| {
+                    let mut fmu =
+                        twincar::fmi::library::instantiate(d, interface, &library, &resources)
+                            .expect("instantiates");
+                    fmu.enter_initialisation(0.0).expect("initialises");
+                    fmu.exit_initialisation().expect("initialises");
+                    let mut total = 0.0;
+                    for k in 0..inputs.len() - 1 {
+                        fmu.set(&vrs, &inputs.heights_at(k)).expect("sets");
+                        let start = Instant::now();
+                        fmu.do_step(inputs.time(k), inputs.dt).expect("steps");
+                        total += start.elapsed().as_secs_f64();
+                    }
+                    total
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let e = step(&fmu, ["height_fl", "height_fr", "height_rl", "height_rr"]);
+        let c = step(
+            &scenarios.join("fmu/car7-fmi2.fmu"),
+            ["road_fl", "road_fr", "road_rl", "road_rr"],
+        );
+        println!(
+            "| inside doStep, {duration} s ({n} samples): exported FMU {e:.4} s, car7 {c:.4} s | | | {} |",
+            load_average()
+        );
+        times.push((n, t));
+        inside.push((n, e, c));
+    }
+    // Least squares of time on samples: a cost per run and a cost per step.
+    let fit = |points: &[(f64, f64)]| {
+        let m = points.len() as f64;
+        let (sx, sy) = points
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+        let sxx: f64 = points.iter().map(|(x, _)| x * x).sum();
+        let sxy: f64 = points.iter().map(|(x, y)| x * y).sum();
+        let slope = (m * sxy - sx * sy) / (m * sxx - sx * sx);
+        ((sy - slope * sx) / m, slope)
+    };
+    let of = |j: usize| -> (f64, f64) {
+        fit(&times.iter().map(|(n, t)| (*n, t[j])).collect::<Vec<_>>())
+    };
+    let (a_run, a_step) = of(0);
+    for (j, label) in labels.iter().enumerate() {
+        let (run, step) = of(j);
+        println!(
+            "{label}: per run {:.1} ms, per step {:.3} µs ({:.2}× analytic's {:.3} µs)",
+            run * 1e3,
+            step * 1e6,
+            step / a_step,
+            a_step * 1e6
+        );
+    }
+    let (_, e_step) = fit(&inside.iter().map(|(n, e, _)| (*n, *e)).collect::<Vec<_>>());
+    let (_, c_step) = fit(&inside.iter().map(|(n, _, c)| (*n, *c)).collect::<Vec<_>>());
     println!(
-        "check with the FMU / analytic alone: {:.2} at {n0} samples, {:.2} at {n1}; per step \
-         {:.2} µs against {:.2} µs; per run {:.3} s against {:.3} s",
-        f0 / a0,
-        f1 / a1,
-        per_step(f0, f1),
-        per_step(a0, a1),
-        f0 - per_step(f0, f1) * 1e-6 * n0,
-        a0 - per_step(a0, a1) * 1e-6 * n0,
+        "inside doStep per step: exported FMU {:.3} µs, car7 {:.3} µs; analytic per run {:.1} ms",
+        e_step * 1e6,
+        c_step * 1e6,
+        a_run * 1e3
     );
+    for (label, j, own) in [("exported FMU", 1, e_step), ("car7", 3, c_step)] {
+        let (_, step) = of(j);
+        println!(
+            "{label} (worker): per step {:.3} µs against 2 × {:.3} + {:.3} = {:.3} µs; at each \
+             duration run / (2 × analytic + doStep): {}",
+            step * 1e6,
+            a_step * 1e6,
+            own * 1e6,
+            (2.0 * a_step + own) * 1e6,
+            times
+                .iter()
+                .zip(&inside)
+                .map(|((n, t), (_, e, c))| {
+                    let own = if j == 1 { *e } else { *c };
+                    format!("{:.2} at {n}", t[j] / (2.0 * t[0] + own))
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
 }
 
-fn main() {
+fn main() -> std::process::ExitCode {
+    // The FMU build re-executes its program as its worker (`fmu worker PLAN`): in this bench
+    // that program is the bench, which then is twincar.
+    if std::env::args().nth(1).as_deref() == Some("fmu") {
+        return twincar::cli::main();
+    }
     // `cargo bench` passes `--bench`; a filter argument selects commands by substring.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     let out = tempfile::tempdir().expect("a temporary folder");
@@ -165,6 +306,11 @@ fn main() {
             "check --no-report",
             vec!["check", "--allow-external", "--no-report"],
             3,
+        ),
+        (
+            "check of the exported sedan FMU, 3 s",
+            vec!["check", "scenarios/sedan-fmu-export.toml", "--no-report"],
+            5,
         ),
         ("selftest", vec!["selftest"], 1),
         (
@@ -205,7 +351,11 @@ fn main() {
             3,
         ),
     ];
-    println!("machine: {}; load average before: {}", machine(), load());
+    println!(
+        "machine: {}; load average before: {}",
+        machine(),
+        load_average()
+    );
     let unit = reference();
     println!("reference workload: {unit:.3} s");
     println!("| command | wall [s] | × reference | load average after |");
@@ -229,7 +379,8 @@ fn main() {
                 .replace(&sweep_s, "DIR")
                 .replace(&trace_s, "FILE"),
             t / unit,
-            load()
+            load_average()
         );
     }
+    std::process::ExitCode::SUCCESS
 }

@@ -527,11 +527,12 @@ fn write_columns(
     w.write_all(&name_len.to_le_bytes())?;
     w.write_all(joined.as_bytes())?;
     let mut values = vec![0.0; names.len()];
+    let mut bytes = Vec::with_capacity(names.len() * 8);
     for k in 0..rows {
         row(k, &mut values);
-        for v in &values {
-            w.write_all(&v.to_le_bytes())?;
-        }
+        bytes.clear();
+        bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+        w.write_all(&bytes)?;
     }
     w.flush()
 }
@@ -619,14 +620,15 @@ impl<R: Read> Columns<R> {
 fn open_columns(
     path: &Path,
     names: &[String],
-) -> Result<Columns<std::io::Take<std::fs::File>>, String> {
+) -> Result<Columns<std::io::BufReader<std::io::Take<std::fs::File>>>, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
     let len = file
         .metadata()
         .map_err(|e| format!("cannot read: {e}"))?
         .len();
-    // Taken to `len`: a file still growing (a leftover writer) is read no further.
-    Columns::open(file.take(len), len, names)
+    // Taken to `len`: a file still growing (a leftover writer) is read no further. Buffered: a
+    // read per row was a system call per row.
+    Columns::open(std::io::BufReader::new(file.take(len)), len, names)
 }
 
 /// The worker's side of the binary hand-over: the inputs twincar wrote to `path`.
@@ -820,11 +822,17 @@ impl External {
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
+        // Polled from 1 ms, doubling up to 10 ms: a flat 10 ms cost a short run 5 ms on average
+        // waiting for a command already done.
+        let mut pause = Duration::from_millis(1);
         let timed_out = loop {
             match exited(pid) {
                 Ok(true) => break false,
                 Ok(false) if start.elapsed() > limit => break true,
-                Ok(false) => std::thread::sleep(Duration::from_millis(10)),
+                Ok(false) => {
+                    std::thread::sleep(pause);
+                    pause = (2 * pause).min(Duration::from_millis(10));
+                }
                 Err(e) => return Err(self.fail(format!("waiting for `{shown}`: {e}"))),
             }
         };
@@ -1056,5 +1064,167 @@ impl Engine for External {
             },
             other => other,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The layout written out by hand, as a reader in another language would: the magic, the row
+    /// count (u64 LE), the names' length (u32 LE), the names joined by newlines, the values (f64
+    /// LE) row by row.
+    fn by_hand(rows: u64, names: &str, values: &[f64]) -> Vec<u8> {
+        let mut b = b"twincar\x01".to_vec();
+        b.extend(rows.to_le_bytes());
+        b.extend((names.len() as u32).to_le_bytes());
+        b.extend(names.as_bytes());
+        for v in values {
+            b.extend(v.to_le_bytes());
+        }
+        b
+    }
+
+    fn names(n: &[&str]) -> Vec<String> {
+        n.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn read_all(bytes: &[u8], n: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+        let mut c = Columns::open(bytes, bytes.len() as u64, &names(n))?;
+        let mut rows = Vec::new();
+        for _ in 0..c.rows {
+            let mut row = vec![0.0; n.len()];
+            c.next(&mut row)?;
+            rows.push(row);
+        }
+        Ok(rows)
+    }
+
+    #[test]
+    fn the_writer_writes_the_documented_layout_and_the_reader_reads_it_bit_for_bit() {
+        // Values that text would round: a third, the smallest subnormal, a negative zero.
+        let values = [0.0, 1.0 / 3.0, f64::from_bits(1), 1.0, -0.0, 1e300];
+        let mut written = Vec::new();
+        write_columns(&mut written, &names(&["time", "x", "y"]), 2, |k, row| {
+            row.copy_from_slice(&values[3 * k..3 * k + 3]);
+        })
+        .unwrap();
+        assert_eq!(written, by_hand(2, "time\nx\ny", &values));
+        let rows = read_all(&written, &["time", "x", "y"]).unwrap();
+        let bits: Vec<u64> = rows.concat().iter().map(|v| v.to_bits()).collect();
+        assert_eq!(bits, values.map(f64::to_bits));
+    }
+
+    #[test]
+    fn a_truncated_overlong_or_foreign_file_is_refused_before_a_value_is_read() {
+        // 8 bytes of magic, 8 of row count, 4 of the names' length, 6 of names, 4 values of 8.
+        let good = by_hand(2, "time\nx", &[0.0, 1.0, 0.5, 2.0]);
+        assert_eq!(good.len(), 58);
+        let cut = read_all(&good[..good.len() - 1], &["time", "x"]).unwrap_err();
+        assert!(
+            cut.starts_with("truncated: 57 bytes, where the 2 rows its header announces take 58"),
+            "{cut}"
+        );
+        let mut long = good.clone();
+        long.extend([0; 8]);
+        let long = read_all(&long, &["time", "x"]).unwrap_err();
+        assert!(
+            long.starts_with("8 bytes past the last of the 2 rows"),
+            "{long}"
+        );
+        let other = read_all(&good, &["time", "y"]).unwrap_err();
+        assert_eq!(other, "its columns are `time, x`, not `time, y`");
+        let mut csv = b"time,x\n0,1\n0.5,2\n".to_vec();
+        csv.resize(good.len(), b' ');
+        let csv = read_all(&csv, &["time", "x"]).unwrap_err();
+        assert!(csv.starts_with("not a twincar hand-over file"), "{csv}");
+        let header = read_all(&good[..10], &["time", "x"]).unwrap_err();
+        assert!(header.contains("shorter than the header"), "{header}");
+        // A row count whose bytes overflow is refused, not allocated.
+        let huge = by_hand(u64::MAX / 4, "time\nx", &[]);
+        assert!(read_all(&huge, &["time", "x"]).is_err());
+    }
+
+    /// Two input instants 0.5 s apart, every height and rate zero.
+    fn two_instants() -> WheelInputs {
+        WheelInputs {
+            dt: 0.5,
+            speed: 0.0,
+            height: std::array::from_fn(|_| vec![0.0; 2]),
+            rate: std::array::from_fn(|_| vec![0.0; 2]),
+        }
+    }
+
+    /// The worker's traces file holding `rows` rows of `time`s with every channel `value`.
+    fn worker_output(dir: &Path, times: &[f64], value: f64) -> PathBuf {
+        let path = dir.join("traces.bin");
+        let file = std::fs::File::create(&path).unwrap();
+        write_columns(file, &trace_columns(), times.len(), |k, row| {
+            row.fill(value);
+            row[0] = times[k];
+        })
+        .unwrap();
+        path
+    }
+
+    fn failure(result: Result<Traces, BuildError>) -> String {
+        match result {
+            Err(BuildError::Failed { build, message }) => {
+                assert_eq!(build, "fmu");
+                message
+            }
+            other => panic!("expected the build's failure, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_worker_output_of_other_rows_times_or_values_is_the_builds_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        let build = External::worker(
+            "fmu",
+            ExternalSettings {
+                command: vec!["twincar".into()],
+                timeout: None,
+                env: Vec::new(),
+                step: None,
+                keep_work: None,
+            },
+            dir.path(),
+        );
+        let inputs = two_instants();
+        let read = |path: &Path| build.read_binary_traces(path, &inputs);
+        let good = read(&worker_output(dir.path(), &[0.0, 0.5], 1.0)).unwrap();
+        assert_eq!(
+            (good.time.clone(), good.columns[17].clone()),
+            (vec![0.0, 0.5], vec![1.0, 1.0])
+        );
+        let short = failure(read(&worker_output(dir.path(), &[0.0], 1.0)));
+        assert!(
+            short.ends_with("1 rows of traces for 2 input instants"),
+            "{short}"
+        );
+        let late = failure(read(&worker_output(dir.path(), &[0.0, 0.75], 1.0)));
+        assert!(
+            late.ends_with(
+                "row 2: time 0.75 is not the input instant 0.5 (one row per row of the inputs)"
+            ),
+            "{late}"
+        );
+        let path = worker_output(dir.path(), &[0.0, 0.5], 1.0);
+        let len = std::fs::metadata(&path).unwrap().len();
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_len(len - 8)
+            .unwrap();
+        let cut = failure(read(&path));
+        assert!(cut.contains("traces.bin: truncated"), "{cut}");
+        match read(&worker_output(dir.path(), &[0.0, 0.5], f64::NAN)) {
+            Err(BuildError::Diverged { body, time, .. }) => {
+                assert_eq!((body.as_str(), time), ("heave", 0.0))
+            }
+            other => panic!("a NaN is the build's divergence, got {other:?}"),
+        }
     }
 }

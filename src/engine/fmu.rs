@@ -39,6 +39,7 @@ use crate::road::WheelInputs;
 use crate::vehicle::{fields, Vehicle};
 use serde::Deserialize;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Settings of an FMU build: a `[fmu.NAME]` table of a scenario.
@@ -316,7 +317,8 @@ impl Fmu {
 
     /// The FMU file to run and the temporary folder it lives in for an exported FMU: `vehicle`
     /// written as a vehicle file there (the form external builds receive) and exported from it
-    /// by [`export::write_fmu`], as `twincar export fmu` writes it.
+    /// as `twincar export fmu` writes it, stored rather than deflated
+    /// ([`export::write_private_fmu`]).
     fn file(&self, vehicle: &Vehicle) -> Result<(Option<tempfile::TempDir>, PathBuf), BuildError> {
         let Some(fmi) = self.settings.exported() else {
             let path = self
@@ -336,7 +338,8 @@ impl Fmu {
         std::fs::write(&car, vehicle.to_toml()).map_err(|e| cannot(&e))?;
         let file = folder.path().join(format!("{}.fmu", self.name));
         let exe = std::env::current_exe().map_err(|e| cannot(&e))?;
-        export::write_fmu(&car, &file, fmi, &export::library_for(&exe)).map_err(|e| cannot(&e))?;
+        export::write_private_fmu(&car, &file, fmi, &export::library_for(&exe))
+            .map_err(|e| cannot(&e))?;
         Ok((Some(folder), file))
     }
 
@@ -392,7 +395,10 @@ impl Engine for Fmu {
             .suffix(".json")
             .tempfile()
             .map_err(|e| self.fail(format!("cannot write the worker's plan: {e}")))?;
-        serde_json::to_writer(&mut file, &plan)
+        // Serialised first, written once: to the file directly it was a system call a token.
+        serde_json::to_vec(&plan)
+            .map_err(std::io::Error::other)
+            .and_then(|json| file.write_all(&json))
             .map_err(|e| self.fail(format!("cannot write the worker's plan: {e}")))?;
         let exe = std::env::current_exe()
             .map_err(|e| self.fail(format!("cannot find twincar's own program: {e}")))?;

@@ -171,6 +171,27 @@ pub enum ExportError {
 /// Writes the FMU of the vehicle file `vehicle` to `out`, with the shared library `library`;
 /// staged and put in place whole by [`Output`], never over an input.
 pub fn write_fmu(vehicle: &Path, out: &Path, fmi: Fmi, library: &Path) -> Result<(), ExportError> {
+    write_archive(vehicle, out, fmi, library, true)
+}
+
+/// [`write_fmu`] with its entries stored, not deflated: the FMU a build with `export = 2|3`
+/// writes into its run's folder and unpacks at once, where compressing the library only costs.
+pub(crate) fn write_private_fmu(
+    vehicle: &Path,
+    out: &Path,
+    fmi: Fmi,
+    library: &Path,
+) -> Result<(), ExportError> {
+    write_archive(vehicle, out, fmi, library, false)
+}
+
+fn write_archive(
+    vehicle: &Path,
+    out: &Path,
+    fmi: Fmi,
+    library: &Path,
+    deflate: bool,
+) -> Result<(), ExportError> {
     if !cfg!(all(target_os = "linux", target_arch = "x86_64")) {
         return Err(ExportError::Platform);
     }
@@ -201,7 +222,11 @@ pub fn write_fmu(vehicle: &Path, out: &Path, fmi: Fmi, library: &Path) -> Result
     // Deflate's fastest level: `twincar export fmu` of the sedan (a 1.9 MB library) takes 35 ms
     // instead of the default level's 105 ms, for an FMU of 963 kB instead of 759 kB; a build with
     // `export = 2` exports once a run.
-    let options = zip::write::SimpleFileOptions::default().compression_level(Some(1));
+    let options = match deflate {
+        true => zip::write::SimpleFileOptions::default().compression_level(Some(1)),
+        false => zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored),
+    };
     let entries = [
         ("modelDescription.xml".to_string(), xml.as_bytes()),
         (

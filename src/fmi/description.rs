@@ -4,7 +4,7 @@
 //! its own for the run. Nothing here runs the FMU's code.
 
 use super::FmiError;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Largest unpacked size of an FMU accepted, bytes: a ride model is kilobytes to a few
@@ -259,8 +259,12 @@ impl Archive {
             if let Some(parent) = target.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| bad(e.to_string()))?;
             }
-            let mut out = std::fs::File::create(&target).map_err(|e| bad(e.to_string()))?;
+            // Written through a 1 MiB buffer: the library of twincar's own FMU is 1.9 MB, which
+            // `io::copy`'s 8 KiB buffer wrote in 240 system calls.
+            let out = std::fs::File::create(&target).map_err(|e| bad(e.to_string()))?;
+            let mut out = std::io::BufWriter::with_capacity(1 << 20, out);
             std::io::copy(&mut (&mut entry).take(MAX_UNPACKED), &mut out)
+                .and_then(|_| out.flush())
                 .map_err(|e| bad(format!("entry `{}`: {e}", entry.name())))?;
         }
         Ok(Unpacked {

@@ -62,8 +62,13 @@ fn simulate(
     let mut fmu = library::instantiate(d, interface, library, resources)?;
     let n = inputs.len();
     let vrs: Vec<u32> = plan.inputs.iter().map(|(_, vr)| *vr).collect();
-    let set_inputs = |fmu: &mut dyn Instance, u: &[f64; 8]| -> Result<(), FmiError> {
-        let values: Vec<f64> = plan.inputs.iter().map(|(i, _)| u[*i]).collect();
+    // One buffer for the whole run: an allocation per step was a tenth of the in-process run's
+    // time per step on the exported sedan.
+    let mut values = vec![0.0; vrs.len()];
+    let mut set_inputs = |fmu: &mut dyn Instance, u: &[f64; 8]| -> Result<(), FmiError> {
+        for (v, (i, _)) in values.iter_mut().zip(&plan.inputs) {
+            *v = u[*i];
+        }
         fmu.set(&vrs, &values)
     };
     fmu.enter_initialisation(0.0)?;
@@ -77,15 +82,14 @@ fn simulate(
     match plan.kind {
         Kind::Cs => {
             let dvrs: Vec<u32> = plan.derivatives.iter().map(|(_, vr)| *vr).collect();
+            let mut slopes = vec![0.0; dvrs.len()];
             for k in 0..n {
                 set_inputs(fmu.as_mut(), &input_values(inputs, k))?;
                 if k + 1 < n && !dvrs.is_empty() {
                     let (h0, h1) = (inputs.heights_at(k), inputs.heights_at(k + 1));
-                    let slopes: Vec<f64> = plan
-                        .derivatives
-                        .iter()
-                        .map(|(i, _)| (h1[*i] - h0[*i]) / inputs.dt)
-                        .collect();
+                    for (s, (i, _)) in slopes.iter_mut().zip(&plan.derivatives) {
+                        *s = (h1[*i] - h0[*i]) / inputs.dt;
+                    }
                     fmu.set_input_derivatives(&dvrs, &slopes)?;
                 }
                 writer.read(fmu.as_mut(), inputs.time(k))?;

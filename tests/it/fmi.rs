@@ -469,3 +469,42 @@ fn inspect_lists_variables_capabilities_and_a_skeleton() {
     );
     assert!(out.contains("tyre_rr = \"\"  # N"), "{out}");
 }
+
+/// The exported FMU runs twincar's linear car (its parts' slopes at rest, as the analytic build),
+/// so on a car with parts and without `linearise` it is an equation check against the analytic
+/// build, and passes as one; a foreign FMU is not known to be linear, so against the analytic
+/// build the same car is a linearisation check.
+#[test]
+fn the_exported_fmu_is_a_linear_build_and_a_foreign_fmu_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let unlinearised = |name: &str| {
+        let file = root().join(format!("scenarios/{name}.toml"));
+        let text = std::fs::read_to_string(&file)
+            .unwrap()
+            .replace("linearise = true", "linearise = false");
+        assert!(text.contains("linearise = false"), "{name} linearises");
+        (twincar::Scenario::from_toml(&text, &file).unwrap(), text)
+    };
+    let (export, text) = unlinearised("sedan-fmu-export");
+    let vehicle = export.load_vehicle().unwrap();
+    assert!(!vehicle.is_linear(), "the sedan has nonlinear parts");
+    let check_of =
+        |s: &twincar::Scenario, a: &str, b: &str| twincar::harness::check_of(s, &vehicle, a, b);
+    use twincar::compare::Check;
+    assert_eq!(check_of(&export, "analytic", "exported"), Check::Equation);
+    let (import, _) = unlinearised("sedan-fmu-import");
+    assert_eq!(check_of(&import, "analytic", "car7"), Check::Linearisation);
+    // Run as a user runs it: an equation check that passes, not "the linear model holds".
+    let absolute = root().join("scenarios").display().to_string();
+    let file = dir.path().join("unlinearised.toml");
+    std::fs::write(
+        &file,
+        text.replace("\"vehicles/", &format!("\"{absolute}/vehicles/"))
+            .replace("\"roads/", &format!("\"{absolute}/roads/")),
+    )
+    .unwrap();
+    let (code, out, err) = check(&file);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("analytic vs exported  PASS"), "{out}");
+    assert!(!out.contains("linearisation check"), "{out}");
+}
