@@ -177,72 +177,118 @@ fn fmu_build(unit: f64, dir: &std::path::Path) {
         // The FMU's own compute: the exported FMU of this car, and car7's file.
         let car = dir.join("exported-car.toml");
         std::fs::write(&car, vehicle.to_toml()).expect("a vehicle file");
-        let fmu = dir.join("exported.fmu");
         let exe = std::env::current_exe().expect("this bench's program");
-        twincar::export::write_fmu(
-            &car,
-            &fmu,
-            twincar::export::Fmi::Two,
-            &twincar::export::library_for(&exe),
-        )
-        .expect("the export");
-        let step = |file: &std::path::Path, heights: [&str; 4]| -> f64 {
+        let library = twincar::export::library_for(&exe);
+        let fmi = twincar::export::Fmi::Two;
+        let deflated = dir.join("deflated.fmu");
+        let stored = dir.join("stored.fmu");
+        let export_deflated = best(&|| {
+            twincar::export::write_fmu(&car, &deflated, fmi, &library).expect("the export")
+        });
+        let export_stored = best(&|| {
+            twincar::export::write_private_fmu(&car, &stored, fmi, &library).expect("the export")
+        });
+        let unpack = |file: &std::path::Path| {
+            best(&|| {
+                std::hint::black_box(Unpacked::open(file).expect("unpacks"));
+            })
+        };
+        let (unpack_deflated, unpack_stored) = (unpack(&deflated), unpack(&stored));
+        // Best of the runs: the seconds inside doStep and inside every FMI call of the loop
+        // (inputs, their derivatives, outputs, doStep), as `fmi::run` makes them.
+        let compute = |file: &std::path::Path, prefix: [&str; 2]| -> (f64, f64) {
             let unpacked = Unpacked::open(file).expect("the FMU unpacks");
             let d = &unpacked.description;
             let interface = d.interface(Kind::Cs).expect("Co-Simulation");
-            let library = unpacked.library(interface).expect("its binary");
+            let binary = unpacked.library(interface).expect("its binary");
             let resources = unpacked.dir.path().join("resources");
-            let vrs: Vec<u32> = heights
+            let corners = ["fl", "fr", "rl", "rr"];
+            let vr = |name: String| d.variable(&name).expect("the input").value_reference;
+            let mut vrs: Vec<u32> = corners.map(|c| vr(format!("{}{c}", prefix[0]))).to_vec();
+            vrs.extend(corners.map(|c| vr(format!("{}{c}", prefix[1]))));
+            let dvrs: Vec<u32> = vrs[..4]
                 .iter()
-                .map(|h| d.variable(h).expect("the input").value_reference)
+                .map(|v| d.input_derivative(*v).expect("takes derivatives"))
                 .collect();
-            (0..runs)
-                .map(|_| {
-                    let mut fmu =
-                        twincar::fmi::library::instantiate(d, interface, &library, &resources)
-                            .expect("instantiates");
-                    fmu.enter_initialisation(0.0).expect("initialises");
-                    fmu.exit_initialisation().expect("initialises");
-                    let mut total = 0.0;
-                    for k in 0..inputs.len() - 1 {
-                        fmu.set(&vrs, &inputs.heights_at(k)).expect("sets");
-                        let start = Instant::now();
-                        fmu.do_step(inputs.time(k), inputs.dt).expect("steps");
-                        total += start.elapsed().as_secs_f64();
-                    }
-                    total
-                })
-                .fold(f64::INFINITY, f64::min)
+            let outs: Vec<u32> = d
+                .variables
+                .iter()
+                .filter(|v| v.causality == "output" && v.is_real())
+                .map(|v| v.value_reference)
+                .collect();
+            let (mut step_best, mut calls_best) = (f64::INFINITY, f64::INFINITY);
+            for _ in 0..runs {
+                let mut fmu = twincar::fmi::library::instantiate(d, interface, &binary, &resources)
+                    .expect("instantiates");
+                fmu.enter_initialisation(0.0).expect("initialises");
+                fmu.exit_initialisation().expect("initialises");
+                let (mut step, mut calls) = (0.0, 0.0);
+                let mut u = [0.0; 8];
+                let mut y = vec![0.0; outs.len()];
+                for k in 0..inputs.len() - 1 {
+                    let (h0, h1) = (inputs.heights_at(k), inputs.heights_at(k + 1));
+                    u[..4].copy_from_slice(&h0);
+                    let slopes = [0, 1, 2, 3].map(|i| (h1[i] - h0[i]) / inputs.dt);
+                    let start = Instant::now();
+                    fmu.set(&vrs, &u).expect("sets");
+                    fmu.set_input_derivatives(&dvrs, &slopes).expect("sets");
+                    fmu.get(&outs, &mut y).expect("gets");
+                    let before_step = Instant::now();
+                    fmu.do_step(inputs.time(k), inputs.dt).expect("steps");
+                    let end = Instant::now();
+                    step += (end - before_step).as_secs_f64();
+                    calls += (end - start).as_secs_f64();
+                }
+                step_best = step_best.min(step);
+                calls_best = calls_best.min(calls);
+            }
+            (step_best, calls_best)
         };
-        let e = step(&fmu, ["height_fl", "height_fr", "height_rl", "height_rr"]);
-        let c = step(
+        let e = compute(&stored, ["height_", "rate_"]);
+        let c = compute(
             &scenarios.join("fmu/car7-fmi2.fmu"),
-            ["road_fl", "road_fr", "road_rl", "road_rr"],
+            ["road_", "road_rate_"],
         );
         println!(
-            "| inside doStep, {duration} s ({n} samples): exported FMU {e:.4} s, car7 {c:.4} s | | | {} |",
+            "| FMU's own compute, {duration} s ({n} samples): inside doStep / inside every FMI \
+             call, exported FMU {:.4} / {:.4} s, car7 {:.4} / {:.4} s | | | {} |",
+            e.0,
+            e.1,
+            c.0,
+            c.1,
             load_average()
         );
+        if duration == durations[0] {
+            println!(
+                "| the exported FMU's archive: written deflated {:.1} ms, stored {:.1} ms; \
+                 unpacked deflated {:.1} ms, stored {:.1} ms | | | {} |",
+                export_deflated * 1e3,
+                export_stored * 1e3,
+                unpack_deflated * 1e3,
+                unpack_stored * 1e3,
+                load_average()
+            );
+        }
         times.push((n, t));
-        inside.push((n, e, c));
+        inside.push((n, e.1, c.1));
     }
-    // Least squares of time on samples: a cost per run and a cost per step.
-    let fit = |points: &[(f64, f64)]| {
-        let m = points.len() as f64;
-        let (sx, sy) = points
-            .iter()
-            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-        let sxx: f64 = points.iter().map(|(x, _)| x * x).sum();
-        let sxy: f64 = points.iter().map(|(x, y)| x * y).sum();
-        let slope = (m * sxy - sx * sy) / (m * sxx - sx * sx);
-        ((sy - slope * sx) / m, slope)
+    // Per step: the slope between the two longest records; per run: the shortest record less
+    // its steps (a least-squares intercept swung by tens of ms with the machine's load).
+    let [(n0, t0), _, (n1, t1)] = &times[..] else {
+        unreachable!("three durations")
     };
-    let of = |j: usize| -> (f64, f64) {
-        fit(&times.iter().map(|(n, t)| (*n, t[j])).collect::<Vec<_>>())
+    let split = |j: usize| {
+        let step = (t1[j] - times[1].1[j]) / (n1 - times[1].0);
+        (t0[j] - step * n0, step)
     };
-    let (a_run, a_step) = of(0);
+    let [(_, e0, c0), (m, e_mid, c_mid), (_, e1, c1)] = inside[..] else {
+        unreachable!("three durations")
+    };
+    let own_step = [(e1 - e_mid) / (n1 - m), (c1 - c_mid) / (n1 - m)];
+    let own_run = [e0, c0];
+    let (a_run, a_step) = split(0);
     for (j, label) in labels.iter().enumerate() {
-        let (run, step) = of(j);
+        let (run, step) = split(j);
         println!(
             "{label}: per run {:.1} ms, per step {:.3} µs ({:.2}× analytic's {:.3} µs)",
             run * 1e3,
@@ -251,32 +297,33 @@ fn fmu_build(unit: f64, dir: &std::path::Path) {
             a_step * 1e6
         );
     }
-    let (_, e_step) = fit(&inside.iter().map(|(n, e, _)| (*n, *e)).collect::<Vec<_>>());
-    let (_, c_step) = fit(&inside.iter().map(|(n, _, c)| (*n, *c)).collect::<Vec<_>>());
     println!(
-        "inside doStep per step: exported FMU {:.3} µs, car7 {:.3} µs; analytic per run {:.1} ms",
-        e_step * 1e6,
-        c_step * 1e6,
+        "FMU's own compute per step (every FMI call): exported FMU {:.3} µs, car7 {:.3} µs; \
+         analytic per run {:.1} ms",
+        own_step[0] * 1e6,
+        own_step[1] * 1e6,
         a_run * 1e3
     );
-    for (label, j, own) in [("exported FMU", 1, e_step), ("car7", 3, c_step)] {
-        let (_, step) = of(j);
+    for (k, (label, j)) in [("exported FMU", 1), ("car7", 3)].into_iter().enumerate() {
+        let (_, step) = split(j);
+        let ratios: Vec<String> = times
+            .iter()
+            .zip(&inside)
+            .map(|((n, t), (_, e, c))| {
+                let own = if k == 0 { e } else { c };
+                format!("{:.2} at {n}", t[j] / (2.0 * t[0] + own))
+            })
+            .collect();
         println!(
-            "{label} (worker): per step {:.3} µs against 2 × {:.3} + {:.3} = {:.3} µs; at each \
-             duration run / (2 × analytic + doStep): {}",
+            "{label} (worker): per step {:.3} µs against 2 × {:.3} + {:.3} = {:.3} µs; run / \
+             (2 × analytic + FMU compute), the target held where ≤ 1: {}; FMU compute of the \
+             3 s run {:.1} ms",
             step * 1e6,
             a_step * 1e6,
-            own * 1e6,
-            (2.0 * a_step + own) * 1e6,
-            times
-                .iter()
-                .zip(&inside)
-                .map(|((n, t), (_, e, c))| {
-                    let own = if j == 1 { *e } else { *c };
-                    format!("{:.2} at {n}", t[j] / (2.0 * t[0] + own))
-                })
-                .collect::<Vec<_>>()
-                .join(", ")
+            own_step[k] * 1e6,
+            (2.0 * a_step + own_step[k]) * 1e6,
+            ratios.join(", "),
+            own_run[k] * 1e3
         );
     }
 }

@@ -503,6 +503,10 @@ fn trace_columns() -> Vec<String> {
         .collect()
 }
 
+/// Bytes buffered when a binary hand-over file is written or read: 300 s of traces at 1 ms are
+/// 46 MB, 5 600 system calls through the default 8 KiB buffer and 44 through this one.
+const HANDOVER_BUFFER: usize = 1 << 20;
+
 /// The first bytes of a binary hand-over file: the format and its version.
 const MAGIC: &[u8; 8] = b"twincar\x01";
 
@@ -519,7 +523,7 @@ fn write_columns(
     rows: usize,
     mut row: impl FnMut(usize, &mut [f64]),
 ) -> std::io::Result<()> {
-    let mut w = BufWriter::new(out);
+    let mut w = BufWriter::with_capacity(HANDOVER_BUFFER, out);
     let joined = names.join("\n");
     let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
     w.write_all(MAGIC)?;
@@ -628,7 +632,11 @@ fn open_columns(
         .len();
     // Taken to `len`: a file still growing (a leftover writer) is read no further. Buffered: a
     // read per row was a system call per row.
-    Columns::open(std::io::BufReader::new(file.take(len)), len, names)
+    Columns::open(
+        std::io::BufReader::with_capacity(HANDOVER_BUFFER, file.take(len)),
+        len,
+        names,
+    )
 }
 
 /// The worker's side of the binary hand-over: the inputs twincar wrote to `path`.

@@ -176,7 +176,7 @@ pub fn write_fmu(vehicle: &Path, out: &Path, fmi: Fmi, library: &Path) -> Result
 
 /// [`write_fmu`] with its entries stored, not deflated: the FMU a build with `export = 2|3`
 /// writes into its run's folder and unpacks at once, where compressing the library only costs.
-pub(crate) fn write_private_fmu(
+pub fn write_private_fmu(
     vehicle: &Path,
     out: &Path,
     fmi: Fmi,
