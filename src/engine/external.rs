@@ -470,8 +470,8 @@ enum Handover {
     /// The contract's CSV files (docs/external.md), which any program reads and writes.
     Csv,
     /// twincar's own worker (`twincar fmu worker`): raw little-endian f64 columns under a checked
-    /// header ([`write_columns`]). The CSV's number formatting and parsing on both sides were a
-    /// fifth of an FMU build's time (perf of 30 001 samples of the sedan's exported FMU).
+    /// header ([`write_columns`]). The CSV's number formatting and parsing on both sides were
+    /// about a fifth of `check`'s time with the sedan's exported FMU at 30 001 samples (perf).
     Binary,
 }
 
@@ -830,8 +830,8 @@ impl External {
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
-        // Polled from 1 ms, doubling up to 10 ms: a flat 10 ms cost a short run 5 ms on average
-        // waiting for a command already done.
+        // Polled from 1 ms, doubling up to 10 ms: a flat 10 ms poll kept a run that ends in a few
+        // milliseconds (the FMU worker of a 3 s record) waiting up to 10 ms, 5 on average.
         let mut pause = Duration::from_millis(1);
         let timed_out = loop {
             match exited(pid) {

@@ -260,7 +260,7 @@ impl Archive {
                 std::fs::create_dir_all(parent).map_err(|e| bad(e.to_string()))?;
             }
             // Written through a 1 MiB buffer: the library of twincar's own FMU is 1.9 MB, which
-            // `io::copy`'s 8 KiB buffer wrote in 240 system calls.
+            // `io::copy`'s 8 KiB buffer wrote in about 240 system calls.
             let out = std::fs::File::create(&target).map_err(|e| bad(e.to_string()))?;
             let mut out = std::io::BufWriter::with_capacity(1 << 20, out);
             std::io::copy(&mut (&mut entry).take(MAX_UNPACKED), &mut out)

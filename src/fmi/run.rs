@@ -62,8 +62,8 @@ fn simulate(
     let mut fmu = library::instantiate(d, interface, library, resources)?;
     let n = inputs.len();
     let vrs: Vec<u32> = plan.inputs.iter().map(|(_, vr)| *vr).collect();
-    // One buffer for the whole run: an allocation per step was a tenth of the in-process run's
-    // time per step on the exported sedan.
+    // Buffers kept for the whole run, not two allocations a step: the exported sedan FMU's own
+    // code (every FMI call of a step) takes 0.4 µs a step (benches/user_path.rs).
     let mut values = vec![0.0; vrs.len()];
     let mut set_inputs = |fmu: &mut dyn Instance, u: &[f64; 8]| -> Result<(), FmiError> {
         for (v, (i, _)) in values.iter_mut().zip(&plan.inputs) {
