@@ -1,9 +1,9 @@
-//! The FMI 2.0 Co-Simulation functions.
+//! The FMI 2.0 Co-Simulation and Model Exchange functions.
 
 use super::*;
 
-/// fmi2CoSimulation.
-const CO_SIMULATION: c_int = 1;
+/// fmi2ModelExchange and fmi2CoSimulation, the two kinds of instance.
+const KINDS: [c_int; 2] = [0, 1];
 /// fmi2Terminated, the one boolean status.
 const TERMINATED: c_int = 4;
 /// fmi2LastSuccessfulTime, the one real status.
@@ -36,9 +36,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         None => (None, std::ptr::null_mut()),
     };
     let logger = Logger::Fmi2(logger, env);
-    if kind != CO_SIMULATION {
+    if !KINDS.contains(&kind) {
         let name = CString::new(text(name).replace('\0', " ")).expect("no NUL left");
-        logger.log(&name, ERROR, "this FMU offers Co-Simulation only");
+        logger.log(
+            &name,
+            ERROR,
+            &format!(
+                "instance kind {kind}: this FMU offers Model Exchange (0) and Co-Simulation (1)"
+            ),
+        );
         return std::ptr::null_mut();
     }
     let folder = resource_folder(&text(resources));
@@ -217,6 +223,113 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
         }
         _ => ERROR,
     }
+}
+
+/// fmi2EventInfo.
+#[repr(C)]
+pub struct Fmi2EventInfo {
+    pub new_discrete_states_needed: c_int,
+    pub terminate_simulation: c_int,
+    pub nominals_of_continuous_states_changed: c_int,
+    pub values_of_continuous_states_changed: c_int,
+    pub next_event_time_defined: c_int,
+    pub next_event_time: f64,
+}
+
+/// # Safety
+/// As [`fmi2SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(p: *mut c_void) -> c_int {
+    nothing_to_do(p)
+}
+
+/// The model has no discrete states and no events: nothing changes, no event is due.
+///
+/// # Safety
+/// As [`fmi2SetDebugLogging`]; `info` points to an fmi2EventInfo.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(p: *mut c_void, info: *mut Fmi2EventInfo) -> c_int {
+    let status = nothing_to_do(p);
+    if let Some(info) = info.as_mut() {
+        *info = Fmi2EventInfo {
+            new_discrete_states_needed: 0,
+            terminate_simulation: 0,
+            nominals_of_continuous_states_changed: 0,
+            values_of_continuous_states_changed: 0,
+            next_event_time_defined: 0,
+            next_event_time: 0.0,
+        };
+    }
+    status
+}
+
+/// # Safety
+/// As [`fmi2SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(p: *mut c_void) -> c_int {
+    nothing_to_do(p)
+}
+
+/// No step event: the model has no events.
+///
+/// # Safety
+/// As [`fmi2SetDebugLogging`]; the out-pointers point to booleans.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    p: *mut c_void,
+    _no_set_prior: c_int,
+    enter_event_mode: *mut c_int,
+    terminate: *mut c_int,
+) -> c_int {
+    *enter_event_mode = 0;
+    *terminate = 0;
+    nothing_to_do(p)
+}
+
+/// # Safety
+/// As [`fmi2SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(p: *mut c_void, time: f64) -> c_int {
+    set_time(p, time)
+}
+
+/// # Safety
+/// As [`fmi2SetDebugLogging`]; `x` holds `n` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(p: *mut c_void, x: *const f64, n: usize) -> c_int {
+    set_states(p, x, n)
+}
+
+/// # Safety
+/// As [`fmi2SetContinuousStates`], `x` writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
+    get_vector(p, Vector::States, x, n)
+}
+
+/// # Safety
+/// As [`fmi2GetContinuousStates`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(p: *mut c_void, dx: *mut f64, n: usize) -> c_int {
+    get_vector(p, Vector::Derivatives, dx, n)
+}
+
+/// # Safety
+/// As [`fmi2GetContinuousStates`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    p: *mut c_void,
+    x: *mut f64,
+    n: usize,
+) -> c_int {
+    get_vector(p, Vector::Nominals, x, n)
+}
+
+/// # Safety
+/// As [`fmi2SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(p: *mut c_void, _z: *mut f64, n: usize) -> c_int {
+    no_event_indicators(p, n)
 }
 
 no_variables!(

@@ -1,4 +1,4 @@
-//! The FMI 3.0 Co-Simulation functions. FMI 3.0 has no call for input derivatives: the heights'
+//! The FMI 3.0 Co-Simulation and Model Exchange functions. FMI 3.0 has no call for input derivatives: the heights'
 //! derivatives are inputs of their own, `der(height_fl)` …, set like any input.
 
 use super::*;
@@ -30,13 +30,24 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instantiate(text(name), &text(token), folder, Fmi::Three, logger)
 }
 
-/// This FMU offers Co-Simulation only.
+/// # Safety
+/// FMI 3.0's contract for fmi3InstantiateModelExchange.
 #[no_mangle]
-pub extern "C" fn fmi3InstantiateModelExchange() -> *mut c_void {
-    std::ptr::null_mut()
+pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+    name: *const c_char,
+    token: *const c_char,
+    resources: *const c_char,
+    _visible: bool,
+    _logging_on: bool,
+    environment: *mut c_void,
+    log_message: Option<Fmi3Logger>,
+) -> *mut c_void {
+    let logger = Logger::Fmi3(log_message, environment);
+    let folder = PathBuf::from(text(resources));
+    instantiate(text(name), &text(token), folder, Fmi::Three, logger)
 }
 
-/// This FMU offers Co-Simulation only.
+/// This FMU offers Model Exchange and Co-Simulation only.
 #[no_mangle]
 pub extern "C" fn fmi3InstantiateScheduledExecution() -> *mut c_void {
     std::ptr::null_mut()
@@ -174,6 +185,132 @@ pub unsafe extern "C" fn fmi3DoStep(
     i.status(result)
 }
 
+/// # Safety
+/// As [`fmi3SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterEventMode(p: *mut c_void) -> c_int {
+    nothing_to_do(p)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(p: *mut c_void) -> c_int {
+    nothing_to_do(p)
+}
+
+/// The model has no discrete states and no events: nothing changes, no event is due.
+///
+/// # Safety
+/// As [`fmi3SetDebugLogging`]; the out-pointers point to their values.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    p: *mut c_void,
+    update_needed: *mut bool,
+    terminate: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_event_time_defined: *mut bool,
+    next_event_time: *mut f64,
+) -> c_int {
+    *update_needed = false;
+    *terminate = false;
+    *nominals_changed = false;
+    *values_changed = false;
+    *next_event_time_defined = false;
+    *next_event_time = 0.0;
+    nothing_to_do(p)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(p: *mut c_void) -> c_int {
+    nothing_to_do(p)
+}
+
+/// No step event: the model has no events.
+///
+/// # Safety
+/// As [`fmi3SetDebugLogging`]; the out-pointers point to booleans.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    p: *mut c_void,
+    _no_set_prior: bool,
+    enter_event_mode: *mut bool,
+    terminate: *mut bool,
+) -> c_int {
+    *enter_event_mode = false;
+    *terminate = false;
+    nothing_to_do(p)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetTime(p: *mut c_void, time: f64) -> c_int {
+    set_time(p, time)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`]; `x` holds `n` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetContinuousStates(p: *mut c_void, x: *const f64, n: usize) -> c_int {
+    set_states(p, x, n)
+}
+
+/// # Safety
+/// As [`fmi3SetContinuousStates`], `x` writable.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStates(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
+    get_vector(p, Vector::States, x, n)
+}
+
+/// # Safety
+/// As [`fmi3GetContinuousStates`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+    p: *mut c_void,
+    dx: *mut f64,
+    n: usize,
+) -> c_int {
+    get_vector(p, Vector::Derivatives, dx, n)
+}
+
+/// # Safety
+/// As [`fmi3GetContinuousStates`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+    p: *mut c_void,
+    x: *mut f64,
+    n: usize,
+) -> c_int {
+    get_vector(p, Vector::Nominals, x, n)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetEventIndicators(p: *mut c_void, _z: *mut f64, n: usize) -> c_int {
+    no_event_indicators(p, n)
+}
+
+/// # Safety
+/// As [`fmi3SetDebugLogging`]; `n` points to a size.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(p: *mut c_void, n: *mut usize) -> c_int {
+    *n = NX;
+    nothing_to_do(p)
+}
+
+/// # Safety
+/// As [`fmi3GetNumberOfContinuousStates`].
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(p: *mut c_void, n: *mut usize) -> c_int {
+    *n = 0;
+    nothing_to_do(p)
+}
+
 no_variables!(
     fmi3GetFloat32,
     fmi3GetInt8,
@@ -204,7 +341,6 @@ no_variables!(
 );
 
 unsupported!(
-    fmi3EnterEventMode,
     fmi3GetNumberOfVariableDependencies,
     fmi3GetVariableDependencies,
     fmi3GetFMUState,
@@ -225,18 +361,6 @@ unsupported!(
     fmi3SetIntervalFraction,
     fmi3SetShiftDecimal,
     fmi3SetShiftFraction,
-    fmi3EvaluateDiscreteStates,
-    fmi3UpdateDiscreteStates,
-    fmi3EnterContinuousTimeMode,
-    fmi3CompletedIntegratorStep,
-    fmi3SetTime,
-    fmi3SetContinuousStates,
-    fmi3GetContinuousStateDerivatives,
-    fmi3GetEventIndicators,
-    fmi3GetContinuousStates,
-    fmi3GetNominalsOfContinuousStates,
-    fmi3GetNumberOfEventIndicators,
-    fmi3GetNumberOfContinuousStates,
     fmi3GetOutputDerivatives,
     fmi3ActivateModelPartition,
 );

@@ -1,15 +1,17 @@
 //! The shared library of the FMUs `twincar export fmu` writes: the FMI 2.0 and FMI 3.0
-//! Co-Simulation C interface over [`twincar::export::Car`], which holds the model. Each function
-//! here only checks its arguments, converts them and logs what the model refuses through the
-//! importer's logger. The two versions' functions have distinct names, so one library serves both.
-//! A function the FMU does not offer (states, directional derivatives, Model Exchange) returns
-//! an error status and logs that it is not supported.
+//! Co-Simulation and Model Exchange C interface over [`twincar::export::Car`], which holds the
+//! model. Each function here only checks its arguments, converts them and logs what the model
+//! refuses through the importer's logger. The two versions' functions have distinct names, so one
+//! library serves both. A function the FMU does not offer (FMU states, directional derivatives)
+//! returns an error status and logs that it is not supported. The model has no events: the event
+//! mode's calls have nothing to do and report no event.
 
 #![allow(non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use twincar::export::{self, Car, CarError, Fmi};
+use twincar::model::NX;
 use twincar::Vehicle;
 
 /// FMI status codes, the same numbers in both versions.
@@ -252,6 +254,85 @@ unsafe fn exit_initialization(p: *mut c_void) -> c_int {
             i.status(result)
         }
         None => ERROR,
+    }
+}
+
+/// Sets the time (Model Exchange).
+///
+/// # Safety
+/// As [`free`].
+unsafe fn set_time(p: *mut c_void, time: f64) -> c_int {
+    match instance(p) {
+        Some(i) => {
+            let result = i.car.set_time(time);
+            i.status(result)
+        }
+        None => ERROR,
+    }
+}
+
+/// The model's n-vectors an integrator reads: the states, their derivatives, their nominals.
+#[derive(Clone, Copy)]
+enum Vector {
+    States,
+    Derivatives,
+    Nominals,
+}
+
+/// Copies one of the n-vectors into `values`, `n` being the FMU's number of states (or, for
+/// event indicators, which this FMU has none of, zero).
+///
+/// # Safety
+/// As [`free`]; `values` holds `n` elements.
+unsafe fn get_vector(p: *mut c_void, what: Vector, values: *mut f64, n: usize) -> c_int {
+    let Some(i) = instance(p) else { return ERROR };
+    let x = match what {
+        Vector::States => Ok(i.car.states()),
+        Vector::Derivatives => i.car.derivatives(),
+        // FMI's default nominal: the states are metres, radians and their rates, and a ride's
+        // deviations are far below 1, so an importer's tolerance on them is its own choice.
+        Vector::Nominals => Ok([1.0; NX]),
+    };
+    let result = x.and_then(|x| {
+        if n != NX {
+            return Err(CarError::States(n));
+        }
+        std::slice::from_raw_parts_mut(values, n).copy_from_slice(&x);
+        Ok(())
+    });
+    i.status(result)
+}
+
+/// Sets the continuous states.
+///
+/// # Safety
+/// As [`free`]; `values` holds `n` elements.
+unsafe fn set_states(p: *mut c_void, values: *const f64, n: usize) -> c_int {
+    let Some(i) = instance(p) else { return ERROR };
+    let x = if n == 0 {
+        &[][..]
+    } else {
+        std::slice::from_raw_parts(values, n)
+    };
+    let result = i.car.set_states(x);
+    i.status(result)
+}
+
+/// The event indicators: the FMU has none, so only an empty request is fine.
+///
+/// # Safety
+/// As [`free`].
+unsafe fn no_event_indicators(p: *mut c_void, n: usize) -> c_int {
+    match (instance(p), n) {
+        (Some(_), 0) => OK,
+        (Some(i), _) => {
+            i.log(
+                ERROR,
+                &format!("{n} event indicators asked for: this FMU has none"),
+            );
+            ERROR
+        }
+        (None, _) => ERROR,
     }
 }
 

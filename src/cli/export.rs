@@ -11,7 +11,7 @@ pub(crate) struct Args {
 
 #[derive(clap::Subcommand)]
 enum What {
-    /// A Co-Simulation FMU of the vehicle's analytic 7-DOF model (its linearisation for a car
+    /// A Model Exchange and Co-Simulation FMU of the vehicle's analytic 7-DOF model (its linearisation for a car
     /// with nonlinear parts): road heights in, the 18 channels out, the vehicle keys as
     /// parameters.
     Fmu {
@@ -31,7 +31,7 @@ pub fn run(args: Args) -> anyhow::Result<super::Outcome> {
     let library = export::library_for(&std::env::current_exe()?);
     export::write_fmu(&vehicle, &out, fmi, &library)?;
     println!(
-        "{}: FMI {} Co-Simulation FMU of {}",
+        "{}: FMI {} Model Exchange and Co-Simulation FMU of {}",
         out.display(),
         match fmi {
             Fmi::Two => "2.0",

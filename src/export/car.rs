@@ -1,14 +1,17 @@
 //! The exported FMU's model at run time: the vehicle file's linear car, its parameters as the
-//! importer sets them, the road heights as inputs with their first derivatives, and the exact
-//! recurrence of [`crate::linear`] for whatever communication step the importer asks for. The
-//! FMU's shared library (the workspace crate `fmu/`) only translates the FMI calls into these.
+//! importer sets them, the road heights as inputs with their first derivatives, and either the
+//! exact recurrence of [`crate::linear`] for whatever communication step the importer asks for
+//! (Co-Simulation) or the continuous-time system ẋ = A x + B_h d + B_r ẇ of the same kernel, its
+//! state x set and its derivative read by the importer's integrator (Model Exchange). The FMU's
+//! shared library (the workspace crate `fmu/`) only translates the FMI calls into these.
 
 use super::variables::{Variable, HEIGHTS_VR, SLOPES_VR};
 use super::{parameters, Parameter};
 use crate::channels::Sample;
 use crate::linear::{Discretisation, LinearSystem, OutputMap};
-use crate::model::NX;
+use crate::model::{VecX, NX};
 use crate::vehicle::{fields, Vehicle};
+use nalgebra::Vector4;
 
 /// A call the model refuses, with the reason the FMU logs.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +39,9 @@ pub enum CarError {
     /// The state left the finite numbers (it cannot for a valid car; a guard, not a model).
     #[error("the state is not finite at t = {0} s")]
     Diverged(f64),
+    /// A state vector of the wrong length.
+    #[error("{0} continuous states given: the FMU has {NX}")]
+    States(usize),
 }
 
 /// The model behind one FMU instance.
@@ -94,7 +100,7 @@ impl Car {
     /// The values of the variables `vrs` into `values`: outputs are evaluated at the current
     /// state and inputs, once for all of them.
     pub fn get(&self, vrs: &[u32], values: &mut [f64]) -> Result<(), CarError> {
-        let mut sample = None;
+        let (mut sample, mut derivatives) = (None, None);
         for (vr, value) in vrs.iter().zip(values) {
             *value = match Variable::of(*vr, self.parameters.len())? {
                 Variable::Time => self.time,
@@ -109,6 +115,14 @@ impl Car {
                     };
                     y[c]
                 }
+                Variable::State(j) => self.states()[j],
+                Variable::Derivative(j) => {
+                    let dx = match &derivatives {
+                        Some(dx) => dx,
+                        None => derivatives.insert(self.derivatives()?),
+                    };
+                    dx[j]
+                }
             };
         }
         Ok(())
@@ -117,6 +131,52 @@ impl Car {
     /// The current time, s.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// Sets the time (Model Exchange: the importer's integrator moves it). The model is time
+    /// invariant, so this only changes what [`Self::time`] reports.
+    pub fn set_time(&mut self, time: f64) -> Result<(), CarError> {
+        if !time.is_finite() {
+            return Err(CarError::NotFinite("time".into(), time));
+        }
+        self.time = time;
+        Ok(())
+    }
+
+    /// The continuous states x (Model Exchange), the deviations from static equilibrium:
+    /// zero until the run starts, the car at rest.
+    pub fn states(&self) -> [f64; NX] {
+        self.running.as_ref().map_or([0.0; NX], |run| run.x)
+    }
+
+    /// Sets the continuous states x, once initialisation has ended.
+    pub fn set_states(&mut self, x: &[f64]) -> Result<(), CarError> {
+        let x: [f64; NX] = x.try_into().map_err(|_| CarError::States(x.len()))?;
+        if let Some(v) = x.iter().find(|v| !v.is_finite()) {
+            return Err(CarError::NotFinite("a continuous state".into(), *v));
+        }
+        match self.running.as_mut() {
+            Some(run) => {
+                run.x = x;
+                Ok(())
+            }
+            None => Err(CarError::NotSettable(
+                "the continuous states".into(),
+                "before initialisation ends",
+            )),
+        }
+    }
+
+    /// ẋ = A x + B_h d + B_r ẇ at the current state and inputs: the `linear` kernel's
+    /// continuous-time system, with d the heights' deviation from those at the start and ẇ the
+    /// road's rates ([`Self::rate`]).
+    pub fn derivatives(&self) -> Result<[f64; NX], CarError> {
+        let rates = Vector4::from(std::array::from_fn(|i| self.rate(i)));
+        self.at(|run| {
+            let d = Vector4::from(self.deviation(run));
+            let x = VecX::from(run.x);
+            run.system.state_space.derivative(&x, &d, &rates).into()
+        })
     }
 
     /// Sets an input, a slope or (before initialisation ends) a parameter.
@@ -139,7 +199,7 @@ impl Car {
                 self.values[i] = value;
                 self.set[i] = true;
             }
-            Variable::Time | Variable::Output(_) => {
+            Variable::Time | Variable::Output(_) | Variable::State(_) | Variable::Derivative(_) => {
                 return Err(CarError::NotSettable(name(), "(not an input)"))
             }
         }
@@ -240,14 +300,20 @@ impl Car {
     /// The 18 channels now: from the state, the heights and the road's rates.
     fn sample(&self) -> Result<Sample, CarError> {
         let rates = std::array::from_fn(|i| self.rate(i));
-        let at = |run: &Running| {
-            let d = std::array::from_fn(|i| self.heights[i] - run.reference[i]);
-            run.outputs.sample(&run.x, &d, &rates)
-        };
+        self.at(|run| run.outputs.sample(&run.x, &self.deviation(run), &rates))
+    }
+
+    /// The heights' deviation from those the car stood on at the start.
+    fn deviation(&self, run: &Running) -> [f64; 4] {
+        std::array::from_fn(|i| self.heights[i] - run.reference[i])
+    }
+
+    /// `f` of the running model, or before initialisation ends of the car at rest on the
+    /// heights set so far.
+    fn at<T>(&self, f: impl Fn(&Running) -> T) -> Result<T, CarError> {
         match &self.running {
-            Some(run) => Ok(at(run)),
-            // Before initialisation ends: the car at rest on the heights set so far.
-            None => Ok(at(&self.build()?)),
+            Some(run) => Ok(f(run)),
+            None => Ok(f(&self.build()?)),
         }
     }
 }

@@ -1,7 +1,7 @@
-//! `twincar export fmu`: the analytic car of a vehicle file as a Co-Simulation FMU (FMI 2.0 or
-//! 3.0). [`description`] writes its model description, [`car`] is the model its shared library
-//! runs (the workspace crate `fmu/`, built by `cargo build --release` beside the `twincar`
-//! executable), and [`write_fmu`] packs the three into the `.fmu` archive.
+//! `twincar export fmu`: the analytic car of a vehicle file as an FMU for Model Exchange and
+//! Co-Simulation (FMI 2.0 or 3.0). [`description`] writes its model description, [`car`] is the
+//! model its shared library runs (the workspace crate `fmu/`, built by `cargo build --release`
+//! beside the `twincar` executable), and [`write_fmu`] packs the three into the `.fmu` archive.
 //!
 //! FMI's own export crate (`fmi-export`) derives one fixed model description per Rust type at
 //! compile time and exports FMI 3.0 only; an FMU per vehicle file (its name, its values as start

@@ -46,8 +46,7 @@ impl Step for RungeKuttaStepper {
         self.d = std::array::from_fn(|i| heights[i] - self.reference[i]);
         let end = nalgebra::Vector4::from(self.d);
         let rate = (end - start) / (self.h * self.substeps as f64);
-        let forced = self.ss.b_rate * rate;
-        let f = |t: f64, x: &VecX| self.ss.a * x + self.ss.b_height * (start + rate * t) + forced;
+        let f = |t: f64, x: &VecX| self.ss.derivative(x, &(start + rate * t), &rate);
         let h = self.h;
         let mut x = self.x;
         for n in 0..self.substeps {

@@ -1,7 +1,8 @@
 //! The equations the kernel steps: a vehicle, its second-order model and their first-order form.
 
-use crate::model::{MatQ, MatX, MatXW, Model, StaticState, NQ};
+use crate::model::{MatQ, MatX, MatXW, Model, StaticState, VecX, NQ};
 use crate::vehicle::Vehicle;
+use nalgebra::Vector4;
 
 /// The first-order form of the model about static equilibrium: ẋ = A x + B_h w + B_r ẇ, with x the
 /// deviation of [q; q̇] from static equilibrium and w the deviation of the road heights from those
@@ -40,6 +41,11 @@ impl StateSpace {
             b_height,
             b_rate,
         }
+    }
+
+    /// ẋ at state deviation `x`, road-height deviation `d` and road rate `rate`.
+    pub(crate) fn derivative(&self, x: &VecX, d: &Vector4<f64>, rate: &Vector4<f64>) -> VecX {
+        self.a * x + self.b_height * d + self.b_rate * rate
     }
 }
 
