@@ -286,51 +286,14 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     nothing_to_do(p)
 }
 
-/// # Safety
-/// As [`fmi2SetDebugLogging`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetTime(p: *mut c_void, time: f64) -> c_int {
-    set_time(p, time)
-}
-
-/// # Safety
-/// As [`fmi2SetDebugLogging`]; `x` holds `n` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetContinuousStates(p: *mut c_void, x: *const f64, n: usize) -> c_int {
-    set_states(p, x, n)
-}
-
-/// # Safety
-/// As [`fmi2SetContinuousStates`], `x` writable.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetContinuousStates(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
-    get_vector(p, Vector::States, x, n)
-}
-
-/// # Safety
-/// As [`fmi2GetContinuousStates`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDerivatives(p: *mut c_void, dx: *mut f64, n: usize) -> c_int {
-    get_vector(p, Vector::Derivatives, dx, n)
-}
-
-/// # Safety
-/// As [`fmi2GetContinuousStates`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
-    p: *mut c_void,
-    x: *mut f64,
-    n: usize,
-) -> c_int {
-    get_vector(p, Vector::Nominals, x, n)
-}
-
-/// # Safety
-/// As [`fmi2SetDebugLogging`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetEventIndicators(p: *mut c_void, _z: *mut f64, n: usize) -> c_int {
-    no_event_indicators(p, n)
-}
+state_functions!(
+    fmi2SetTime,
+    fmi2SetContinuousStates,
+    fmi2GetContinuousStates,
+    fmi2GetDerivatives,
+    fmi2GetNominalsOfContinuousStates,
+    fmi2GetEventIndicators,
+);
 
 no_variables!(
     fmi2GetInteger,

@@ -245,55 +245,14 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     nothing_to_do(p)
 }
 
-/// # Safety
-/// As [`fmi3SetDebugLogging`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetTime(p: *mut c_void, time: f64) -> c_int {
-    set_time(p, time)
-}
-
-/// # Safety
-/// As [`fmi3SetDebugLogging`]; `x` holds `n` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetContinuousStates(p: *mut c_void, x: *const f64, n: usize) -> c_int {
-    set_states(p, x, n)
-}
-
-/// # Safety
-/// As [`fmi3SetContinuousStates`], `x` writable.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetContinuousStates(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
-    get_vector(p, Vector::States, x, n)
-}
-
-/// # Safety
-/// As [`fmi3GetContinuousStates`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
-    p: *mut c_void,
-    dx: *mut f64,
-    n: usize,
-) -> c_int {
-    get_vector(p, Vector::Derivatives, dx, n)
-}
-
-/// # Safety
-/// As [`fmi3GetContinuousStates`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
-    p: *mut c_void,
-    x: *mut f64,
-    n: usize,
-) -> c_int {
-    get_vector(p, Vector::Nominals, x, n)
-}
-
-/// # Safety
-/// As [`fmi3SetDebugLogging`].
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetEventIndicators(p: *mut c_void, _z: *mut f64, n: usize) -> c_int {
-    no_event_indicators(p, n)
-}
+state_functions!(
+    fmi3SetTime,
+    fmi3SetContinuousStates,
+    fmi3GetContinuousStates,
+    fmi3GetContinuousStateDerivatives,
+    fmi3GetNominalsOfContinuousStates,
+    fmi3GetEventIndicators,
+);
 
 /// # Safety
 /// As [`fmi3SetDebugLogging`]; `n` points to a size.

@@ -382,5 +382,54 @@ macro_rules! no_variables {
     )*};
 }
 
+/// Declares one version's Model Exchange functions of time, states and event indicators, whose
+/// C signatures FMI 2.0 and 3.0 share: set the time, set and get the states, get their
+/// derivatives and nominals, get the (no) event indicators.
+macro_rules! state_functions {
+    ($set_time:ident, $set:ident, $get:ident, $derivatives:ident, $nominals:ident, $indicators:ident,) => {
+        /// # Safety
+        /// `p` is a live instance of this library.
+        #[no_mangle]
+        pub unsafe extern "C" fn $set_time(p: *mut c_void, time: f64) -> c_int {
+            set_time(p, time)
+        }
+
+        /// # Safety
+        /// As the time's setter; `x` holds `n` elements.
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(p: *mut c_void, x: *const f64, n: usize) -> c_int {
+            set_states(p, x, n)
+        }
+
+        /// # Safety
+        /// As the states' setter, `x` writable.
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
+            get_vector(p, Vector::States, x, n)
+        }
+
+        /// # Safety
+        /// As the states' getter.
+        #[no_mangle]
+        pub unsafe extern "C" fn $derivatives(p: *mut c_void, dx: *mut f64, n: usize) -> c_int {
+            get_vector(p, Vector::Derivatives, dx, n)
+        }
+
+        /// # Safety
+        /// As the states' getter.
+        #[no_mangle]
+        pub unsafe extern "C" fn $nominals(p: *mut c_void, x: *mut f64, n: usize) -> c_int {
+            get_vector(p, Vector::Nominals, x, n)
+        }
+
+        /// # Safety
+        /// As the time's setter.
+        #[no_mangle]
+        pub unsafe extern "C" fn $indicators(p: *mut c_void, _z: *mut f64, n: usize) -> c_int {
+            no_event_indicators(p, n)
+        }
+    };
+}
+
 pub mod fmi2;
 pub mod fmi3;

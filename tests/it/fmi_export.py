@@ -12,6 +12,11 @@ MODE:
             communication point's inputs before reading its outputs.
   held      the same loop setting the heights only.
   simulate  FMPy's own master, fmpy.simulate_fmu, heights from the table (held).
+  me:SOLVER:INTERVAL[:RTOL]  fmpy.simulate_fmu on the FMU's Model Exchange interface with
+            FMPy's own integrator SOLVER (`cvode` at relative tolerance RTOL, or `euler`), output
+            every INTERVAL seconds, heights from the table. FMPy sets the inputs at each output
+            point (interpolating the table linearly) and holds them until the next, for both
+            solvers; Euler takes one step per INTERVAL.
   validate  fmpy.validate_fmu: prints its problems, exit 1 if any.
 KEY=VALUE: parameters set before initialisation (e.g. body.mass=1320).
 OUT.csv: `time` and the 18 outputs at every communication point, t = 0 first.
@@ -57,6 +62,20 @@ def write(times, table):
         for time, row in zip(times, table):
             w.writerow([repr(float(time))] + [repr(float(x)) for x in row])
 
+
+if mode.startswith("me:"):
+    _, solver, interval, *rtol = mode.split(":")
+    signals = np.zeros(len(t), dtype=[("time", np.float64)] + [(n, np.float64) for n in heights])
+    signals["time"] = t
+    for i, n in enumerate(heights):
+        signals[n] = h[:, i]
+    options = {"solver": "CVode", "relative_tolerance": float(rtol[0])} if solver == "cvode" \
+        else {"solver": "Euler", "step_size": float(interval)}
+    result = simulate_fmu(fmu_path, fmi_type="ModelExchange", start_time=0.0, stop_time=t[-1],
+                          output_interval=float(interval), input=signals, output=outputs,
+                          start_values=params, **options)
+    write(result["time"], [[r[n] for n in outputs] for r in result])
+    sys.exit(0)
 
 if mode == "simulate":
     signals = np.zeros(len(t), dtype=[("time", np.float64)] + [(n, np.float64) for n in heights])

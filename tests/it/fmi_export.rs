@@ -1,7 +1,8 @@
 //! `twincar export fmu`: the exported FMU run by a third-party importer (FMPy, driven by
-//! `fmi_export.py`) against `twincar simulate --engine analytic` on the same road samples, and
-//! through twincar's own import path (`[fmu.NAME] export = 2`, the shipped
-//! `sedan-fmu-export` scenario).
+//! `fmi_export.py`, as Co-Simulation and as Model Exchange with FMPy's own integrators) against
+//! `twincar simulate --engine analytic` on the same road samples and against closed forms, and
+//! through twincar's own import path (`[fmu.NAME] export = 2`, with `instance = "me"` its Model
+//! Exchange interface on twincar's integrator; the shipped `sedan-fmu-export` scenario).
 //! FMPy and numpy must be installed (`pip install fmpy numpy`, as `.ci/run` does); a test fails
 //! saying so when they are not.
 
@@ -133,6 +134,12 @@ impl Case {
         fmpy(&args);
         read(Path::new(&out))
     }
+}
+
+/// Every `every`-th row of `rows`, from the first: a run output more finely than the analytic
+/// build's samples, on those samples.
+fn on_samples(rows: Vec<Vec<f64>>, every: usize) -> Vec<Vec<f64>> {
+    rows.into_iter().step_by(every).collect()
 }
 
 /// NRMSE of each channel of `got` against `want`, by channel name.
@@ -290,6 +297,201 @@ fn the_exported_suv_is_its_linearisation_and_its_damped_tyres_read_the_rates_giv
     assert!(md.contains("this is its linearisation"), "{md}");
 }
 
+/// FMPy's own Model Exchange master with its forward Euler: one Euler step per output interval,
+/// the heights set at each output point from the table (linearly interpolated, so the road is
+/// the analytic build's first-order hold sampled there) and held until the next. Both the Euler
+/// step and the held input err at first order in the interval, so halving it halves the error
+/// against the analytic build: the convergence order is the check that the FMU's derivatives
+/// are the analytic build's equations (a wrong term would leave an error that does not vanish).
+#[test]
+fn fmpy_euler_on_the_model_exchange_interface_converges_to_the_analytic_build_at_first_order() {
+    let case = Case::new(&sedan());
+    let analytic = case.analytic();
+    for fmi in ["2", "3"] {
+        let e: Vec<f64> = [1usize, 2, 4]
+            .iter()
+            .map(|&split| {
+                let mode = format!("me:euler:{:?}", DT / split as f64);
+                let got = on_samples(case.run(fmi, &mode, &[]), split);
+                worst(&errors(&got, &analytic)).1
+            })
+            .collect();
+        eprintln!("FMI {fmi}, FMPy Euler at 1, 1/2, 1/4 ms: worst NRMSE {e:?}");
+        for pair in e.windows(2) {
+            let ratio = pair[0] / pair[1];
+            assert!(
+                (1.8..2.3).contains(&ratio),
+                "FMI {fmi}: halving the interval divided the error by {ratio} ({e:?})"
+            );
+        }
+    }
+}
+
+/// A step of h under both front wheels, held: the linear car comes to rest lifted rigidly
+/// about the rear contact patches, every spring and tyre as loaded as before (the one static
+/// state with unchanged forces), so heave = h·b/(a + b), pitch = −h/(a + b) (nose up), the front
+/// wheels at h, the rear ones, roll and every deflection at 0, the tyre loads static and the
+/// accelerations zero — whatever the stiffnesses. FMPy integrates the FMU's Model Exchange
+/// interface with CVode and with its forward Euler; the step is an input event of FMPy's table
+/// (two rows at its time), after which the heights are constant.
+#[test]
+fn fmpy_integrating_the_model_exchange_interface_brings_a_front_step_to_the_rigid_lift() {
+    const H: f64 = 0.01;
+    let car = Vehicle::load(sedan()).unwrap();
+    let (a, b) = (car.body.cg_to_front_axle, car.body.cg_to_rear_axle);
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = dir.path().join("step.csv");
+    let mut csv = String::from(
+        "time,height_fl,height_fr,height_rl,height_rr,rate_fl,rate_fr,rate_rl,rate_rr\n",
+    );
+    for (t, h) in [(0.0, 0.0), (0.1, 0.0), (0.1, H), (10.0, H)] {
+        csv += &format!("{t:?},{h:?},{h:?},0.0,0.0,0.0,0.0,0.0,0.0\n");
+    }
+    std::fs::write(&inputs, csv).unwrap();
+    let mut want = [0.0; NAMES.len()];
+    want[twincar::channels::HEAVE] = H * b / (a + b);
+    want[twincar::channels::PITCH] = -H / (a + b);
+    want[twincar::channels::wheel(Corner::FrontLeft)] = H;
+    want[twincar::channels::wheel(Corner::FrontRight)] = H;
+    for fmi in ["2", "3"] {
+        let fmu = dir.path().join(format!("car{fmi}.fmu"));
+        let fmu = fmu.to_str().unwrap();
+        twincar(&[
+            "export",
+            "fmu",
+            sedan().to_str().unwrap(),
+            "--out",
+            fmu,
+            "--fmi",
+            fmi,
+        ]);
+        for solver in ["me:cvode:0.001:1e-9", "me:euler:0.001"] {
+            let out = dir.path().join("out.csv");
+            fmpy(&[fmu, inputs.to_str().unwrap(), out.to_str().unwrap(), solver]);
+            let rows = read(&out);
+            let (first, last) = (&rows[0], rows.last().unwrap());
+            assert!((last[0] - 10.0).abs() < 1e-9, "ends at {} s", last[0]);
+            for (c, name) in NAMES.iter().enumerate() {
+                let got = last[c + 1];
+                let (expected, bound) = if name.starts_with("tyre") {
+                    // Total loads: the static ones, which the run starts from.
+                    (first[c + 1], 1e-7 * first[c + 1])
+                } else if name.ends_with("_acc") {
+                    (0.0, 1e-6)
+                } else {
+                    (want[c], 1e-7 * H)
+                };
+                eprintln!("FMI {fmi}, {solver}: {name} {got:e} (closed form {expected:e})");
+                assert!(
+                    (got - expected).abs() <= bound,
+                    "FMI {fmi}, {solver}: {name} = {got:e}, closed form {expected:e}"
+                );
+            }
+        }
+    }
+}
+
+/// The model structure's dependencies are the car's physics (docs/model.md), declared for any
+/// parameters: a body acceleration depends on every state and no input (the road acts through
+/// the tyres on the wheels only); a wheel's acceleration on the body's motion, its own, its
+/// axle's other wheel's position (the anti-roll bar, a spring) and its corner's height and rate
+/// (tyre spring and damper); a tyre load on its wheel and its corner's inputs; a position's
+/// derivative on its rate alone. The sedan's tyres are undamped, so its matrices have no rate
+/// term: the declared dependency on `rate_fl` is the one another tyre damping gives.
+#[test]
+fn the_model_structure_declares_what_the_physics_couples() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = dir.path().join("sedan3.fmu");
+    let fmu = fmu.to_str().unwrap();
+    twincar(&[
+        "export",
+        "fmu",
+        sedan().to_str().unwrap(),
+        "--out",
+        fmu,
+        "--fmi",
+        "3",
+    ]);
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut md = String::new();
+    std::io::Read::read_to_string(
+        &mut archive.by_name("modelDescription.xml").unwrap(),
+        &mut md,
+    )
+    .unwrap();
+    let doc = roxmltree::Document::parse(&md).unwrap();
+    let names: std::collections::BTreeMap<&str, &str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("Float64"))
+        .map(|n| {
+            (
+                n.attribute("valueReference").unwrap(),
+                n.attribute("name").unwrap(),
+            )
+        })
+        .collect();
+    let depends = |element: &str, name: &str| -> std::collections::BTreeSet<String> {
+        let unknown = doc
+            .descendants()
+            .find(|n| {
+                n.has_tag_name(element) && names[n.attribute("valueReference").unwrap()] == name
+            })
+            .unwrap_or_else(|| panic!("no {element} {name}"));
+        unknown
+            .attribute("dependencies")
+            .unwrap()
+            .split_whitespace()
+            .map(|vr| names[vr].to_string())
+            .collect()
+    };
+    let set = |v: &[&str]| -> std::collections::BTreeSet<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    };
+    let q = [
+        "heave", "roll", "pitch", "wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr",
+    ];
+    let states: Vec<String> = q
+        .iter()
+        .map(|c| format!("state.{c}"))
+        .chain(q.iter().map(|c| format!("state.{c}_rate")))
+        .collect();
+    let all: Vec<&str> = states.iter().map(String::as_str).collect();
+    let fl_inputs = ["height_fl", "rate_fl", "der(height_fl)"];
+    assert_eq!(depends("Output", "heave_acc"), set(&all));
+    assert_eq!(depends("Output", "heave"), set(&["state.heave"]));
+    assert_eq!(
+        depends("Output", "susp_fl"),
+        set(&["state.heave", "state.roll", "state.pitch", "state.wheel_fl"])
+    );
+    let mut tyre = vec!["state.wheel_fl", "state.wheel_fl_rate"];
+    tyre.extend(fl_inputs);
+    assert_eq!(depends("Output", "tyre_fl"), set(&tyre));
+    assert_eq!(
+        depends("ContinuousStateDerivative", "der(state.pitch)"),
+        set(&["state.pitch_rate"])
+    );
+    let mut wheel = vec![
+        "state.heave",
+        "state.roll",
+        "state.pitch",
+        "state.wheel_fl",
+        "state.wheel_fr",
+        "state.heave_rate",
+        "state.roll_rate",
+        "state.pitch_rate",
+        "state.wheel_fl_rate",
+    ];
+    wheel.extend(fl_inputs);
+    assert_eq!(
+        depends("ContinuousStateDerivative", "der(state.wheel_fl_rate)"),
+        set(&wheel)
+    );
+    assert_eq!(
+        depends("ContinuousStateDerivative", "der(state.roll_rate)"),
+        set(&all)
+    );
+}
+
 #[test]
 fn export_refuses_to_write_over_its_vehicle_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -330,9 +532,53 @@ fn worst_traces(got: &Traces, want: &Traces) -> (&'static str, f64) {
     worst(&e)
 }
 
+/// The bump road's first 4 s: its 20 m lead-in takes 2 s at 10 m/s, so the front wheels meet
+/// the bump at 2 s and the rear ones a wheelbase later.
 fn bump(vehicle: &Vehicle) -> WheelInputs {
     let road = twincar::road::load(Path::new(BUMP)).unwrap();
-    WheelInputs::sample(road.as_ref(), vehicle, SPEED, DT, 2000)
+    let inputs = WheelInputs::sample(road.as_ref(), vehicle, SPEED, DT, 4000);
+    for i in [0, 2] {
+        let top = inputs.height[i].iter().cloned().fold(0.0, f64::max);
+        assert!(
+            top > 0.04,
+            "the 50 mm bump is under wheel {i} in the run: {top} m"
+        );
+    }
+    inputs
+}
+
+/// The build of the file `twincar export fmu` writes for `vehicle` (FMI `fmi`) into `dir`,
+/// mapped by the skeleton `fmu inspect` prints for it (every name filled, as the FMU's are
+/// twincar's), with `keys` added to its table; and what `fmu inspect` printed.
+fn deployed(vehicle: &Path, fmi: u8, dir: &Path, keys: &str) -> (Fmu, String) {
+    let stem = vehicle.file_stem().unwrap().to_str().unwrap();
+    let fmu = dir.join(format!("{stem}{fmi}.fmu"));
+    let (fmu, fmi) = (fmu.to_str().unwrap(), fmi.to_string());
+    twincar(&[
+        "export",
+        "fmu",
+        vehicle.to_str().unwrap(),
+        "--out",
+        fmu,
+        "--fmi",
+        &fmi,
+    ]);
+    let out = Command::new(env!("CARGO_BIN_EXE_twincar"))
+        .args(["fmu", "inspect", fmu])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let skeleton = &text[text.find("[fmu.").expect("a skeleton")..];
+    let unfilled = skeleton
+        .lines()
+        .any(|l| !l.starts_with('#') && l.contains("= \"\""));
+    assert!(!unfilled, "every name filled: {skeleton}");
+    // The build's own keys go before its first sub-table.
+    let skeleton = skeleton.replacen("\n\n", &format!("\n{keys}\n"), 1);
+    let doc: toml::Table = toml::from_str(&skeleton).unwrap();
+    let (name, table) = doc["fmu"].as_table().unwrap().iter().next().unwrap();
+    let settings: FmuSettings = table.clone().try_into().unwrap();
+    (Fmu::new(name, settings, dir).unwrap(), text)
 }
 
 /// `export = 2` and `export = 3` are the FMU `twincar export fmu` writes, run through twincar's
@@ -358,35 +604,51 @@ fn the_export_build_is_the_exported_file_through_the_import_path_and_the_analyti
             continue;
         }
         // The file a user deploys, mapped by the skeleton `fmu inspect` prints for it.
-        let fmu = dir.path().join(format!("{vehicle}{fmi}.fmu"));
-        let (fmu_s, fmi_s) = (fmu.to_str().unwrap(), fmi.to_string());
-        twincar(&[
-            "export",
-            "fmu",
-            file.to_str().unwrap(),
-            "--out",
-            fmu_s,
-            "--fmi",
-            &fmi_s,
-        ]);
-        let out = Command::new(env!("CARGO_BIN_EXE_twincar"))
-            .args(["fmu", "inspect", fmu_s])
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
-        let skeleton = &text[text.find("[fmu.").expect("a skeleton")..];
-        let unfilled = skeleton
-            .lines()
-            .any(|l| !l.starts_with('#') && l.contains("= \"\""));
-        assert!(!unfilled, "every name filled: {skeleton}");
-        let doc: toml::Table = toml::from_str(skeleton).unwrap();
-        let (name, table) = doc["fmu"].as_table().unwrap().iter().next().unwrap();
-        let settings: FmuSettings = table.clone().try_into().unwrap();
-        let deployed = Fmu::new(name, settings, dir.path())
+        let (deployed, _) = deployed(&file, fmi, dir.path(), "");
+        let deployed = deployed.run_in_process(&car, &inputs).unwrap();
+        assert_eq!(deployed.columns, built.columns, "FMI {fmi}");
+    }
+}
+
+/// The exported FMU's Model Exchange interface through twincar's own importer (`instance =
+/// "me"`): twincar's adaptive Dormand–Prince integrator (relative tolerance 1e-9) on the FMU's
+/// derivatives, the heights and rates set at every evaluation as the first-order hold gives
+/// them, against the analytic build's exact recurrence. Both forms: `export = 2 | 3` with the
+/// instance key, and the deployed file mapped by the skeleton `fmu inspect` prints, which gives
+/// the same traces. The SUV's damped tyres read the rates the importer sets.
+#[test]
+fn the_exported_model_exchange_interface_through_twincars_integrator_is_the_analytic_build() {
+    let dir = tempfile::tempdir().unwrap();
+    for (vehicle, fmi) in [("sedan", 2), ("sedan", 3), ("suv", 2), ("suv", 3)] {
+        let file = Path::new(VEHICLES).join(format!("{vehicle}.toml"));
+        let car = Vehicle::load(&file).unwrap().linearised();
+        let inputs = bump(&car);
+        let analytic = twincar::Analytic::default().run(&car, &inputs).unwrap();
+        let built = exported_build(&format!(
+            "[fmu.exported]\nexport = {fmi}\ninstance = \"me\"\n"
+        ))
+        .unwrap()
+        .run_in_process(&car, &inputs)
+        .unwrap();
+        let (name, w) = worst_traces(&built, &analytic);
+        eprintln!("{vehicle}, export = {fmi}, Model Exchange: worst {name} {w:e}");
+        // The integrator's relative tolerance bounds the error (measured: 5.9e-11 sedan, 3.9e-11
+        // SUV).
+        assert!(w <= 1e-9, "{vehicle} FMI {fmi} ME: {name} NRMSE {w:e}");
+        // And it is the Model Exchange interface that ran: not the Co-Simulation one's
+        // round-off agreement.
+        let cs = exported_build(&format!("[fmu.exported]\nexport = {fmi}\n"))
             .unwrap()
             .run_in_process(&car, &inputs)
             .unwrap();
-        assert_eq!(deployed.columns, built.columns, "FMI {fmi}");
+        assert_ne!(cs.columns, built.columns, "{vehicle} FMI {fmi}");
+        let (deployed, text) = deployed(&file, fmi, dir.path(), "instance = \"me\"\n");
+        assert!(
+            text.contains("Model Exchange: binary for") && text.contains("14 states, 0 event"),
+            "{text}"
+        );
+        let deployed = deployed.run_in_process(&car, &inputs).unwrap();
+        assert_eq!(deployed.columns, built.columns, "{vehicle} FMI {fmi}");
     }
 }
 
