@@ -34,6 +34,19 @@ fn twincar(args: &[&str]) {
     );
 }
 
+/// `twincar export fmu VEHICLE --out FMU --fmi FMI`.
+fn export(vehicle: &Path, fmu: &str, fmi: &str) {
+    twincar(&[
+        "export",
+        "fmu",
+        vehicle.to_str().unwrap(),
+        "--out",
+        fmu,
+        "--fmi",
+        fmi,
+    ]);
+}
+
 /// Runs the FMPy driver; its failure (FMPy missing included) fails the test with its message.
 fn fmpy(args: &[&str]) -> String {
     let out = Command::new("python3")
@@ -124,8 +137,7 @@ impl Case {
     fn run(&self, fmi: &str, mode: &str, params: &[&str]) -> Vec<Vec<f64>> {
         let fmu = self.path(&format!("car{fmi}.fmu"));
         if !Path::new(&fmu).exists() {
-            let vehicle = self.vehicle.to_str().unwrap();
-            twincar(&["export", "fmu", vehicle, "--out", &fmu, "--fmi", fmi]);
+            export(&self.vehicle, &fmu, fmi);
         }
         let out = self.path(&format!("{mode}{fmi}.csv"));
         let inputs = self.path("inputs.csv");
@@ -356,15 +368,7 @@ fn fmpy_integrating_the_model_exchange_interface_brings_a_front_step_to_the_rigi
     for fmi in ["2", "3"] {
         let fmu = dir.path().join(format!("car{fmi}.fmu"));
         let fmu = fmu.to_str().unwrap();
-        twincar(&[
-            "export",
-            "fmu",
-            sedan().to_str().unwrap(),
-            "--out",
-            fmu,
-            "--fmi",
-            fmi,
-        ]);
+        export(&sedan(), fmu, fmi);
         for solver in ["me:cvode:0.001:1e-9", "me:euler:0.001"] {
             let out = dir.path().join("out.csv");
             fmpy(&[fmu, inputs.to_str().unwrap(), out.to_str().unwrap(), solver]);
@@ -403,15 +407,7 @@ fn the_model_structure_declares_what_the_physics_couples() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = dir.path().join("sedan3.fmu");
     let fmu = fmu.to_str().unwrap();
-    twincar(&[
-        "export",
-        "fmu",
-        sedan().to_str().unwrap(),
-        "--out",
-        fmu,
-        "--fmi",
-        "3",
-    ]);
+    export(&sedan(), fmu, "3");
     let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
     let mut md = String::new();
     std::io::Read::read_to_string(
@@ -522,6 +518,14 @@ fn exported_build(table: &str) -> Result<Fmu, twincar::BuildError> {
     Fmu::new("exported", settings, Path::new("/"))
 }
 
+/// The traces of the `[fmu.exported]` table with `keys`, run in this process.
+fn exported_run(keys: &str, car: &Vehicle, inputs: &WheelInputs) -> Traces {
+    exported_build(&format!("[fmu.exported]\n{keys}\n"))
+        .unwrap()
+        .run_in_process(car, inputs)
+        .unwrap()
+}
+
 /// The worst NRMSE over the channels of `got` against `want`.
 fn worst_traces(got: &Traces, want: &Traces) -> (&'static str, f64) {
     let e: Vec<(&'static str, f64)> = NAMES
@@ -554,15 +558,7 @@ fn deployed(vehicle: &Path, fmi: u8, dir: &Path, keys: &str) -> (Fmu, String) {
     let stem = vehicle.file_stem().unwrap().to_str().unwrap();
     let fmu = dir.join(format!("{stem}{fmi}.fmu"));
     let (fmu, fmi) = (fmu.to_str().unwrap(), fmi.to_string());
-    twincar(&[
-        "export",
-        "fmu",
-        vehicle.to_str().unwrap(),
-        "--out",
-        fmu,
-        "--fmi",
-        &fmi,
-    ]);
+    export(vehicle, fmu, &fmi);
     let out = Command::new(env!("CARGO_BIN_EXE_twincar"))
         .args(["fmu", "inspect", fmu])
         .output()
@@ -593,10 +589,7 @@ fn the_export_build_is_the_exported_file_through_the_import_path_and_the_analyti
         let car = Vehicle::load(&file).unwrap().linearised();
         let inputs = bump(&car);
         let analytic = twincar::Analytic::default().run(&car, &inputs).unwrap();
-        let built = exported_build(&format!("[fmu.exported]\nexport = {fmi}\n"))
-            .unwrap()
-            .run_in_process(&car, &inputs)
-            .unwrap();
+        let built = exported_run(&format!("export = {fmi}"), &car, &inputs);
         let (name, w) = worst_traces(&built, &analytic);
         eprintln!("{vehicle}, export = {fmi}: worst {name} {w:e}");
         assert!(w <= 1e-9, "{vehicle} FMI {fmi}: {name} NRMSE {w:e}");
@@ -624,12 +617,7 @@ fn the_exported_model_exchange_interface_through_twincars_integrator_is_the_anal
         let car = Vehicle::load(&file).unwrap().linearised();
         let inputs = bump(&car);
         let analytic = twincar::Analytic::default().run(&car, &inputs).unwrap();
-        let built = exported_build(&format!(
-            "[fmu.exported]\nexport = {fmi}\ninstance = \"me\"\n"
-        ))
-        .unwrap()
-        .run_in_process(&car, &inputs)
-        .unwrap();
+        let built = exported_run(&format!("export = {fmi}\ninstance = \"me\""), &car, &inputs);
         let (name, w) = worst_traces(&built, &analytic);
         eprintln!("{vehicle}, export = {fmi}, Model Exchange: worst {name} {w:e}");
         // The integrator's relative tolerance bounds the error (measured: 5.9e-11 sedan, 3.9e-11
@@ -637,10 +625,7 @@ fn the_exported_model_exchange_interface_through_twincars_integrator_is_the_anal
         assert!(w <= 1e-9, "{vehicle} FMI {fmi} ME: {name} NRMSE {w:e}");
         // And it is the Model Exchange interface that ran: not the Co-Simulation one's
         // round-off agreement.
-        let cs = exported_build(&format!("[fmu.exported]\nexport = {fmi}\n"))
-            .unwrap()
-            .run_in_process(&car, &inputs)
-            .unwrap();
+        let cs = exported_run(&format!("export = {fmi}"), &car, &inputs);
         assert_ne!(cs.columns, built.columns, "{vehicle} FMI {fmi}");
         let (deployed, text) = deployed(&file, fmi, dir.path(), "instance = \"me\"\n");
         assert!(
