@@ -20,6 +20,10 @@ pub struct Metrics {
     pub reference_range: f64,
     /// max(reference_range, floor): divides the RMSE.
     pub normaliser: f64,
+    /// Standard deviation of the reference over the compared samples, channel unit: what the
+    /// default correlation limit is sized by ([`Limits::measured`]).
+    #[serde(default)]
+    pub reference_std: f64,
     /// Root-mean-square error of the candidate against the reference, channel unit.
     pub rmse: f64,
     /// RMSE over `normaliser`.
@@ -279,6 +283,8 @@ pub fn metrics(
             (a.min(v), b.max(v))
         });
     let reference_range = r_max - r_min;
+    let r_mean = r.iter().sum::<f64>() / n as f64;
+    let reference_std = (r.iter().map(|v| (v - r_mean).powi(2)).sum::<f64>() / n as f64).sqrt();
     let normaliser = reference_range.max(limits.floor);
     let errors = aligned.difference();
     let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt();
@@ -346,6 +352,7 @@ pub fn metrics(
         samples: n,
         reference_range,
         normaliser,
+        reference_std,
         rmse,
         nrmse,
         max_abs_error,

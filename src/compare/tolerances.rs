@@ -5,12 +5,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The allowance, as an NRMSE, for a build whose numerical error on the car at hand nobody
-/// measured: an external build without `step`, an FMU, and the multibody build, whose error is
-/// measured on the shipped cars only (random cars within ±30 % of the sedan reach 2.5 times that
-/// NRMSE, and a bump's correlation needs up to 11 times it: docs/metrics.md). 0.03/(2√2), an
-/// amplitude error of 3 % ([`error_budget`]). Builds that solve their equations to rounding
-/// (analytic, nonlinear) and an external build with `step` (a bound, not a measurement) carry
-/// none, so the linear model against the nonlinear build is judged at the geometric floor alone.
+/// measured: an external build without `step` and an FMU. 0.03/(2√2), an amplitude error of 3 %
+/// ([`error_budget`]). Builds that solve their equations to rounding (analytic, nonlinear) carry
+/// none, an external build with `step` its first-order bound ([`first_order_error`]), and the
+/// multibody build its error measured over the shipped scenarios and random cars with a margin
+/// (`MultibodySettings::numerical_error`), 14 times below this at its defaults.
 pub const UNMEASURED_ERROR: f64 = 0.03 / (2.0 * std::f64::consts::SQRT_2);
 /// Slowest-decaying mode frequency that a channel can be dominated by: wheel hop, 12 Hz.
 pub(crate) const OMEGA_MAX: f64 = 2.0 * std::f64::consts::PI * 12.0;
@@ -206,7 +205,8 @@ impl Tolerances {
             max_abs_error: tol.max_abs_error,
             peak_error: Some(tol.peak_error.unwrap_or(epsilon)),
             peak_time_shift: tol.peak_time_shift,
-            correlation: Some(tol.correlation.unwrap_or(1.0 - epsilon * epsilon / 2.0)),
+            correlation: tol.correlation,
+            correlation_from_nrmse: tol.correlation.is_none(),
             lag: Some(lag),
             lag_window: tol.lag_window.unwrap_or(DEFAULT_LAG_WINDOW.max(4.0 * lag)),
             tube_rel: tol.tube_rel.unwrap_or(epsilon / 2.0),
@@ -318,8 +318,13 @@ pub struct Limits {
     pub peak_error: Option<f64>,
     /// Largest |peak time shift|, s.
     pub peak_time_shift: Option<f64>,
-    /// Smallest Pearson correlation.
+    /// Smallest Pearson correlation. By default ([`Limits::correlation_from_nrmse`]) it is set
+    /// once the reference is measured ([`Limits::measured`]), and is `None` before.
     pub correlation: Option<f64>,
+    /// The correlation limit is the lowest correlation an error within the NRMSE limit can give
+    /// on this reference ([`Limits::measured`]), not a value the tolerances set.
+    #[serde(default)]
+    pub correlation_from_nrmse: bool,
     /// Largest |cross-correlation lag|, s.
     pub lag: Option<f64>,
     /// Half-width of the lag search, s.
@@ -332,4 +337,36 @@ pub struct Limits {
     pub tube_slack: f64,
     /// Largest fraction of candidate samples outside the tube.
     pub tube_max_outside: Option<f64>,
+}
+
+/// How far below 1 the Pearson correlation of two series equal to rounding may fall: its sums
+/// round at each of n terms (7e-16 measured on an exact pair of 3000 samples, the analytic build
+/// against its own exported FMU). A default correlation limit is at most 1 minus this, so that a
+/// tight NRMSE (1e-9 there, a limit of 1 − 1e-17) does not judge rounding.
+const CORRELATION_ROUNDING: f64 = 1e-12;
+
+impl Limits {
+    /// The limits with the default correlation limit sized by the measured reference: the RMS
+    /// error the NRMSE limit allows, r = nrmse · normaliser, on a reference of standard
+    /// deviation σ. The correlation is the cosine of the angle between the centred reference and
+    /// the centred candidate, which differ by the centred error, of RMS at most r: the angle is
+    /// at most arcsin(r/σ), so no error within the NRMSE limit gives a correlation below
+    /// √(1 − r²/σ²) (−1, any, when σ ≤ r ≠ 0; at most 1 − [`CORRELATION_ROUNDING`]). On a sine of amplitude A (σ = A/√2, range 2A) that is
+    /// √(1 − ε²) ≈ 1 − ε²/2; on a transient, whose σ is far below its range/(2√2), it is what
+    /// the NRMSE limit allows there, where a limit sized for a sine needed up to 11 times the
+    /// multibody build's NRMSE (a random car's left bump, docs/metrics.md).
+    pub fn measured(&self, metrics: &super::Metrics) -> Limits {
+        let mut limits = self.clone();
+        if let (true, Some(nrmse)) = (self.correlation_from_nrmse, self.nrmse) {
+            let (rms, sigma) = (nrmse * metrics.normaliser, metrics.reference_std);
+            limits.correlation = Some(if rms < sigma || rms == 0.0 {
+                (1.0 - (rms / sigma).powi(2))
+                    .sqrt()
+                    .min(1.0 - CORRELATION_ROUNDING)
+            } else {
+                -1.0
+            });
+        }
+        limits
+    }
 }

@@ -219,13 +219,17 @@ pub fn compare_channel(
     match metrics(reference, candidate, &limits) {
         Err(e) => verdict(Status::Error(e.to_string()), None, vec![], vec![]),
         Ok(m) => {
+            let limits = limits.measured(&m);
             let (failures, notes) = judge(&m, &limits);
             let status = if failures.is_empty() {
                 Status::Pass
             } else {
                 Status::Fail
             };
-            verdict(status, Some(m), failures, notes)
+            ChannelVerdict {
+                limits,
+                ..verdict(status, Some(m), failures, notes)
+            }
         }
     }
 }

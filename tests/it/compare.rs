@@ -18,6 +18,7 @@ fn limits() -> Limits {
         peak_error: Some(0.01),
         peak_time_shift: Some(0.01),
         correlation: Some(0.99),
+        correlation_from_nrmse: false,
         lag: Some(0.01),
         lag_window: 0.2,
         tube_rel: 0.0,
@@ -450,9 +451,103 @@ fn default_limits_follow_the_numerical_error() {
     assert_eq!(l.tube_slack, 2e-3);
     // Lag: one output step plus h/(2ζ) = 2h.
     assert!((l.lag.unwrap() - 4e-3).abs() < 1e-15);
-    assert!((l.correlation.unwrap() - (1.0 - epsilon * epsilon / 2.0)).abs() < 1e-6);
+    // The correlation limit waits for the reference (next test).
+    assert_eq!(l.correlation, None);
+    assert!(l.correlation_from_nrmse);
     assert_eq!(l.max_abs_error, None);
     assert_eq!(l.peak_time_shift, None);
+}
+
+/// `x` minus its mean.
+fn centred(x: &[f64]) -> Vec<f64> {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter().map(|v| v - mean).collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[test]
+fn the_default_correlation_limit_is_the_lowest_an_error_within_the_nrmse_limit_gives() {
+    // A 0.2 s pulse in a 10 s record: its standard deviation is far below range/(2√2), the
+    // sine's, so a limit sized for a sine, 1 − ε²/2, would fail errors the NRMSE limit allows.
+    // The correlation is the cosine of the angle between the centred series; an error of RMS
+    // ρσ turns the reference furthest, by arcsin ρ, when it removes ρ² of the reference and adds
+    // the rest orthogonally: correlation √(1 − ρ²) exactly, the limit. An orthogonal error of
+    // the same RMS gives 1/√(1 + ρ²), above it.
+    let t = grid(DT, N);
+    let r = sample(&t, |x| (-((x - 3.0) / 0.1).powi(2)).exp());
+    let x = centred(&r);
+    let sigma = (dot(&x, &x) / N as f64).sqrt();
+    assert!(3.0 * sigma < 1.0 / 8f64.sqrt(), "σ {sigma} of a range 1");
+    // An orthogonal, zero-mean direction: a sine with the pulse's component removed.
+    let v = centred(&sample(&t, |x| (2.0 * PI * 0.37 * x).sin()));
+    let k = dot(&v, &x) / dot(&x, &x);
+    let v: Vec<f64> = v.iter().zip(&x).map(|(a, b)| a - k * b).collect();
+    let unit = (dot(&v, &v) / N as f64).sqrt();
+    let rho: f64 = 0.3;
+    let rms = rho * sigma;
+    let tol = Tolerances::default();
+    let mut limits = tol.resolve("heave", 0.0, 0.0, DT);
+    limits.nrmse = Some(1.0001 * rms); // the range is 1
+    let worst: Vec<f64> = (0..N)
+        .map(|i| r[i] - rho * rho * x[i] + rho * (1.0 - rho * rho).sqrt() * sigma * v[i] / unit)
+        .collect();
+    let orthogonal: Vec<f64> = (0..N).map(|i| r[i] + rms * v[i] / unit).collect();
+    let limit = (1.0 - (1.0001 * rho).powi(2)).sqrt();
+    for (case, c, correlation) in [
+        ("worst", &worst, (1.0 - rho * rho).sqrt()),
+        ("orthogonal", &orthogonal, 1.0 / (1.0 + rho * rho).sqrt()),
+    ] {
+        let v = compare_channel("heave", sig(&t, &r), sig(&t, c), limits.clone());
+        let m = v.metrics.as_ref().unwrap();
+        assert!(
+            (m.rmse - rms).abs() < 1e-12 * rms,
+            "{case}: rmse {}",
+            m.rmse
+        );
+        assert!((m.reference_std - sigma).abs() < 1e-15, "{case}");
+        assert!(
+            (m.correlation.unwrap() - correlation).abs() < 1e-12,
+            "{case}"
+        );
+        assert!(
+            (v.limits.correlation.unwrap() - limit).abs() < 1e-12,
+            "{case}"
+        );
+        assert!(
+            v.failures.iter().all(|f| f.metric != "correlation"),
+            "{case}: {:?}",
+            v.failures
+        );
+        // The sine's rule would have failed both.
+        let epsilon = 8f64.sqrt() * limits.nrmse.unwrap();
+        assert!(
+            m.correlation.unwrap() < 1.0 - epsilon * epsilon / 2.0,
+            "{case}"
+        );
+    }
+    // A set correlation is kept as set.
+    let set = Limits {
+        correlation: Some(0.99),
+        correlation_from_nrmse: false,
+        ..limits
+    };
+    let v = compare_channel("heave", sig(&t, &r), sig(&t, &worst), set);
+    assert_eq!(v.limits.correlation, Some(0.99));
+    assert!(v.failures.iter().any(|f| f.metric == "correlation"));
+}
+
+#[test]
+fn on_a_sine_the_default_correlation_limit_is_that_of_its_amplitude_error() {
+    // σ = A/√2 and range 2A: r/σ = 2√2·NRMSE = ε, the limit √(1 − ε²) ≈ 1 − ε²/2.
+    let t = grid(DT, N);
+    let r = sample(&t, |x| 3.0 * (OMEGA * x).sin());
+    let limits = Tolerances::default().resolve("heave", 0.0, 0.01, DT);
+    let v = compare_channel("heave", sig(&t, &r), sig(&t, &r), limits);
+    let epsilon = 8f64.sqrt() * 0.01;
+    assert!((v.limits.correlation.unwrap() - (1.0 - epsilon * epsilon).sqrt()).abs() < 1e-12);
 }
 
 #[test]

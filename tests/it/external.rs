@@ -568,8 +568,13 @@ fn a_declared_step_enters_the_tolerances_like_the_multibody_substep() {
     );
     assert_eq!(budget.h_sub, 1e-4);
     for c in &outcome.verdicts[0].channels {
-        let expected = tolerances.resolve_budget(&c.channel, &budget, stepped.dt);
-        let unstepped = tolerances.resolve(&c.channel, 0.0, 0.0, stepped.dt);
+        let metrics = c.metrics.as_ref().unwrap();
+        let expected = tolerances
+            .resolve_budget(&c.channel, &budget, stepped.dt)
+            .measured(metrics);
+        let unstepped = tolerances
+            .resolve(&c.channel, 0.0, 0.0, stepped.dt)
+            .measured(metrics);
         assert_eq!(c.limits.correlation, expected.correlation, "{}", c.channel);
         assert_eq!(c.limits.peak_error, expected.peak_error, "{}", c.channel);
         assert_eq!(c.limits.nrmse, expected.nrmse, "{}", c.channel);
