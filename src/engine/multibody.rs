@@ -64,15 +64,25 @@ pub enum JointFlavour {
 /// times finer than the convergence studies go (160), and a run at 10 000 already takes minutes.
 pub(crate) const MAX_SUBSTEPS: usize = 10_000;
 
-/// c₁ of [`MultibodySettings::numerical_error`] for a smooth car, raw, s⁻¹: the worst case is
-/// 1.92e-3 at h_sub = 1e-4 s (the test sedan's 2 s bump; shipped: 1.87e-3, 8 Hz sines).
-const SMOOTH_FIRST_ORDER: f64 = 20.0;
-/// c₂ for a smooth car, extrapolated, s⁻²: the worst case is 7.6e-5 at h_fine = 1e-4 s,
-/// h_coarse = 2e-4 s (the test sedan's 2 s bump; shipped: 4.9e-5, sedan swept sine, susp_rl).
-const SMOOTH_SECOND_ORDER: f64 = 4000.0;
-/// c₁ for a car with events, which runs raw, s⁻¹: the worst shipped case is 4.56e-3 at
-/// h_sub = 1e-4 s (SUV lift-off, heave).
-const EVENTS_FIRST_ORDER: f64 = 46.0;
+/// The constants of [`MultibodySettings::numerical_error`], each fitted as the largest relative
+/// amplitude error any default limit needs between the multibody and nonlinear builds at the
+/// defaults (2√2·NRMSE, the peak error, the tube's largest error over half the range; the
+/// correlation limit follows the NRMSE's, `compare::Limits::measured`), over every channel of the
+/// shipped scenarios and of 80 random cars (the sedan with each parameter within ±30 %, seeded
+/// apart from tests/it/false_alarms.rs, on the left and both-sides bumps and the 1 Hz anti-phase
+/// and 8 Hz in-phase sines), times a margin of 2, as an NRMSE (over 2√2) and per unit of the step
+/// (docs/metrics.md, "The multibody build's numerical error").
+///
+/// c₁ for a smooth car, raw, s⁻¹: the worst need is 0.0276 at h_sub = 1e-4 s (a random car's
+/// left bump, tyre_fr's tube; shipped: 0.0166, the sedan's left bump, tyre_fr's tube).
+const SMOOTH_FIRST_ORDER: f64 = 195.0;
+/// c₂ for a smooth car, extrapolated, s⁻²: the worst need is 1.06e-3 at h_fine = 1e-4 s,
+/// h_coarse = 2e-4 s (a random car's left bump, wheel_rr's peak error; shipped: 4.1e-4, the
+/// sedan's left bump, wheel_fr's peak error).
+const SMOOTH_SECOND_ORDER: f64 = 37_500.0;
+/// c₁ for a car with events, which runs raw, s⁻¹: the worst need is 0.0352 at h_sub = 1e-4 s
+/// (SUV bump stop, pitch_acc's tube at the stop's contact; lift-off 0.0305, pothole 0.0196).
+const EVENTS_FIRST_ORDER: f64 = 250.0;
 
 /// Physics step settings. In scenario files every key is optional (defaults below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -112,16 +122,17 @@ impl MultibodySettings {
         self.dt / self.substeps as f64
     }
 
-    /// The multibody build's numerical error at these settings on `vehicle`, as the worst NRMSE
-    /// over all eighteen channels against the nonlinear build (which carries the same car exactly),
-    /// measured on every shipped scenario and scaled with the step by the order the scheme has
-    /// (docs/metrics.md, "The multibody build's numerical error"):
+    /// The multibody build's numerical error at these settings on `vehicle`, as an NRMSE whose
+    /// budget 2√2·e covers, with a margin of 2, the largest error any default limit needs against
+    /// the nonlinear build (which carries the same car exactly) over the shipped scenarios and 80
+    /// random cars, scaled with the step by the order the scheme has (docs/metrics.md, "The
+    /// multibody build's numerical error"):
     /// - a smooth car (no damper knee, no stop, bilateral tyres), extrapolated: the residual is
-    ///   second order, c₂·h_fine·h_coarse; the worst case is 7.6e-5 at the defaults;
-    /// - a smooth car, raw: first order, c₁·h_sub; worst 1.9e-3 at the defaults;
+    ///   second order, c₂·h_fine·h_coarse; 7.5e-4 at the defaults;
+    /// - a smooth car, raw: first order, c₁·h_sub;
     /// - a car with events (stop contact, lift-off, damper knees): Richardson does not hold
-    ///   across an event, so the build runs raw and its first-order bound stands (worst 4.6e-3
-    ///   at the defaults).
+    ///   across an event, so the build runs raw and its first-order bound stands (0.025 at the
+    ///   defaults: an acceleration's spike at a contact).
     pub fn numerical_error(&self, vehicle: &Vehicle) -> f64 {
         let h = self.substep();
         if !vehicle.parts().is_smooth() {
@@ -229,10 +240,9 @@ impl BuildSettings for MultibodySettings {
         self.overridden(overrides).substep()
     }
 
-    /// The measured NRMSE, plus the allowance for what it does not cover
-    /// (`compare::UNMEASURED_ERROR`): it is measured on the shipped cars, not on the car at hand.
+    /// The measured error at these settings ([`MultibodySettings::numerical_error`]).
     fn numerical_error(&self, overrides: &Overrides, vehicle: &Vehicle) -> f64 {
-        crate::compare::UNMEASURED_ERROR + self.overridden(overrides).numerical_error(vehicle)
+        self.overridden(overrides).numerical_error(vehicle)
     }
 
     fn fixed_step(&self) -> Option<f64> {

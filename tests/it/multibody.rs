@@ -653,9 +653,10 @@ fn at_the_defaults_the_extrapolated_build_meets_the_exact_car_to_1e_4() {
         assert!(extrapolated <= 1e-4, "{case}: extrapolated {extrapolated}");
         // The gain is the first-order term cancelled: more than 20 times on each case.
         assert!(raw > 20.0 * extrapolated, "{case}: raw {raw}");
-        // The budget the tolerances add covers it.
+        // The budget the tolerances add covers it (with room for what the peak error and the
+        // tube need on a transient and for random cars: `MultibodySettings::numerical_error`).
         let budget = MultibodySettings::default().numerical_error(&car);
-        assert!(extrapolated <= budget && budget <= 1e-4, "budget {budget}");
+        assert!(extrapolated <= budget, "budget {budget}");
     }
 }
 
@@ -668,4 +669,73 @@ fn extrapolation_needs_two_substeps_to_halve() {
     .unwrap_err();
     assert!(err.to_string().contains("at least 2"), "{err}");
     assert!(built(1, false).settings().substeps == 1);
+}
+
+/// The multibody build's trace in the comparison's form.
+fn as_trace(t: &Traces) -> twincar::compare::Trace<'_> {
+    twincar::compare::Trace {
+        time: &t.time,
+        channels: NAMES
+            .iter()
+            .zip(&t.columns)
+            .map(|(n, c)| (*n, c.as_slice()))
+            .collect(),
+    }
+}
+
+#[test]
+fn a_multibody_damper_one_percent_off_is_caught_at_the_measured_budget() {
+    // The shipped left bump, its multibody build given a front-left damper 1 % too stiff: its
+    // pair with the nonlinear build (the same car, exact) is judged at the multibody build's
+    // measured error (ε 2.1e-3 at the defaults) and fails; at the old budget, that measured
+    // error plus the 3 % allowance for an unmeasured one, it passed.
+    use twincar::compare::{compare_pair, error_budget, Budget, Build, Status, UNMEASURED_ERROR};
+    use twincar::harness::{self, Overrides};
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/sedan-bump-left.toml"
+    );
+    let scenario = twincar::scenario::Scenario::load(file).unwrap();
+    let overrides = Overrides::default();
+    let (car, road) = harness::load_inputs(&scenario).unwrap();
+    let outcome = harness::run_vehicle(&scenario, &car, road.as_ref(), &overrides).unwrap();
+    assert_eq!(outcome.status(), Status::Pass, "the correct builds agree");
+    let mut faulty = car.clone();
+    faulty.corners[0].damping *= 1.01;
+    let multibody = scenario
+        .engine("multibody", &overrides)
+        .unwrap()
+        .run(&faulty, &outcome.inputs)
+        .unwrap();
+    let at = |name: &str| outcome.runs.iter().position(|(b, _)| b == name).unwrap();
+    let (nonlinear, mb) = (
+        &outcome.runs[at("nonlinear")],
+        &outcome.runs[at("multibody")],
+    );
+    let faulty_run = (mb.0.clone(), Ok(multibody.clone()));
+    let budget = harness::budget(&scenario, &car, &overrides, &faulty_run, nonlinear);
+    let channels: Vec<&str> = scenario.channels.iter().map(String::as_str).collect();
+    let judged = |budget: &Budget| {
+        compare_pair(
+            "fault",
+            &channels,
+            &Build {
+                name: "multibody",
+                outcome: Ok(as_trace(&multibody)),
+            },
+            &Build {
+                name: "nonlinear",
+                outcome: Ok(as_trace(nonlinear.1.as_ref().unwrap())),
+            },
+            budget,
+            &scenario.tolerance,
+        )
+    };
+    let measured = judged(&budget);
+    assert_eq!(measured.status, Status::Fail, "{:?}", measured.channels);
+    let allowance = Budget {
+        numerical: budget.numerical + error_budget(UNMEASURED_ERROR),
+        ..budget
+    };
+    assert_eq!(judged(&allowance).status, Status::Pass);
 }
