@@ -428,18 +428,33 @@ pub(crate) fn fault_label(fault: Option<Fault>) -> String {
     }
 }
 
-/// The scenarios a self-test can use: at least two internal builds remain once external builds
-/// are dropped (they are slow and not what the faults are judged against). Returns the usable
+/// The scenarios a self-test can use: at least two of twincar's own builds (the registry's fixed
+/// ones, into which the faults are injected) remain once the declared builds (external
+/// commands, FMUs, twincar's exported one included) are dropped: they are slow and not what the
+/// faults are judged against. Returns the usable
 /// scenarios, their external builds removed, and a line per scenario left out saying why.
 pub fn selftest_scenarios(scenarios: Vec<Scenario>) -> (Vec<Scenario>, Vec<String>) {
     let mut usable = Vec::new();
     let mut skipped = Vec::new();
     for mut s in scenarios {
-        s.builds.retain(|b| registry::entry(b).is_some());
-        if s.builds.len() < 2 {
-            skipped.push(format!("{}: compares only against external builds", s.name));
+        let (own, declared): (Vec<String>, Vec<String>) = s
+            .builds
+            .iter()
+            .cloned()
+            .partition(|b| registry::entry(b).is_some());
+        if own.len() < 2 {
+            let declared: Vec<String> = declared
+                .iter()
+                .map(|b| format!("{b} ([{}.{b}])", s.catalogue.kind(b).unwrap_or("?")))
+                .collect();
+            skipped.push(format!(
+                "{}: compared only with {}, which the self-test neither runs nor injects faults into",
+                s.name,
+                declared.join(", ")
+            ));
             continue;
         }
+        s.builds = own;
         usable.push(s);
     }
     (usable, skipped)

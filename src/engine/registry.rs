@@ -404,6 +404,12 @@ impl Catalogue {
             .map_or(0.0, |b| b.settings.numerical_error(overrides, vehicle))
     }
 
+    /// The kind of the build `name`: its registry entry's name (`fmu` for a `[fmu.NAME]` build);
+    /// `None` for an unknown name.
+    pub fn kind(&self, name: &str) -> Option<&'static str> {
+        Some(self.get(name)?.entry.name)
+    }
+
     /// Whether the build `name` solves its equations to rounding ([`BuildSettings::exact`]);
     /// false for an unknown name.
     pub fn is_exact(&self, name: &str) -> bool {
