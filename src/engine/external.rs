@@ -681,6 +681,17 @@ pub(crate) fn write_binary_traces(path: &Path, traces: &Traces) -> std::io::Resu
     )
 }
 
+/// Every input instant has its row: `rows` rows of traces for `inputs`.
+fn all_rows(rows: usize, inputs: &WheelInputs) -> Result<(), String> {
+    if rows == inputs.len() {
+        return Ok(());
+    }
+    Err(format!(
+        "{rows} rows of traces for {} input instants",
+        inputs.len()
+    ))
+}
+
 // ---------------------------------------------------------------------------------------------
 // The build
 
@@ -944,7 +955,7 @@ impl External {
             self.accept(&mut traces, inputs, t, &sample)
                 .map_err(|e| e.at(&bad, &format!("line {line}: ")))?;
         }
-        self.all_rows(&traces, inputs).map_err(bad)?;
+        all_rows(traces.len(), inputs).map_err(bad)?;
         Ok(traces)
     }
 
@@ -954,13 +965,8 @@ impl External {
         let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
         let names = trace_columns();
         let mut columns = open_columns(path, &names).map_err(bad)?;
-        if columns.rows != inputs.len() {
-            return Err(bad(format!(
-                "{} rows of traces for {} input instants",
-                columns.rows,
-                inputs.len()
-            )));
-        }
+        // The header's row count, checked before any row is read.
+        all_rows(columns.rows, inputs).map_err(bad)?;
         let mut traces = Traces::with_capacity(inputs.len());
         let mut row = vec![0.0; names.len()];
         for k in 0..columns.rows {
@@ -971,7 +977,6 @@ impl External {
             self.accept(&mut traces, inputs, row[0], &sample)
                 .map_err(|e| e.at(&bad, &format!("row {}: ", k + 1)))?;
         }
-        self.all_rows(&traces, inputs).map_err(bad)?;
         Ok(traces)
     }
 
@@ -1005,18 +1010,6 @@ impl External {
         }
         traces.push(t, sample);
         Ok(())
-    }
-
-    /// Every input instant has its row.
-    fn all_rows(&self, traces: &Traces, inputs: &WheelInputs) -> Result<(), String> {
-        if traces.len() == inputs.len() {
-            return Ok(());
-        }
-        Err(format!(
-            "{} rows of traces for {} input instants",
-            traces.len(),
-            inputs.len()
-        ))
     }
 
     fn run_in(

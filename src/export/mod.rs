@@ -220,12 +220,13 @@ fn write_archive(
     };
     let mut zip = zip::ZipWriter::new(output.create(out)?);
     // Deflate's fastest level: `twincar export fmu` of the sedan (a 1.9 MB library) takes 35 ms
-    // instead of the default level's 105 ms, for an FMU of 963 kB instead of 759 kB; a build with
-    // `export = 2` exports once a run.
-    let options = match deflate {
-        true => zip::write::SimpleFileOptions::default().compression_level(Some(1)),
-        false => zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Stored),
+    // instead of the default level's 105 ms, for an FMU of 963 kB instead of 759 kB. A build with
+    // `export = 2` exports once a run and unpacks at once, so it stores: 1.6 ms to write instead
+    // of 12.9 (benches/user_path.rs).
+    let options = if deflate {
+        zip::write::SimpleFileOptions::default().compression_level(Some(1))
+    } else {
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored)
     };
     let entries = [
         ("modelDescription.xml".to_string(), xml.as_bytes()),
