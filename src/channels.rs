@@ -48,6 +48,51 @@ pub const ROLL_ACC: usize = 4;
 /// Column of body pitch acceleration, rad/s².
 pub const PITCH_ACC: usize = 5;
 
+/// What a channel measures, read from its name by the project's channel naming convention
+/// (`heave`, `roll_acc`, `wheel_fl`, …): the one place a channel's quantity is decided, for its
+/// default floor and its geometric ratio (docs/metrics.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Body heave, m.
+    Heave,
+    /// Body roll, rad.
+    Roll,
+    /// Body pitch, rad.
+    Pitch,
+    /// Body heave acceleration, m/s².
+    HeaveAcc,
+    /// Body roll acceleration, rad/s².
+    RollAcc,
+    /// Body pitch acceleration, rad/s².
+    PitchAcc,
+    /// A corner's wheel heave, m.
+    Wheel,
+    /// A corner's suspension deflection, m.
+    Susp,
+    /// A corner's tyre load, N.
+    Tyre,
+}
+
+impl Quantity {
+    /// The quantity of the channel `name`: its first word, and `_acc` for a body acceleration;
+    /// `None` for a name outside the convention (an external build's own channel).
+    pub fn of(name: &str) -> Option<Quantity> {
+        let first = name.split('_').next().unwrap_or(name);
+        Some(match (first, name.ends_with("_acc")) {
+            ("heave", false) => Quantity::Heave,
+            ("roll", false) => Quantity::Roll,
+            ("pitch", false) => Quantity::Pitch,
+            ("heave", true) => Quantity::HeaveAcc,
+            ("roll", true) => Quantity::RollAcc,
+            ("pitch", true) => Quantity::PitchAcc,
+            ("wheel", false) => Quantity::Wheel,
+            ("susp", false) => Quantity::Susp,
+            ("tyre", false) => Quantity::Tyre,
+            _ => return None,
+        })
+    }
+}
+
 /// Column of a corner's wheel heave, m.
 pub fn wheel(corner: Corner) -> usize {
     6 + corner.index()

@@ -1,7 +1,7 @@
 //! The harness: drives a scenario's builds over the same per-wheel inputs and compares every pair
 //! of them channel by channel.
 
-use crate::channels::Traces;
+use crate::channels::{self, Traces};
 use crate::compare::{self, Budget, Build, Check, ScenarioVerdict, Status, Trace};
 use crate::engine::BuildError;
 use crate::error::InputError;
@@ -10,7 +10,7 @@ use crate::model::Model;
 use crate::modes;
 use crate::road::{Road, WheelInputs};
 use crate::scenario::{RoadRef, Scenario};
-use crate::vehicle::Vehicle;
+use crate::vehicle::{Corner, Vehicle};
 use crate::warning::BuildWarning;
 
 /// Everything one scenario produced.
@@ -238,11 +238,11 @@ pub fn check_of(scenario: &Scenario, vehicle: &Vehicle, a: &str, b: &str) -> Che
     }
 }
 
-/// The error budget of comparing builds `a` and `b` of `scenario` over their traces: the
-/// geometric floor when exactly one of them is the linear model (the registry entry's `linear`)
-/// and the other has finite rotations, sized by the peak body rotation of that other build's run;
-/// each build's numerical error on `vehicle` ([`registry::Catalogue::numerical_error`]); the
-/// coarser step.
+/// The error budget of comparing builds `a` and `b` of `scenario` over their traces: when exactly
+/// one of them is the linear model (the registry entry's `linear`) and the other has finite
+/// rotations, the peak body rotation of that other build's run and the second-order motion its
+/// tilt gives the car ([`second_order`]); each build's numerical error on `vehicle`
+/// ([`registry::Catalogue::numerical_error`]); the coarser step.
 pub fn budget(
     scenario: &Scenario,
     vehicle: &Vehicle,
@@ -252,13 +252,15 @@ pub fn budget(
 ) -> Budget {
     let catalogue = &scenario.catalogue;
     let linear = |name: &str| catalogue.is_linear(name);
-    let geometric = match (linear(&a.0), linear(&b.0)) {
-        (true, false) => rotation(&b.1),
-        (false, true) => rotation(&a.1),
-        _ => 0.0,
+    let rotating = match (linear(&a.0), linear(&b.0)) {
+        (true, false) => b.1.as_ref().ok(),
+        (false, true) => a.1.as_ref().ok(),
+        _ => None,
     };
+    let (rotation, tilt) = rotating.map_or((0.0, 0.0), rotation_and_tilt);
     Budget {
-        geometric: compare::geometric_floor(geometric),
+        rotation,
+        second_order: second_order(vehicle, tilt),
         numerical: compare::error_budget(
             catalogue.numerical_error(&a.0, overrides, vehicle)
                 + catalogue.numerical_error(&b.0, overrides, vehicle),
@@ -269,14 +271,40 @@ pub fn budget(
     }
 }
 
-/// The largest |roll| or |pitch| of a run, rad (0 for a failed run: its comparison is an error).
-fn rotation(traces: &Result<Traces, BuildError>) -> f64 {
-    let Ok(t) = traces else { return 0.0 };
-    ["roll", "pitch"]
-        .iter()
-        .filter_map(|c| crate::channels::index_of(c))
-        .flat_map(|i| t.columns[i].iter())
-        .fold(0.0, |m: f64, v| m.max(v.abs()))
+/// The largest |roll| or |pitch| of a run, rad, and its largest tilt Δ = 1 − cos φ·cos θ: the
+/// share of the body's weight its springs no longer carry along their axes.
+fn rotation_and_tilt(t: &Traces) -> (f64, f64) {
+    let (roll, pitch) = (&t.columns[channels::ROLL], &t.columns[channels::PITCH]);
+    roll.iter()
+        .zip(pitch)
+        .fold((0.0, 0.0), |(m, d): (f64, f64), (&phi, &theta)| {
+            (
+                m.max(phi.abs()).max(theta.abs()),
+                d.max(1.0 - phi.cos() * theta.cos()),
+            )
+        })
+}
+
+/// What finite rotations give `vehicle` at the tilt Δ ([`compare::SecondOrder`], which has the
+/// derivation): each axle's static spring deflection δ = F/k (its static suspension load over its
+/// spring rate, the mean of its two corners), extended by Δ with the wheels held where they were.
+fn second_order(vehicle: &Vehicle, tilt: f64) -> compare::SecondOrder {
+    let statics = crate::model::StaticState::solve(vehicle, &Model::new(vehicle), [0.0; 4]);
+    let deflection = |front: bool| {
+        Corner::ALL
+            .iter()
+            .filter(|c| c.is_front() == front)
+            .map(|&c| statics.corners[c.index()].spring_load / vehicle.corner(c).spring_stiffness)
+            .sum::<f64>()
+            / 2.0
+    };
+    let (front, rear) = (deflection(true), deflection(false));
+    let (a, b) = (vehicle.body.cg_to_front_axle, vehicle.body.cg_to_rear_axle);
+    compare::SecondOrder {
+        heave: tilt * (b * front + a * rear) / (a + b),
+        heave_acc: tilt * vehicle.gravity,
+        pitch: tilt * (front - rear).abs() / (a + b),
+    }
 }
 
 /// Compares every pair of `runs` (see [`pairs`]) of `scenario` over `vehicle`, each pair's

@@ -27,8 +27,8 @@ pub use metric::{format_against, format_limit, format_value, Bound};
 pub(crate) use signal::{compared_range, interpolate, median_step, Aligned};
 pub use signal::{resample, Build, CompareError, Signal, Trace};
 pub use tolerances::{
-    default_floor, error_budget, first_order_error, geometric_floor, Budget, ChannelTolerances,
-    Limits, ToleranceError, Tolerances, UNMEASURED_ERROR,
+    default_floor, error_budget, first_order_error, geometric_per_radian, Budget,
+    ChannelTolerances, Limits, SecondOrder, ToleranceError, Tolerances, UNMEASURED_ERROR,
 };
 pub use verdict::{
     compare_channel, compare_pair, compare_scenario, ChannelVerdict, Check, ScenarioVerdict, Status,

@@ -1,6 +1,7 @@
 //! Tolerances: what a scenario may set per channel, how each is checked, and the limits they
 //! resolve to with the defaults derived from the multibody substep (docs/metrics.md).
 
+use crate::channels::Quantity;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -193,8 +194,10 @@ impl Tolerances {
             Some(own) => own.over(&self.all),
             None => self.all.clone(),
         };
-        let (epsilon, h_sub) = (budget.epsilon(), budget.h_sub);
-        let floor = tol.floor.unwrap_or_else(|| default_floor(channel));
+        let (epsilon, h_sub) = (budget.epsilon(channel), budget.h_sub);
+        let floor = tol
+            .floor
+            .unwrap_or_else(|| default_floor(channel).max(budget.second_order_floor(channel)));
         let lag = tol.lag.unwrap_or(dt_out + h_sub / (2.0 * ZETA_MIN));
         Limits {
             floor,
@@ -233,28 +236,78 @@ pub fn first_order_error(step: f64) -> f64 {
     OMEGA_MAX / (2.0 * ZETA_MIN) * step / (2.0 * std::f64::consts::SQRT_2)
 }
 
-/// The measured geometric floor per radian of body rotation: the largest relative error, over
-/// the shipped scenarios and their channels, between the linear model and the nonlinear build
-/// (finite rotations, the same car), divided by the nonlinear build's peak |roll| or |pitch|,
-/// rad. The error is second order in the motion (a rotation φ moves a corner by r·φ²/2 on top of
-/// the linear r·φ), so relative to the first-order response it grows as φ: measured 0.03 to 0.29
-/// on the bumps and sines and 0.95 on the 8 Hz in-phase sine's pitch, a channel that is itself
-/// small there (docs/metrics.md, "Error budget"). One ratio over all channels: per channel
-/// quantity the shipped scenarios need 0.056 (heave_acc) to 0.21 (roll), but random cars need up
-/// to 2.8 times that in a bump's wheel and suspension correlation, more than the margin allows.
-pub const GEOMETRIC_PER_RADIAN: f64 = 0.95;
+/// The measured geometric ratio per radian of body rotation, per channel quantity: the largest
+/// relative error any default limit needs (2√2·NRMSE, the peak error, the tube's) between the
+/// linear model and the nonlinear build (finite rotations, the same car), divided by the
+/// nonlinear build's peak |roll| or |pitch|, rad, over the shipped scenarios and 80 seeded random
+/// cars (docs/metrics.md, "Each pair's budget", the table and how it was measured). The error is
+/// second order in the motion (a rotation φ moves a corner by r·φ²/2 on top of the linear r·φ), so
+/// relative to the first-order response it grows as φ. A channel outside the naming convention
+/// gets the largest ratio.
+pub fn geometric_per_radian(quantity: Option<Quantity>) -> f64 {
+    match quantity {
+        // Each the measured largest (shipped; random cars), rounded up to two digits.
+        // 0.092; 0.31 (a random car's 8 Hz in-phase sine, NRMSE).
+        Some(Quantity::Heave) => 0.32,
+        // 0.056 (the 1 Hz in-phase sine, peak error); 0.005.
+        Some(Quantity::HeaveAcc) => 0.057,
+        // 0.19 (the 8 Hz anti-phase sine, peak error); 0.22 (a random car's left bump, peak).
+        Some(Quantity::Roll) => 0.22,
+        // 0.184 (the 8 Hz anti-phase sine, peak error); 0.069.
+        Some(Quantity::RollAcc) => 0.19,
+        // 0.95; 2.26 (a random car's 8 Hz in-phase sine, NRMSE): at 8 Hz the two axles' pitch
+        // inputs nearly cancel for some wheelbases, and the pitch left is small beside θ.
+        Some(Quantity::Pitch) | None => 2.3,
+        // 0.169; 0.194 (the same car, peak error).
+        Some(Quantity::PitchAcc) => 0.20,
+        // 0.058; 0.142 (a random car's left bump, peak error).
+        Some(Quantity::Wheel) => 0.15,
+        // 0.118; 0.205 (a random car's left bump, peak error).
+        Some(Quantity::Susp) => 0.21,
+        // 0.080 (the SUV's small roll sine, NRMSE); 0.074.
+        Some(Quantity::Tyre) => 0.081,
+    }
+}
 /// The geometric floor enters a pair's budget this many times over: the measured bound is a
-/// largest value over shipped roads and cars, and a new road or car may move it.
+/// largest value over shipped roads and random cars, and a new road or car may move it.
 pub const GEOMETRIC_MARGIN: f64 = 2.0;
+/// The largest a mode with damping ratio ζ = [`ZETA_MIN`] overshoots the static response to a
+/// force that never changes sign: its impulse response e^(−ζωt)·sin(ω_d t)/ω_d has lobes whose
+/// areas fall by q = e^(−πζ/√(1−ζ²)) = 0.444 from one to the next, so its positive area is
+/// 1/(1 − q) = 1.80 times the static gain (docs/metrics.md, "The second-order heave").
+const OVERSHOOT_DISPLACEMENT: f64 = 1.80;
+/// The same for the mode's acceleration: ẍ = f − (2ζω·ẋ + ω²·x), whose response to f ≥ 0 peaks at
+/// 1.91 times f (the positive area of the impulse response of (2ζωs + ω²)/(s² + 2ζωs + ω²) at
+/// ζ = 0.25, integrated numerically; the unit test below integrates it again).
+const OVERSHOOT_ACCELERATION: f64 = 1.91;
 
-/// The terms a pair of builds' default limits are sized for, each a relative amplitude error
-/// (docs/metrics.md, "Error budget").
+/// What finite rotations give a car that the linear model, whose springs stay vertical, has not
+/// (docs/metrics.md, "The second-order heave"): a body tilted by φ and θ carries only
+/// cos φ·cos θ of its weight along its springs (the rest goes to the wheels' guides, and the tyres
+/// still carry it all), so each spring extends by Δ = 1 − cos φ·cos θ times its static deflection.
+/// On an anti-phase road it is the whole heave and pitch there are.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SecondOrder {
+    /// The CG's rise, m: Δ·(b·δ_f + a·δ_r)/(a + b), the axles' static spring deflections δ_f and
+    /// δ_r weighted by the CG's place between them (a, b from the CG to the front and rear axle).
+    pub heave: f64,
+    /// The body's acceleration of the same, m/s²: g·Δ, the weight the springs let go of per unit
+    /// mass.
+    pub heave_acc: f64,
+    /// The pitch, rad: Δ·|δ_f − δ_r|/(a + b), the two axles extending by different amounts.
+    pub pitch: f64,
+}
+
+/// The terms a pair of builds' default limits are sized for (docs/metrics.md, "Error budget").
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Budget {
-    /// The geometric floor: between the linear model and a build with finite rotations, the
-    /// second-order effect of the rotations ([`geometric_floor`]); 0 between two builds that both
-    /// have them or both lack them.
-    pub geometric: f64,
+    /// The peak body rotation θ, rad (peak |roll| or |pitch|) of the build with finite rotations
+    /// when the other is the linear model; 0 between two builds that both have them or both lack
+    /// them. Each channel's geometric floor is [`geometric_per_radian`] times this.
+    pub rotation: f64,
+    /// What finite rotations add where the linear model has none, at the run's largest tilt
+    /// (zero when `rotation` is).
+    pub second_order: SecondOrder,
     /// The builds' numerical error as a relative amplitude error: [`error_budget`] of the sum of
     /// the two builds' measured numerical errors (NRMSE).
     pub numerical: f64,
@@ -268,40 +321,49 @@ impl Budget {
     /// (an NRMSE), the coarser stepping at `h_sub`.
     pub fn numerical(h_sub: f64, numerical_error: f64) -> Budget {
         Budget {
-            geometric: 0.0,
             numerical: error_budget(numerical_error),
             h_sub,
+            ..Budget::default()
         }
     }
 
-    /// The relative amplitude error the pair may show: the geometric floor with its margin plus
-    /// the numerical term (which carries its own).
-    pub fn epsilon(&self) -> f64 {
-        GEOMETRIC_MARGIN * self.geometric + self.numerical
+    /// The relative amplitude error the pair may show in `channel`: its quantity's geometric
+    /// floor with its margin plus the numerical term (which carries its own).
+    pub fn epsilon(&self, channel: &str) -> f64 {
+        GEOMETRIC_MARGIN * geometric_per_radian(Quantity::of(channel)) * self.rotation
+            + self.numerical
+    }
+
+    /// The absolute floor the second-order motion ([`SecondOrder`]) needs in `channel`, channel
+    /// units: the largest the body's heave or pitch mode (damping ratio at least [`ZETA_MIN`]) can
+    /// make of its static value, with the margin; 0 for the channels it does not enter.
+    pub fn second_order_floor(&self, channel: &str) -> f64 {
+        let s = &self.second_order;
+        GEOMETRIC_MARGIN
+            * match Quantity::of(channel) {
+                Some(Quantity::Heave) => OVERSHOOT_DISPLACEMENT * s.heave,
+                Some(Quantity::HeaveAcc) => OVERSHOOT_ACCELERATION * s.heave_acc,
+                Some(Quantity::Pitch) => OVERSHOOT_DISPLACEMENT * s.pitch,
+                _ => 0.0,
+            }
     }
 }
 
-/// The geometric floor of a run whose body rotates by at most `rotation` rad (the peak |roll| or
-/// |pitch| of the build with finite rotations).
-pub fn geometric_floor(rotation: f64) -> f64 {
-    GEOMETRIC_PER_RADIAN * rotation
-}
-
-/// Default absolute floor for a channel, chosen by the quantity its name denotes (the project's
-/// channel naming convention). The floor is about a thousandth of the response to a 10 mm road
-/// input, so it only matters for channels that are zero by symmetry.
+/// Default absolute floor for a channel, chosen by its quantity ([`Quantity::of`]). The floor is
+/// about a thousandth of the response to a 10 mm road input, so it only matters for channels that
+/// are zero by symmetry.
 pub fn default_floor(channel: &str) -> f64 {
-    let quantity = channel.split('_').next().unwrap_or(channel);
-    let is_acc = channel.ends_with("_acc");
-    match (quantity, is_acc) {
+    match Quantity::of(channel) {
         // m and rad: a 10 mm input moves the body ~10 mm and rolls it ~7 mrad on a 1.5 m track.
-        ("heave" | "wheel" | "susp" | "roll" | "pitch", false) => 1e-5,
+        Some(
+            Quantity::Heave | Quantity::Wheel | Quantity::Susp | Quantity::Roll | Quantity::Pitch,
+        ) => 1e-5,
         // m/s² and rad/s²: a 10 mm bump at road speed accelerates the body by ~1 m/s².
-        ("heave" | "roll" | "pitch", true) => 1e-3,
+        Some(Quantity::HeaveAcc | Quantity::RollAcc | Quantity::PitchAcc) => 1e-3,
         // N: a 10 mm tyre deflection changes the load by ~2 kN.
-        ("tyre", false) => 1.0,
+        Some(Quantity::Tyre) => 1.0,
         // Unknown quantity: only guards the division.
-        _ => 1e-12,
+        None => 1e-12,
     }
 }
 

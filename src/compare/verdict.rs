@@ -298,12 +298,18 @@ pub fn compare_pair(
         errors.push(format!("h_sub must be finite and >= 0, got {h_sub}"));
     }
     for (term, value) in [
-        ("geometric", budget.geometric),
+        ("rotation", budget.rotation),
+        ("second-order heave", budget.second_order.heave),
+        (
+            "second-order heave acceleration",
+            budget.second_order.heave_acc,
+        ),
+        ("second-order pitch", budget.second_order.pitch),
         ("numerical", budget.numerical),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             errors.push(format!(
-                "the {term} error budget must be finite and >= 0, got {value}"
+                "the error budget's {term} must be finite and >= 0, got {value}"
             ));
         }
     }
