@@ -432,3 +432,38 @@ impl Limits {
         limits
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The positive area of an impulse response sampled finely over forty periods.
+    fn positive_area(response: impl Fn(f64) -> f64) -> f64 {
+        let dt = 1e-4;
+        (0..2_500_000)
+            .map(|k| response(k as f64 * dt).max(0.0) * dt)
+            .sum()
+    }
+
+    /// The overshoot factors against the impulse responses of a unit mode (ω = 1) at ζ_min,
+    /// integrated numerically: the displacement's also against its closed form 1/(1 − q).
+    #[test]
+    fn the_overshoot_factors_are_the_positive_areas_of_the_mode_s_impulse_responses() {
+        let z = ZETA_MIN;
+        let wd = (1.0 - z * z).sqrt();
+        let h = |t: f64| (-z * t).exp() * (wd * t).sin() / wd;
+        let dh = |t: f64| (-z * t).exp() * ((wd * t).cos() - z * (wd * t).sin() / wd);
+        let q = (-std::f64::consts::PI * z / wd).exp();
+        let displacement = positive_area(h);
+        assert!(
+            (displacement - 1.0 / (1.0 - q)).abs() < 1e-3,
+            "{displacement}"
+        );
+        assert!((OVERSHOOT_DISPLACEMENT - displacement).abs() < 5e-3);
+        let acceleration = positive_area(|t| h(t) + 2.0 * z * dh(t));
+        assert!(
+            (OVERSHOOT_ACCELERATION - acceleration).abs() < 5e-3,
+            "{acceleration}"
+        );
+    }
+}
