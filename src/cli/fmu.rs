@@ -161,7 +161,8 @@ fn worker(plan_file: &Path) -> anyhow::Result<super::Outcome> {
     let out_file = std::env::var_os("TWINCAR_OUT").context("TWINCAR_OUT is not set")?;
     let inputs =
         external::read_binary_inputs(Path::new(&inputs_file)).map_err(anyhow::Error::msg)?;
-    let traces = run::run_plan(&plan, &inputs)?;
-    external::write_binary_traces(Path::new(&out_file), &traces)?;
+    let mut out = external::TracesOut::create(Path::new(&out_file), inputs.len())?;
+    run::run_plan_into(&plan, &inputs, &mut out)?;
+    out.finish()?;
     Ok(super::Outcome::Success)
 }

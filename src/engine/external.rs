@@ -470,7 +470,7 @@ enum Handover {
     /// The contract's CSV files (docs/external.md), which any program reads and writes.
     Csv,
     /// twincar's own worker (`twincar fmu worker`): raw little-endian f64 columns under a checked
-    /// header ([`write_columns`]). The CSV's number formatting and parsing on both sides were
+    /// header ([`ColumnWriter`]). The CSV's number formatting and parsing on both sides were
     /// about a fifth of `check`'s time with the sedan's exported FMU at 30 001 samples (perf).
     Binary,
 }
@@ -514,31 +514,65 @@ const MAGIC: &[u8; 8] = b"twincar\x01";
 /// names' length (u32).
 const FIXED_HEADER: u64 = 20;
 
-/// Writes `rows` rows of `names.len()` columns, `row(k, values)` filling row `k`: the magic, the
-/// row count, the column names joined by newlines with their length before them, then the
-/// values row by row, each a little-endian f64.
-fn write_columns(
-    out: impl Write,
-    names: &[String],
+/// A binary hand-over file being written: the magic, the row count, the column names joined by
+/// newlines with their length before them, then the values row by row, each a little-endian
+/// f64. The row count comes first so that the reader can check it before reading a row; so the
+/// writer is told it up front and [`ColumnWriter::finish`] refuses to end short of it or past it.
+pub(crate) struct ColumnWriter<W: Write> {
+    w: BufWriter<W>,
     rows: usize,
-    mut row: impl FnMut(usize, &mut [f64]),
-) -> std::io::Result<()> {
-    let mut w = BufWriter::with_capacity(HANDOVER_BUFFER, out);
-    let joined = names.join("\n");
-    let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
-    w.write_all(MAGIC)?;
-    w.write_all(&(rows as u64).to_le_bytes())?;
-    w.write_all(&name_len.to_le_bytes())?;
-    w.write_all(joined.as_bytes())?;
-    let mut values = vec![0.0; names.len()];
-    let mut bytes = Vec::with_capacity(names.len() * 8);
-    for k in 0..rows {
-        row(k, &mut values);
-        bytes.clear();
-        bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
-        w.write_all(&bytes)?;
+    written: usize,
+    width: usize,
+    bytes: Vec<u8>,
+}
+
+impl<W: Write> ColumnWriter<W> {
+    /// Starts a file of `rows` rows of the columns `names`.
+    fn new(out: W, names: &[String], rows: usize) -> std::io::Result<ColumnWriter<W>> {
+        let mut w = BufWriter::with_capacity(HANDOVER_BUFFER, out);
+        let joined = names.join("\n");
+        let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
+        w.write_all(MAGIC)?;
+        w.write_all(&(rows as u64).to_le_bytes())?;
+        w.write_all(&name_len.to_le_bytes())?;
+        w.write_all(joined.as_bytes())?;
+        Ok(ColumnWriter {
+            w,
+            rows,
+            written: 0,
+            width: names.len(),
+            bytes: Vec::with_capacity(names.len() * 8),
+        })
     }
-    w.flush()
+
+    /// Writes the next row: `values.len()` must be the number of columns.
+    fn row(&mut self, values: impl IntoIterator<Item = f64>) -> std::io::Result<()> {
+        self.bytes.clear();
+        self.bytes
+            .extend(values.into_iter().flat_map(f64::to_le_bytes));
+        if self.bytes.len() != self.width * 8 || self.written == self.rows {
+            return Err(std::io::Error::other(format!(
+                "row {} of {} values, where the header announces {} rows of {}",
+                self.written + 1,
+                self.bytes.len() / 8,
+                self.rows,
+                self.width
+            )));
+        }
+        self.written += 1;
+        self.w.write_all(&self.bytes)
+    }
+
+    /// Ends the file, every row the header announces written.
+    fn finish(mut self) -> std::io::Result<()> {
+        if self.written != self.rows {
+            return Err(std::io::Error::other(format!(
+                "{} rows written, where the header announces {}",
+                self.written, self.rows
+            )));
+        }
+        self.w.flush()
+    }
 }
 
 /// A binary hand-over file being read. [`Columns::open`] checks the header against the columns
@@ -666,19 +700,28 @@ pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
     })
 }
 
-/// The worker's side of the binary hand-over: `traces` written to `path`.
-pub(crate) fn write_binary_traces(path: &Path, traces: &Traces) -> std::io::Result<()> {
-    write_columns(
-        std::fs::File::create(path)?,
-        &trace_columns(),
-        traces.len(),
-        |k, row| {
-            row[0] = traces.time[k];
-            for (v, col) in row[1..].iter_mut().zip(&traces.columns) {
-                *v = col[k];
-            }
-        },
-    )
+/// The worker's side of the binary hand-over: the traces written to a file row by row as the FMU
+/// produces them ([`crate::fmi::run::Sink`]), one row for each of the inputs' instants.
+pub(crate) struct TracesOut(ColumnWriter<std::fs::File>);
+
+impl TracesOut {
+    /// Starts the traces file at `path` for `rows` instants.
+    pub(crate) fn create(path: &Path, rows: usize) -> std::io::Result<TracesOut> {
+        let file = std::fs::File::create(path)?;
+        Ok(TracesOut(ColumnWriter::new(file, &trace_columns(), rows)?))
+    }
+
+    /// Ends the file, every instant's row written.
+    pub(crate) fn finish(self) -> std::io::Result<()> {
+        self.0.finish()
+    }
+}
+
+impl crate::fmi::run::Sink for TracesOut {
+    fn push(&mut self, time: f64, sample: &channels::Sample) -> std::io::Result<()> {
+        self.0
+            .row(std::iter::once(time).chain(sample.iter().copied()))
+    }
 }
 
 /// Every input instant has its row: `rows` rows of traces for `inputs`.
@@ -735,7 +778,7 @@ impl External {
 
     /// twincar's own worker `name` (`twincar fmu worker`) under the same containment, its inputs
     /// and traces handed over as binary columns: the worker's side is [`read_binary_inputs`] and
-    /// [`write_binary_traces`].
+    /// [`TracesOut`].
     pub(crate) fn worker(name: &str, settings: ExternalSettings, base_dir: &Path) -> External {
         External {
             handover: Handover::Binary,
@@ -759,16 +802,13 @@ impl External {
         std::fs::write(dir.join("vehicle.toml"), vehicle.to_toml())?;
         let file = dir.join(self.handover.files().0);
         if self.handover == Handover::Binary {
-            return write_columns(
-                std::fs::File::create(file)?,
-                &input_columns(),
-                inputs.len(),
-                |k, row| {
-                    row[0] = inputs.time(k);
-                    row[1..5].copy_from_slice(&inputs.heights_at(k));
-                    row[5..].copy_from_slice(&inputs.rates_at(k));
-                },
-            );
+            let file = std::fs::File::create(file)?;
+            let mut w = ColumnWriter::new(file, &input_columns(), inputs.len())?;
+            for k in 0..inputs.len() {
+                let (h, r) = (inputs.heights_at(k), inputs.rates_at(k));
+                w.row(std::iter::once(inputs.time(k)).chain(h).chain(r))?;
+            }
+            return w.finish();
         }
         let mut w = csv::Writer::from_path(file)?;
         w.write_record(input_columns())?;
@@ -1106,10 +1146,11 @@ mod tests {
         // Values that text would round: a third, the smallest subnormal, a negative zero.
         let values = [0.0, 1.0 / 3.0, f64::from_bits(1), 1.0, -0.0, 1e300];
         let mut written = Vec::new();
-        write_columns(&mut written, &names(&["time", "x", "y"]), 2, |k, row| {
-            row.copy_from_slice(&values[3 * k..3 * k + 3]);
-        })
-        .unwrap();
+        let mut w = ColumnWriter::new(&mut written, &names(&["time", "x", "y"]), 2).unwrap();
+        for row in values.chunks(3) {
+            w.row(row.iter().copied()).unwrap();
+        }
+        w.finish().unwrap();
         assert_eq!(written, by_hand(2, "time\nx\ny", &values));
         let rows = read_all(&written, &["time", "x", "y"]).unwrap();
         let bits: Vec<u64> = rows.concat().iter().map(|v| v.to_bits()).collect();
@@ -1159,12 +1200,11 @@ mod tests {
     /// The worker's traces file holding `rows` rows of `time`s with every channel `value`.
     fn worker_output(dir: &Path, times: &[f64], value: f64) -> PathBuf {
         let path = dir.join("traces.bin");
-        let file = std::fs::File::create(&path).unwrap();
-        write_columns(file, &trace_columns(), times.len(), |k, row| {
-            row.fill(value);
-            row[0] = times[k];
-        })
-        .unwrap();
+        let mut out = TracesOut::create(&path, times.len()).unwrap();
+        for t in times {
+            crate::fmi::run::Sink::push(&mut out, *t, &[value; N_CHANNELS]).unwrap();
+        }
+        out.finish().unwrap();
         path
     }
 

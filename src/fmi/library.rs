@@ -250,6 +250,8 @@ struct Fmi2 {
     get_real: extern "C" fn(C2, *const u32, usize, *mut f64) -> c_int,
     cs: Option<Cs2>,
     me: Option<Me2>,
+    /// The derivatives' orders `fmi2SetRealInputDerivatives` takes, all 1.
+    order: Vec<c_int>,
     _callbacks: Box<Callbacks2>,
     _lib: Library,
 }
@@ -336,6 +338,7 @@ impl Fmi2 {
             get_real: lib.symbol("fmi2GetReal")?,
             cs,
             me,
+            order: Vec::new(),
             _callbacks: callbacks,
             _lib: lib,
         };
@@ -408,12 +411,13 @@ impl Instance for Fmi2 {
                         fmi2SetRealInputDerivatives"
                     .into(),
             })?;
-        let order = vec![1 as c_int; vrs.len()];
+        // Every derivative is the first: one array kept for the instance, not one a step.
+        self.order.resize(vrs.len(), 1);
         let s = f(
             self.c,
             vrs.as_ptr(),
             vrs.len(),
-            order.as_ptr(),
+            self.order.as_ptr(),
             values.as_ptr(),
         );
         self.ok("fmi2SetRealInputDerivatives", s)

@@ -96,6 +96,14 @@ pub enum FmiError {
         /// The value.
         value: f64,
     },
+    /// A sample could not be handed on (the worker's hand-over could not be written).
+    #[error("cannot hand over the sample at t = {time} s: {cause}")]
+    Handover {
+        /// When, s.
+        time: f64,
+        /// The system's reason.
+        cause: String,
+    },
     /// The Model Exchange integration failed (a step shrank to nothing or took too many).
     #[error("Model Exchange integration failed at t = {time} s: {what}")]
     Integration {

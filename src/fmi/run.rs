@@ -28,10 +28,37 @@ pub(super) fn input_values(inputs: &WheelInputs, k: usize) -> [f64; 8] {
     u
 }
 
+/// Where the samples of a run go as the FMU produces them: [`Traces`] in memory, or the FMU
+/// worker's hand-over written row by row (`engine::external::TracesOut`), so that the worker
+/// holds no traces of its own (300 s at 1 ms are 46 MB: their page faults and teardown cost
+/// the worker about as much as its run loop, perf).
+pub trait Sink {
+    /// Appends the sample at `time`.
+    fn push(&mut self, time: f64, sample: &Sample) -> std::io::Result<()>;
+}
+
+impl Sink for Traces {
+    fn push(&mut self, time: f64, sample: &Sample) -> std::io::Result<()> {
+        Traces::push(self, time, sample);
+        Ok(())
+    }
+}
+
 /// Runs `plan` over `inputs` in this process: the FMU unpacked afresh, its binary loaded. The
-/// FMU worker's whole work, and the entry for a caller that runs an FMU it trusts (its own
-/// build): a crash in the FMU's code is then the caller's crash.
+/// entry for a caller that runs an FMU it trusts (its own build): a crash in the FMU's code is
+/// then the caller's crash.
 pub fn run_plan(plan: &Plan, inputs: &WheelInputs) -> Result<Traces, FmiError> {
+    let mut traces = Traces::with_capacity(inputs.len());
+    run_plan_into(plan, inputs, &mut traces)?;
+    Ok(traces)
+}
+
+/// [`run_plan`] with each sample handed to `sink` as it is read: the FMU worker's whole work.
+pub fn run_plan_into(
+    plan: &Plan,
+    inputs: &WheelInputs,
+    sink: &mut dyn Sink,
+) -> Result<(), FmiError> {
     let fmu = super::description::Unpacked::open(&plan.fmu)?;
     let d = &fmu.description;
     let interface = d
@@ -47,17 +74,19 @@ pub fn run_plan(plan: &Plan, inputs: &WheelInputs) -> Result<Traces, FmiError> {
                 .join(", "),
         })?;
     let library = fmu.library(interface)?;
-    simulate(plan, d, &library, &fmu.dir.path().join("resources"), inputs)
+    let resources = fmu.dir.path().join("resources");
+    simulate(plan, d, &library, &resources, inputs, sink)
 }
 
-/// Runs `plan` (its FMU described by `d`, its binary at `library`) over `inputs`.
+/// Runs `plan` (its FMU described by `d`, its binary at `library`) over `inputs` into `sink`.
 fn simulate(
     plan: &Plan,
     d: &Description,
     library: &Path,
     resources: &Path,
     inputs: &WheelInputs,
-) -> Result<Traces, FmiError> {
+    sink: &mut dyn Sink,
+) -> Result<(), FmiError> {
     let interface = d.interface(plan.kind).expect("resolved by the mapping");
     let mut fmu = library::instantiate(d, interface, library, resources)?;
     let n = inputs.len();
@@ -78,7 +107,7 @@ fn simulate(
         set_inputs(fmu.as_mut(), &input_values(inputs, 0))?;
     }
     fmu.exit_initialisation()?;
-    let mut writer = Writer::new(plan, n);
+    let mut writer = Writer::new(plan, sink);
     match plan.kind {
         Kind::Cs => {
             let dvrs: Vec<u32> = plan.derivatives.iter().map(|(_, vr)| *vr).collect();
@@ -100,7 +129,7 @@ fn simulate(
         }
         Kind::Me => super::exchange::integrate(fmu.as_mut(), d, plan, inputs, &mut writer)?,
     }
-    Ok(writer.traces)
+    Ok(())
 }
 
 /// Reads the outputs into channels at each instant: the t = 0 values kept for `deviation`,
@@ -109,16 +138,16 @@ pub(super) struct Writer<'a> {
     plan: &'a Plan,
     vrs: Vec<u32>,
     first: Option<Sample>,
-    traces: Traces,
+    sink: &'a mut dyn Sink,
 }
 
 impl<'a> Writer<'a> {
-    fn new(plan: &'a Plan, n: usize) -> Writer<'a> {
+    fn new(plan: &'a Plan, sink: &'a mut dyn Sink) -> Writer<'a> {
         Writer {
             plan,
             vrs: plan.outputs.iter().map(|o| o.vr).collect(),
             first: None,
-            traces: Traces::with_capacity(n),
+            sink,
         }
     }
 
@@ -141,7 +170,9 @@ impl<'a> Writer<'a> {
         for (j, s) in sample.iter_mut().enumerate() {
             *s = self.plan.outputs[j].apply(raw[j], first[j]);
         }
-        self.traces.push(t, &sample);
-        Ok(())
+        self.sink.push(t, &sample).map_err(|e| FmiError::Handover {
+            time: t,
+            cause: e.to_string(),
+        })
     }
 }
