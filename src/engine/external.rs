@@ -581,7 +581,7 @@ impl<W: Write> ColumnWriter<W> {
 struct Columns<R> {
     inner: R,
     rows: usize,
-    row: Vec<u8>,
+    width: usize,
 }
 
 impl<R: Read> Columns<R> {
@@ -637,19 +637,34 @@ impl<R: Read> Columns<R> {
         Ok(Columns {
             inner,
             rows: usize::try_from(rows).map_err(|e| e.to_string())?,
-            row: vec![0; names.len() * 8],
+            width: names.len(),
         })
     }
 
-    /// Reads the next row into `values`.
-    fn next(&mut self, values: &mut [f64]) -> Result<(), String> {
-        self.inner
-            .read_exact(&mut self.row)
-            .map_err(|e| format!("ends within a row: {e}"))?;
-        for (v, b) in values.iter_mut().zip(self.row.chunks_exact(8)) {
-            *v = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+    /// Reads every row, into one vector per column: a block of rows at a time, each column
+    /// extended from the block, because a row at a time into 19 vectors was the most part of
+    /// reading 300 s of traces (65 ms of the parent's 250 ms with the exported FMU, timed).
+    fn read_all(mut self) -> Result<Vec<Vec<f64>>, String> {
+        let (width, row) = (self.width, 8 * self.width);
+        let mut columns: Vec<Vec<f64>> =
+            (0..width).map(|_| Vec::with_capacity(self.rows)).collect();
+        let block_rows = (HANDOVER_BUFFER / row.max(1)).max(1);
+        let mut block = vec![0u8; block_rows * row];
+        let mut read = 0;
+        while read < self.rows {
+            let rows = block_rows.min(self.rows - read);
+            let bytes = &mut block[..rows * row];
+            self.inner
+                .read_exact(bytes)
+                .map_err(|e| format!("ends within rows {}–{}: {e}", read + 1, read + rows))?;
+            for (j, column) in columns.iter_mut().enumerate() {
+                column.extend(bytes.chunks_exact(row).map(|row| {
+                    f64::from_le_bytes(row[8 * j..8 * j + 8].try_into().expect("8 bytes"))
+                }));
+            }
+            read += rows;
         }
-        Ok(())
+        Ok(columns)
     }
 }
 
@@ -676,22 +691,15 @@ fn open_columns(
 /// The worker's side of the binary hand-over: the inputs twincar wrote to `path`.
 pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
     let names = input_columns();
-    let mut columns = open_columns(path, &names).map_err(|e| format!("{}: {e}", path.display()))?;
-    let n = columns.rows;
-    let mut time = Vec::with_capacity(n);
-    let mut height: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
-    let mut rate: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
-    let mut row = vec![0.0; names.len()];
-    for _ in 0..n {
-        columns
-            .next(&mut row)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        time.push(row[0]);
-        for i in 0..4 {
-            height[i].push(row[1 + i]);
-            rate[i].push(row[5 + i]);
-        }
-    }
+    let columns = open_columns(path, &names).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut columns = columns
+        .read_all()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .into_iter();
+    let time = columns.next().expect("the time column");
+    let n = time.len();
+    let height = std::array::from_fn(|_| columns.next().expect("a height column"));
+    let rate = std::array::from_fn(|_| columns.next().expect("a rate column"));
     Ok(WheelInputs {
         dt: if n > 1 { time[1] - time[0] } else { 0.0 },
         speed: 0.0,
@@ -1004,24 +1012,26 @@ impl External {
     fn read_binary_traces(&self, path: &Path, inputs: &WheelInputs) -> Result<Traces, BuildError> {
         let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
         let names = trace_columns();
-        let mut columns = open_columns(path, &names).map_err(bad)?;
+        let columns = open_columns(path, &names).map_err(bad)?;
         // The header's row count, checked before any row is read.
         all_rows(columns.rows, inputs).map_err(bad)?;
-        let mut traces = Traces::with_capacity(inputs.len());
-        let mut row = vec![0.0; names.len()];
-        for k in 0..columns.rows {
-            columns
-                .next(&mut row)
-                .map_err(|e| bad(format!("row {}: {e}", k + 1)))?;
-            let sample: [f64; N_CHANNELS] = row[1..].try_into().expect("the channels");
-            self.accept(&mut traces, inputs, row[0], &sample)
+        let mut columns = columns.read_all().map_err(bad)?;
+        let channels = columns.split_off(1);
+        let time = columns.pop().expect("the time column");
+        for (k, &t) in time.iter().enumerate() {
+            let sample = std::array::from_fn(|j| channels[j][k]);
+            self.check_row(inputs, k, t, &sample)
                 .map_err(|e| e.at(&bad, &format!("row {}: ", k + 1)))?;
         }
-        Ok(traces)
+        Ok(Traces {
+            time,
+            columns: channels,
+            warnings: Vec::new(),
+        })
     }
 
     /// Appends the row at time `t` to `traces` if it is the next input instant and every value
-    /// is finite.
+    /// is finite ([`Self::check_row`]).
     fn accept(
         &self,
         traces: &mut Traces,
@@ -1029,7 +1039,19 @@ impl External {
         t: f64,
         sample: &[f64; N_CHANNELS],
     ) -> Result<(), RowError> {
-        let k = traces.len();
+        self.check_row(inputs, traces.len(), t, sample)?;
+        traces.push(t, sample);
+        Ok(())
+    }
+
+    /// Row `k` of traces, at time `t`, is the `k`th input instant's and every value is finite.
+    fn check_row(
+        &self,
+        inputs: &WheelInputs,
+        k: usize,
+        t: f64,
+        sample: &[f64; N_CHANNELS],
+    ) -> Result<(), RowError> {
         if k >= inputs.len() || (t - inputs.time(k)).abs() > 1e-9 * inputs.time(k).abs().max(1.0) {
             return Err(RowError::Time(format!(
                 "time {t} is not the input instant {} (one row per row of the inputs)",
@@ -1048,7 +1070,6 @@ impl External {
                 quantity: format!("non-finite value {v}"),
             }));
         }
-        traces.push(t, sample);
         Ok(())
     }
 
@@ -1131,14 +1152,11 @@ mod tests {
     }
 
     fn read_all(bytes: &[u8], n: &[&str]) -> Result<Vec<Vec<f64>>, String> {
-        let mut c = Columns::open(bytes, bytes.len() as u64, &names(n))?;
-        let mut rows = Vec::new();
-        for _ in 0..c.rows {
-            let mut row = vec![0.0; n.len()];
-            c.next(&mut row)?;
-            rows.push(row);
-        }
-        Ok(rows)
+        let columns = Columns::open(bytes, bytes.len() as u64, &names(n))?.read_all()?;
+        let rows = columns.first().map_or(0, Vec::len);
+        Ok((0..rows)
+            .map(|k| columns.iter().map(|c| c[k]).collect())
+            .collect())
     }
 
     #[test]
