@@ -26,7 +26,8 @@ enum Command {
         /// The `.fmu` file.
         file: PathBuf,
     },
-    /// The FMU build's worker: runs the plan file over `$TWINCAR_INPUTS` into `$TWINCAR_OUT`.
+    /// The FMU build's worker: runs the plan file over `$TWINCAR_INPUTS`, its traces to standard
+    /// output.
     #[command(hide = true)]
     Worker {
         /// The plan (JSON) the build wrote.
@@ -158,11 +159,27 @@ fn worker(plan_file: &Path) -> anyhow::Result<super::Outcome> {
         &std::fs::read(plan_file).with_context(|| format!("reading {}", plan_file.display()))?,
     )?;
     let inputs_file = std::env::var_os("TWINCAR_INPUTS").context("TWINCAR_INPUTS is not set")?;
-    let out_file = std::env::var_os("TWINCAR_OUT").context("TWINCAR_OUT is not set")?;
     let inputs =
         external::read_binary_inputs(Path::new(&inputs_file)).map_err(anyhow::Error::msg)?;
-    let mut out = external::TracesOut::create(Path::new(&out_file), inputs.len())?;
+    let mut out = external::TracesOut::new(traces_out()?, inputs.len())?;
     run::run_plan_into(&plan, &inputs, &mut out)?;
     out.finish()?;
     Ok(super::Outcome::Success)
+}
+
+/// The worker's standard output, taken for the traces alone: what was file descriptor 1, and 1
+/// made a copy of standard error, so that whatever the FMU's native code prints (`printf` to
+/// its standard output) lands in the standard error twincar keeps the tail of, not amid the
+/// traces.
+fn traces_out() -> anyhow::Result<std::fs::File> {
+    use std::os::fd::FromRawFd;
+    // SAFETY: dup and dup2 on the process's own standard descriptors; the duplicate is owned by
+    // the returned File alone.
+    unsafe {
+        let fd = libc::dup(1);
+        if fd < 0 || libc::dup2(2, 1) < 0 {
+            return Err(std::io::Error::last_os_error()).context("taking standard output");
+        }
+        Ok(std::fs::File::from_raw_fd(fd))
+    }
 }

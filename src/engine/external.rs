@@ -22,6 +22,7 @@ use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use serde::Deserialize;
 use std::io::{BufWriter, Read, Write};
+use std::os::fd::AsRawFd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -476,11 +477,12 @@ enum Handover {
 }
 
 impl Handover {
-    /// The inputs' and the traces' file names in the work folder.
-    fn files(self) -> (&'static str, &'static str) {
+    /// The inputs' and the traces' file names in the work folder: the worker's traces come on
+    /// its standard output instead ([`TracesIn`]).
+    fn files(self) -> (&'static str, Option<&'static str>) {
         match self {
-            Handover::Csv => ("inputs.csv", "traces.csv"),
-            Handover::Binary => ("inputs.bin", "traces.bin"),
+            Handover::Csv => ("inputs.csv", Some("traces.csv")),
+            Handover::Binary => ("inputs.bin", None),
         }
     }
 }
@@ -585,12 +587,14 @@ struct Columns<R> {
 }
 
 impl<R: Read> Columns<R> {
-    /// `inner` holds `len` bytes, which must be a header naming `names` and its rows.
-    fn open(mut inner: R, len: u64, names: &[String]) -> Result<Columns<R>, String> {
+    /// `inner` must be a header naming `names` and its rows; a file's length `len`, where it is
+    /// known before reading (a pipe's is not: [`Self::read_all`] checks that it ends there).
+    fn open(mut inner: R, len: Option<u64>, names: &[String]) -> Result<Columns<R>, String> {
         let mut fixed = [0u8; FIXED_HEADER as usize];
-        inner
-            .read_exact(&mut fixed)
-            .map_err(|_| format!("{len} bytes is shorter than the header"))?;
+        inner.read_exact(&mut fixed).map_err(|_| match len {
+            Some(len) => format!("{len} bytes is shorter than the header"),
+            None => "ends within the header".into(),
+        })?;
         if fixed[..8] != MAGIC[..] {
             return Err("not a twincar hand-over file (it does not begin as one)".into());
         }
@@ -615,22 +619,23 @@ impl<R: Read> Columns<R> {
         let need = rows
             .checked_mul(width)
             .and_then(|b| b.checked_add(FIXED_HEADER + name_len));
-        match need {
-            Some(need) if need == len => {}
-            Some(need) if need > len => {
+        match (need, len) {
+            (None, _) => {
+                return Err(format!(
+                    "its header announces {rows} rows, more than it can hold"
+                ))
+            }
+            (Some(_), None) => {}
+            (Some(need), Some(len)) if need == len => {}
+            (Some(need), Some(len)) if need > len => {
                 return Err(format!(
                     "truncated: {len} bytes, where the {rows} rows its header announces take {need}"
                 ))
             }
-            Some(need) => {
+            (Some(need), Some(len)) => {
                 return Err(format!(
                     "{} bytes past the last of the {rows} rows its header announces",
                     len - need
-                ))
-            }
-            None => {
-                return Err(format!(
-                    "its header announces {rows} rows, more than it can hold"
                 ))
             }
         }
@@ -664,7 +669,15 @@ impl<R: Read> Columns<R> {
             }
             read += rows;
         }
-        Ok(columns)
+        let mut past = [0u8; 1];
+        match self.inner.read(&mut past) {
+            Ok(0) => Ok(columns),
+            Ok(_) => Err(format!(
+                "goes on past the last of the {} rows its header announces",
+                self.rows
+            )),
+            Err(e) => Err(format!("after its last row: {e}")),
+        }
     }
 }
 
@@ -683,7 +696,7 @@ fn open_columns(
     // read per row was a system call per row.
     Columns::open(
         std::io::BufReader::with_capacity(HANDOVER_BUFFER, file.take(len)),
-        len,
+        Some(len),
         names,
     )
 }
@@ -708,15 +721,15 @@ pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
     })
 }
 
-/// The worker's side of the binary hand-over: the traces written to a file row by row as the FMU
-/// produces them ([`crate::fmi::run::Sink`]), one row for each of the inputs' instants.
-pub(crate) struct TracesOut(ColumnWriter<std::fs::File>);
+/// The worker's side of the binary hand-over: the traces written row by row to its standard
+/// output as the FMU produces them ([`crate::fmi::run::Sink`]), one row for each of the inputs'
+/// instants, while twincar reads them ([`TracesIn`]).
+pub(crate) struct TracesOut<W: Write>(ColumnWriter<W>);
 
-impl TracesOut {
-    /// Starts the traces file at `path` for `rows` instants.
-    pub(crate) fn create(path: &Path, rows: usize) -> std::io::Result<TracesOut> {
-        let file = std::fs::File::create(path)?;
-        Ok(TracesOut(ColumnWriter::new(file, &trace_columns(), rows)?))
+impl<W: Write> TracesOut<W> {
+    /// Starts the traces on `out` for `rows` instants.
+    pub(crate) fn new(out: W, rows: usize) -> std::io::Result<TracesOut<W>> {
+        Ok(TracesOut(ColumnWriter::new(out, &trace_columns(), rows)?))
     }
 
     /// Ends the file, every instant's row written.
@@ -725,21 +738,52 @@ impl TracesOut {
     }
 }
 
-impl crate::fmi::run::Sink for TracesOut {
+impl<W: Write> crate::fmi::run::Sink for TracesOut<W> {
     fn push(&mut self, time: f64, sample: &channels::Sample) -> std::io::Result<()> {
         self.0
             .row(std::iter::once(time).chain(sample.iter().copied()))
     }
 }
 
-/// Every input instant has its row: `rows` rows of traces for `inputs`.
-fn all_rows(rows: usize, inputs: &WheelInputs) -> Result<(), String> {
-    if rows == inputs.len() {
+/// twincar's side of the binary hand-over: the worker's standard output read on a thread of its
+/// own while the worker runs, so that reading 300 s of traces (46 MB) overlaps the FMU's run
+/// instead of following it. Bounded: the header must announce one row per input instant before
+/// a row is read, and the traces must end after the last.
+struct TracesIn {
+    columns: std::sync::mpsc::Receiver<Result<Vec<Vec<f64>>, String>>,
+}
+
+impl TracesIn {
+    fn start(pipe: impl Read + Send + 'static, instants: usize) -> TracesIn {
+        let (tx, columns) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let read = || {
+                let pipe = std::io::BufReader::with_capacity(HANDOVER_BUFFER, pipe);
+                let columns = Columns::open(pipe, None, &trace_columns())?;
+                all_rows(columns.rows, instants)?;
+                columns.read_all()
+            };
+            let _ = tx.send(read());
+        });
+        TracesIn { columns }
+    }
+
+    /// The columns read, once the worker has exited and its group is killed (or after two
+    /// seconds, should a process outside the group still hold the pipe open).
+    fn finish(self) -> Result<Vec<Vec<f64>>, String> {
+        self.columns
+            .recv_timeout(Duration::from_secs(2))
+            .unwrap_or_else(|_| Err("the traces did not end when the worker did".into()))
+    }
+}
+
+/// Every input instant has its row: `rows` rows of traces for `instants` input instants.
+fn all_rows(rows: usize, instants: usize) -> Result<(), String> {
+    if rows == instants {
         return Ok(());
     }
     Err(format!(
-        "{rows} rows of traces for {} input instants",
-        inputs.len()
+        "{rows} rows of traces for {instants} input instants"
     ))
 }
 
@@ -857,26 +901,35 @@ impl External {
             .collect();
         let (inputs, traces) = self.handover.files();
         for (k, file) in [
-            ("TWINCAR_VEHICLE", "vehicle.toml"),
-            ("TWINCAR_INPUTS", inputs),
+            ("TWINCAR_VEHICLE", Some("vehicle.toml")),
+            ("TWINCAR_INPUTS", Some(inputs)),
             ("TWINCAR_OUT", traces),
         ] {
             env.retain(|(name, _)| name != k);
-            env.push((k.into(), dir.join(file).into_os_string()));
+            if let Some(file) = file {
+                env.push((k.into(), dir.join(file).into_os_string()));
+            }
         }
         env
     }
 
-    fn run_command(&self, dir: &Path, samples: usize) -> Result<(), BuildError> {
+    /// Runs the command to its end in `dir` over `samples` input instants: for the worker, the
+    /// traces it handed over on its standard output.
+    fn run_command(&self, dir: &Path, samples: usize) -> Result<Option<TracesIn>, BuildError> {
         let shown = self.settings.command.join(" ");
         let mut command = Command::new(self.program()?);
+        let binary = self.handover == Handover::Binary;
         command
             .args(&self.settings.command[1..])
             .current_dir(dir)
             .env_clear()
             .envs(self.environment(dir))
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(if binary {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
             .stderr(Stdio::piped())
             // A group of its own: killed as a whole, and out of reach of the terminal's Ctrl-C,
             // which the interrupt handler forwards instead.
@@ -886,6 +939,14 @@ impl External {
             .map_err(|e| self.fail(format!("cannot start `{shown}`: {e}")))?;
         let pid = child.id() as i32;
         let tail = StderrTail::start(child.stderr.take().expect("stderr is piped"));
+        let traces = child.stdout.take().map(|out| {
+            // A pipe of 1 MiB (Linux's default limit for an unprivileged process) instead of
+            // 64 KiB: the worker blocks, and the reader wakes, once a megabyte instead of once
+            // 430 rows. A refusal leaves the default, which is only slower.
+            // SAFETY: fcntl on a descriptor this process owns.
+            unsafe { libc::fcntl(out.as_raw_fd(), libc::F_SETPIPE_SZ, HANDOVER_BUFFER as i32) };
+            TracesIn::start(out, samples)
+        });
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
@@ -922,7 +983,7 @@ impl External {
         if !status.success() {
             return Err(self.fail(format!("`{shown}` exited with {status}{quoted}")));
         }
-        Ok(())
+        Ok(traces)
     }
 
     /// The traces column of each channel: a header names the channel bare (`heave`) or with
@@ -1003,19 +1064,19 @@ impl External {
             self.accept(&mut traces, inputs, t, &sample)
                 .map_err(|e| e.at(&bad, &format!("line {line}: ")))?;
         }
-        all_rows(traces.len(), inputs).map_err(bad)?;
+        all_rows(traces.len(), inputs.len()).map_err(bad)?;
         Ok(traces)
     }
 
-    /// Reads the worker's binary traces at `path`: as [`Self::read_traces`], the rows checked
-    /// one by one, the header and the file's length before any.
-    fn read_binary_traces(&self, path: &Path, inputs: &WheelInputs) -> Result<Traces, BuildError> {
-        let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
-        let names = trace_columns();
-        let columns = open_columns(path, &names).map_err(bad)?;
-        // The header's row count, checked before any row is read.
-        all_rows(columns.rows, inputs).map_err(bad)?;
-        let mut columns = columns.read_all().map_err(bad)?;
+    /// The worker's traces, its columns as [`TracesIn`] read them: as [`Self::read_traces`],
+    /// each row checked by [`Self::check_row`].
+    fn binary_traces(
+        &self,
+        columns: Result<Vec<Vec<f64>>, String>,
+        inputs: &WheelInputs,
+    ) -> Result<Traces, BuildError> {
+        let bad = |what: String| self.fail(format!("the worker's traces: {what}"));
+        let mut columns = columns.map_err(bad)?;
         let channels = columns.split_off(1);
         let time = columns.pop().expect("the time column");
         for (k, &t) in time.iter().enumerate() {
@@ -1081,11 +1142,13 @@ impl External {
     ) -> Result<Traces, BuildError> {
         self.write_request(dir, vehicle, inputs)
             .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
-        self.run_command(dir, inputs.len())?;
-        let out = dir.join(self.handover.files().1);
-        let mut traces = match self.handover {
-            Handover::Csv => self.read_traces(&out, inputs)?,
-            Handover::Binary => self.read_binary_traces(&out, inputs)?,
+        let handed = self.run_command(dir, inputs.len())?;
+        let mut traces = match (handed, self.handover.files().1) {
+            (Some(handed), _) => self.binary_traces(handed.finish(), inputs)?,
+            (None, file) => {
+                let file = file.expect("the CSV hand-over's traces file");
+                self.read_traces(&dir.join(file), inputs)?
+            }
         };
         traces.warn_on_lift_off();
         Ok(traces)
@@ -1152,7 +1215,7 @@ mod tests {
     }
 
     fn read_all(bytes: &[u8], n: &[&str]) -> Result<Vec<Vec<f64>>, String> {
-        let columns = Columns::open(bytes, bytes.len() as u64, &names(n))?.read_all()?;
+        let columns = Columns::open(bytes, Some(bytes.len() as u64), &names(n))?.read_all()?;
         let rows = columns.first().map_or(0, Vec::len);
         Ok((0..rows)
             .map(|k| columns.iter().map(|c| c[k]).collect())
@@ -1205,6 +1268,26 @@ mod tests {
         assert!(read_all(&huge, &["time", "x"]).is_err());
     }
 
+    #[test]
+    fn the_writer_refuses_to_end_short_of_or_past_the_rows_its_header_announces() {
+        // The header is written first, so a run that wrote fewer rows would otherwise hand over
+        // a file the reader refuses only as truncated.
+        let cols = names(&["time", "x"]);
+        let mut short = ColumnWriter::new(Vec::new(), &cols, 2).unwrap();
+        short.row([0.0, 1.0]).unwrap();
+        let e = short.finish().unwrap_err().to_string();
+        assert_eq!(e, "1 rows written, where the header announces 2");
+        let mut long = ColumnWriter::new(Vec::new(), &cols, 1).unwrap();
+        long.row([0.0, 1.0]).unwrap();
+        let e = long.row([0.5, 2.0]).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "row 2 of 2 values, where the header announces 1 rows of 2"
+        );
+        let mut narrow = ColumnWriter::new(Vec::new(), &cols, 1).unwrap();
+        assert!(narrow.row([0.0]).is_err());
+    }
+
     /// Two input instants 0.5 s apart, every height and rate zero.
     fn two_instants() -> WheelInputs {
         WheelInputs {
@@ -1215,15 +1298,16 @@ mod tests {
         }
     }
 
-    /// The worker's traces file holding `rows` rows of `time`s with every channel `value`.
-    fn worker_output(dir: &Path, times: &[f64], value: f64) -> PathBuf {
-        let path = dir.join("traces.bin");
-        let mut out = TracesOut::create(&path, times.len()).unwrap();
+    /// The worker's traces as it writes them on its standard output: a row at each of `times`
+    /// with every channel `value`.
+    fn worker_output(times: &[f64], value: f64) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        let mut out = TracesOut::new(&mut bytes, times.len()).unwrap();
         for t in times {
             crate::fmi::run::Sink::push(&mut out, *t, &[value; N_CHANNELS]).unwrap();
         }
         out.finish().unwrap();
-        path
+        bytes
     }
 
     fn failure(result: Result<Traces, BuildError>) -> String {
@@ -1251,35 +1335,46 @@ mod tests {
             dir.path(),
         );
         let inputs = two_instants();
-        let read = |path: &Path| build.read_binary_traces(path, &inputs);
-        let good = read(&worker_output(dir.path(), &[0.0, 0.5], 1.0)).unwrap();
+        // Through the reader twincar runs on the worker's standard output.
+        let read = |bytes: Vec<u8>| {
+            let pipe = TracesIn::start(std::io::Cursor::new(bytes), inputs.len());
+            build.binary_traces(pipe.finish(), &inputs)
+        };
+        let good = read(worker_output(&[0.0, 0.5], 1.0)).unwrap();
         assert_eq!(
             (good.time.clone(), good.columns[17].clone()),
             (vec![0.0, 0.5], vec![1.0, 1.0])
         );
-        let short = failure(read(&worker_output(dir.path(), &[0.0], 1.0)));
+        let short = failure(read(worker_output(&[0.0], 1.0)));
         assert!(
             short.ends_with("1 rows of traces for 2 input instants"),
             "{short}"
         );
-        let late = failure(read(&worker_output(dir.path(), &[0.0, 0.75], 1.0)));
+        let late = failure(read(worker_output(&[0.0, 0.75], 1.0)));
         assert!(
             late.ends_with(
                 "row 2: time 0.75 is not the input instant 0.5 (one row per row of the inputs)"
             ),
             "{late}"
         );
-        let path = worker_output(dir.path(), &[0.0, 0.5], 1.0);
-        let len = std::fs::metadata(&path).unwrap().len();
-        std::fs::OpenOptions::new()
-            .write(true)
-            .open(&path)
-            .unwrap()
-            .set_len(len - 8)
-            .unwrap();
-        let cut = failure(read(&path));
-        assert!(cut.contains("traces.bin: truncated"), "{cut}");
-        match read(&worker_output(dir.path(), &[0.0, 0.5], f64::NAN)) {
+        // A pipe's length is not known before it ends: cut short, or going on past its rows.
+        let mut cut = worker_output(&[0.0, 0.5], 1.0);
+        cut.truncate(cut.len() - 8);
+        let cut = failure(read(cut));
+        assert!(
+            cut.starts_with("the worker's traces: ends within rows 1–2"),
+            "{cut}"
+        );
+        let mut long = worker_output(&[0.0, 0.5], 1.0);
+        long.push(0);
+        let long = failure(read(long));
+        assert!(
+            long.ends_with("goes on past the last of the 2 rows its header announces"),
+            "{long}"
+        );
+        let header = failure(read(b"twincar\x01".to_vec()));
+        assert!(header.ends_with("ends within the header"), "{header}");
+        match read(worker_output(&[0.0, 0.5], f64::NAN)) {
             Err(BuildError::Diverged { body, time, .. }) => {
                 assert_eq!((body.as_str(), time), ("heave", 0.0))
             }
