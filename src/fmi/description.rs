@@ -4,7 +4,7 @@
 //! its own for the run. Nothing here runs the FMU's code.
 
 use super::FmiError;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Largest unpacked size of an FMU accepted, bytes: a ride model is kilobytes to a few
@@ -238,10 +238,6 @@ impl Archive {
             .tempdir()
             .map_err(|e| bad(format!("cannot make a folder to unpack it in: {e}")))?;
         let mut total = 0u64;
-        // One buffer for every entry, each entry written in one call: a fresh 1 MiB `BufWriter`
-        // per entry was a megabyte zeroed and faulted in each time, the worker's one large
-        // `memset` (perf, gdb: three of them, from `io::copy`).
-        let mut bytes = Vec::new();
         for i in 0..self.zip.len() {
             let mut entry = self
                 .zip
@@ -263,11 +259,12 @@ impl Archive {
             if let Some(parent) = target.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| bad(e.to_string()))?;
             }
-            bytes.clear();
-            (&mut entry)
-                .take(MAX_UNPACKED)
-                .read_to_end(&mut bytes)
-                .and_then(|_| std::fs::write(&target, &bytes))
+            // Written through a 1 MiB buffer: the library of twincar's own FMU is 1.9 MB, which
+            // `io::copy`'s 8 KiB buffer wrote in about 240 system calls.
+            let out = std::fs::File::create(&target).map_err(|e| bad(e.to_string()))?;
+            let mut out = std::io::BufWriter::with_capacity(1 << 20, out);
+            std::io::copy(&mut (&mut entry).take(MAX_UNPACKED), &mut out)
+                .and_then(|_| out.flush())
                 .map_err(|e| bad(format!("entry `{}`: {e}", entry.name())))?;
         }
         Ok(Unpacked {
