@@ -418,6 +418,12 @@ impl StderrTail {
         StderrTail { kept, done }
     }
 
+    /// Whether the pipe closed within `pause`: waits no longer, and returns at once when it
+    /// closes. The first call after it closed says so; later calls return false at once.
+    fn closed_within(&self, pause: Duration) -> bool {
+        matches!(self.done.recv_timeout(pause), Ok(()))
+    }
+
     /// What was kept, once the pipe closed (or after two seconds, should a process outside the
     /// group still hold it open).
     fn finish(self) -> Vec<u8> {
@@ -950,15 +956,24 @@ impl External {
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
-        // Polled from 1 ms, doubling up to 10 ms: a flat 10 ms poll kept a run that ends in a few
-        // milliseconds (the FMU worker of a 3 s record) waiting up to 10 ms, 5 on average.
+        // Polled from 1 ms, doubling up to 10 ms, and woken as soon as standard error closes,
+        // which it does when the command exits: a poll's last interval alone kept the FMU worker
+        // of a 3 s record (done in 14-18 ms) waiting up to 10 ms more (strace). A command that
+        // closes its standard error and runs on is polled.
         let mut pause = Duration::from_millis(1);
+        let mut stderr_open = true;
         let timed_out = loop {
             match exited(pid) {
                 Ok(true) => break false,
                 Ok(false) if start.elapsed() > limit => break true,
+                Ok(false) if stderr_open && tail.closed_within(pause) => {
+                    stderr_open = false;
+                    pause = Duration::from_millis(1);
+                }
                 Ok(false) => {
-                    std::thread::sleep(pause);
+                    if !stderr_open {
+                        std::thread::sleep(pause);
+                    }
                     pause = (2 * pause).min(Duration::from_millis(10));
                 }
                 Err(e) => return Err(self.fail(format!("waiting for `{shown}`: {e}"))),
