@@ -13,7 +13,8 @@
 //! standard error and `traces.csv` are read with bounded memory.
 //!
 //! twincar's own worker (`twincar fmu worker`, the FMU build) runs under the same containment;
-//! only its hand-over differs: raw binary columns instead of CSV (`External::worker`).
+//! only its hand-over differs: raw binary columns instead of CSV, the traces streamed on its
+//! standard output while it runs (`External::worker`).
 
 use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
