@@ -400,6 +400,18 @@ fn a_crashing_fmu_is_the_builds_failure() {
 }
 
 #[test]
+fn an_fmu_printing_to_standard_output_leaves_its_traces_whole() {
+    // The worker hands its traces over on its standard output, so the FMU's own prints (here a
+    // line every step) must land on standard error instead, not amid the traces.
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build_fmu(dir.path(), "car7", 2, 5, None);
+    let s = scenario(dir.path(), "s", &fmu_table(&fmu, "cs"), &sedan());
+    let (code, out, err) = check(&s);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("analytic vs car7  PASS"), "{out}");
+}
+
+#[test]
 fn an_fmu_of_a_scenario_not_named_needs_consent() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = build_fmu(dir.path(), "car7", 2, 0, None);

@@ -5,11 +5,13 @@
 
    Compile-time faults for the importer's failure tests (-DCAR7_FAULT=n): 1 the step at
    t >= 0.5 s fails with a logged error, 2 the outputs go NaN from t >= 0.5 s, 3 the step at
-   t >= 0.5 s never returns, 4 the step at t >= 0.5 s dereferences a null pointer. */
+   t >= 0.5 s never returns, 4 the step at t >= 0.5 s dereferences a null pointer, 5 every step prints a line to standard
+   output (as native code may; no fault of the model's). */
 #ifndef CAR7_H
 #define CAR7_H
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -236,6 +238,9 @@ static int car7_fault(double t) {
         }
 #elif CAR7_FAULT == 4
     if (t >= 0.5) return *(volatile int *)0;
+#elif CAR7_FAULT == 5
+    printf("car7: step at t = %g\n", t);
+    fflush(stdout);
 #endif
     (void)t;
     return 0;
