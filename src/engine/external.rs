@@ -13,7 +13,8 @@
 //! standard error and `traces.csv` are read with bounded memory.
 //!
 //! twincar's own worker (`twincar fmu worker`, the FMU build) runs under the same containment;
-//! only its hand-over differs: raw binary columns instead of CSV (`External::worker`).
+//! only its hand-over differs: raw binary columns instead of CSV, the traces streamed on its
+//! standard output while it runs (`External::worker`).
 
 use super::registry::{self, BuildSettings, Entry, Overrides, Table};
 use super::{BuildError, Engine};
@@ -22,6 +23,7 @@ use crate::road::WheelInputs;
 use crate::vehicle::{Corner, Vehicle};
 use serde::Deserialize;
 use std::io::{BufWriter, Read, Write};
+use std::os::fd::AsRawFd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -417,6 +419,12 @@ impl StderrTail {
         StderrTail { kept, done }
     }
 
+    /// Whether the pipe closed within `pause`: waits no longer, and returns at once when it
+    /// closes. The first call after it closed says so; later calls return false at once.
+    fn closed_within(&self, pause: Duration) -> bool {
+        matches!(self.done.recv_timeout(pause), Ok(()))
+    }
+
     /// What was kept, once the pipe closed (or after two seconds, should a process outside the
     /// group still hold it open).
     fn finish(self) -> Vec<u8> {
@@ -470,17 +478,18 @@ enum Handover {
     /// The contract's CSV files (docs/external.md), which any program reads and writes.
     Csv,
     /// twincar's own worker (`twincar fmu worker`): raw little-endian f64 columns under a checked
-    /// header ([`write_columns`]). The CSV's number formatting and parsing on both sides were
+    /// header ([`ColumnWriter`]). The CSV's number formatting and parsing on both sides were
     /// about a fifth of `check`'s time with the sedan's exported FMU at 30 001 samples (perf).
     Binary,
 }
 
 impl Handover {
-    /// The inputs' and the traces' file names in the work folder.
-    fn files(self) -> (&'static str, &'static str) {
+    /// The inputs' and the traces' file names in the work folder: the worker's traces come on
+    /// its standard output instead ([`TracesIn`]).
+    fn files(self) -> (&'static str, Option<&'static str>) {
         match self {
-            Handover::Csv => ("inputs.csv", "traces.csv"),
-            Handover::Binary => ("inputs.bin", "traces.bin"),
+            Handover::Csv => ("inputs.csv", Some("traces.csv")),
+            Handover::Binary => ("inputs.bin", None),
         }
     }
 }
@@ -514,31 +523,65 @@ const MAGIC: &[u8; 8] = b"twincar\x01";
 /// names' length (u32).
 const FIXED_HEADER: u64 = 20;
 
-/// Writes `rows` rows of `names.len()` columns, `row(k, values)` filling row `k`: the magic, the
-/// row count, the column names joined by newlines with their length before them, then the
-/// values row by row, each a little-endian f64.
-fn write_columns(
-    out: impl Write,
-    names: &[String],
+/// A binary hand-over file being written: the magic, the row count, the column names joined by
+/// newlines with their length before them, then the values row by row, each a little-endian
+/// f64. The row count comes first so that the reader can check it before reading a row; so the
+/// writer is told it up front and [`ColumnWriter::finish`] refuses to end short of it or past it.
+pub(crate) struct ColumnWriter<W: Write> {
+    w: BufWriter<W>,
     rows: usize,
-    mut row: impl FnMut(usize, &mut [f64]),
-) -> std::io::Result<()> {
-    let mut w = BufWriter::with_capacity(HANDOVER_BUFFER, out);
-    let joined = names.join("\n");
-    let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
-    w.write_all(MAGIC)?;
-    w.write_all(&(rows as u64).to_le_bytes())?;
-    w.write_all(&name_len.to_le_bytes())?;
-    w.write_all(joined.as_bytes())?;
-    let mut values = vec![0.0; names.len()];
-    let mut bytes = Vec::with_capacity(names.len() * 8);
-    for k in 0..rows {
-        row(k, &mut values);
-        bytes.clear();
-        bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
-        w.write_all(&bytes)?;
+    written: usize,
+    width: usize,
+    bytes: Vec<u8>,
+}
+
+impl<W: Write> ColumnWriter<W> {
+    /// Starts a file of `rows` rows of the columns `names`.
+    fn new(out: W, names: &[String], rows: usize) -> std::io::Result<ColumnWriter<W>> {
+        let mut w = BufWriter::with_capacity(HANDOVER_BUFFER, out);
+        let joined = names.join("\n");
+        let name_len = u32::try_from(joined.len()).map_err(std::io::Error::other)?;
+        w.write_all(MAGIC)?;
+        w.write_all(&(rows as u64).to_le_bytes())?;
+        w.write_all(&name_len.to_le_bytes())?;
+        w.write_all(joined.as_bytes())?;
+        Ok(ColumnWriter {
+            w,
+            rows,
+            written: 0,
+            width: names.len(),
+            bytes: Vec::with_capacity(names.len() * 8),
+        })
     }
-    w.flush()
+
+    /// Writes the next row: `values.len()` must be the number of columns.
+    fn row(&mut self, values: impl IntoIterator<Item = f64>) -> std::io::Result<()> {
+        self.bytes.clear();
+        self.bytes
+            .extend(values.into_iter().flat_map(f64::to_le_bytes));
+        if self.bytes.len() != self.width * 8 || self.written == self.rows {
+            return Err(std::io::Error::other(format!(
+                "row {} of {} values, where the header announces {} rows of {}",
+                self.written + 1,
+                self.bytes.len() / 8,
+                self.rows,
+                self.width
+            )));
+        }
+        self.written += 1;
+        self.w.write_all(&self.bytes)
+    }
+
+    /// Ends the file, every row the header announces written.
+    fn finish(mut self) -> std::io::Result<()> {
+        if self.written != self.rows {
+            return Err(std::io::Error::other(format!(
+                "{} rows written, where the header announces {}",
+                self.written, self.rows
+            )));
+        }
+        self.w.flush()
+    }
 }
 
 /// A binary hand-over file being read. [`Columns::open`] checks the header against the columns
@@ -547,16 +590,18 @@ fn write_columns(
 struct Columns<R> {
     inner: R,
     rows: usize,
-    row: Vec<u8>,
+    width: usize,
 }
 
 impl<R: Read> Columns<R> {
-    /// `inner` holds `len` bytes, which must be a header naming `names` and its rows.
-    fn open(mut inner: R, len: u64, names: &[String]) -> Result<Columns<R>, String> {
+    /// `inner` must be a header naming `names` and its rows; a file's length `len`, where it is
+    /// known before reading (a pipe's is not: [`Self::read_all`] checks that it ends there).
+    fn open(mut inner: R, len: Option<u64>, names: &[String]) -> Result<Columns<R>, String> {
         let mut fixed = [0u8; FIXED_HEADER as usize];
-        inner
-            .read_exact(&mut fixed)
-            .map_err(|_| format!("{len} bytes is shorter than the header"))?;
+        inner.read_exact(&mut fixed).map_err(|_| match len {
+            Some(len) => format!("{len} bytes is shorter than the header"),
+            None => "ends within the header".into(),
+        })?;
         if fixed[..8] != MAGIC[..] {
             return Err("not a twincar hand-over file (it does not begin as one)".into());
         }
@@ -581,41 +626,65 @@ impl<R: Read> Columns<R> {
         let need = rows
             .checked_mul(width)
             .and_then(|b| b.checked_add(FIXED_HEADER + name_len));
-        match need {
-            Some(need) if need == len => {}
-            Some(need) if need > len => {
+        match (need, len) {
+            (None, _) => {
+                return Err(format!(
+                    "its header announces {rows} rows, more than it can hold"
+                ))
+            }
+            (Some(_), None) => {}
+            (Some(need), Some(len)) if need == len => {}
+            (Some(need), Some(len)) if need > len => {
                 return Err(format!(
                     "truncated: {len} bytes, where the {rows} rows its header announces take {need}"
                 ))
             }
-            Some(need) => {
+            (Some(need), Some(len)) => {
                 return Err(format!(
                     "{} bytes past the last of the {rows} rows its header announces",
                     len - need
-                ))
-            }
-            None => {
-                return Err(format!(
-                    "its header announces {rows} rows, more than it can hold"
                 ))
             }
         }
         Ok(Columns {
             inner,
             rows: usize::try_from(rows).map_err(|e| e.to_string())?,
-            row: vec![0; names.len() * 8],
+            width: names.len(),
         })
     }
 
-    /// Reads the next row into `values`.
-    fn next(&mut self, values: &mut [f64]) -> Result<(), String> {
-        self.inner
-            .read_exact(&mut self.row)
-            .map_err(|e| format!("ends within a row: {e}"))?;
-        for (v, b) in values.iter_mut().zip(self.row.chunks_exact(8)) {
-            *v = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+    /// Reads every row, into one vector per column: a block of rows at a time, each column
+    /// extended from the block, because a row at a time into 19 vectors was the most part of
+    /// reading 300 s of traces (65 ms of the parent's 250 ms with the exported FMU, timed).
+    fn read_all(mut self) -> Result<Vec<Vec<f64>>, String> {
+        let (width, row) = (self.width, 8 * self.width);
+        let mut columns: Vec<Vec<f64>> =
+            (0..width).map(|_| Vec::with_capacity(self.rows)).collect();
+        let block_rows = (HANDOVER_BUFFER / row.max(1)).max(1);
+        let mut block = vec![0u8; block_rows * row];
+        let mut read = 0;
+        while read < self.rows {
+            let rows = block_rows.min(self.rows - read);
+            let bytes = &mut block[..rows * row];
+            self.inner
+                .read_exact(bytes)
+                .map_err(|e| format!("ends within rows {}–{}: {e}", read + 1, read + rows))?;
+            for (j, column) in columns.iter_mut().enumerate() {
+                column.extend(bytes.chunks_exact(row).map(|row| {
+                    f64::from_le_bytes(row[8 * j..8 * j + 8].try_into().expect("8 bytes"))
+                }));
+            }
+            read += rows;
         }
-        Ok(())
+        let mut past = [0u8; 1];
+        match self.inner.read(&mut past) {
+            Ok(0) => Ok(columns),
+            Ok(_) => Err(format!(
+                "goes on past the last of the {} rows its header announces",
+                self.rows
+            )),
+            Err(e) => Err(format!("after its last row: {e}")),
+        }
     }
 }
 
@@ -634,7 +703,7 @@ fn open_columns(
     // read per row was a system call per row.
     Columns::open(
         std::io::BufReader::with_capacity(HANDOVER_BUFFER, file.take(len)),
-        len,
+        Some(len),
         names,
     )
 }
@@ -642,22 +711,15 @@ fn open_columns(
 /// The worker's side of the binary hand-over: the inputs twincar wrote to `path`.
 pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
     let names = input_columns();
-    let mut columns = open_columns(path, &names).map_err(|e| format!("{}: {e}", path.display()))?;
-    let n = columns.rows;
-    let mut time = Vec::with_capacity(n);
-    let mut height: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
-    let mut rate: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
-    let mut row = vec![0.0; names.len()];
-    for _ in 0..n {
-        columns
-            .next(&mut row)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        time.push(row[0]);
-        for i in 0..4 {
-            height[i].push(row[1 + i]);
-            rate[i].push(row[5 + i]);
-        }
-    }
+    let columns = open_columns(path, &names).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut columns = columns
+        .read_all()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .into_iter();
+    let time = columns.next().expect("the time column");
+    let n = time.len();
+    let height = std::array::from_fn(|_| columns.next().expect("a height column"));
+    let rate = std::array::from_fn(|_| columns.next().expect("a rate column"));
     Ok(WheelInputs {
         dt: if n > 1 { time[1] - time[0] } else { 0.0 },
         speed: 0.0,
@@ -666,29 +728,69 @@ pub(crate) fn read_binary_inputs(path: &Path) -> Result<WheelInputs, String> {
     })
 }
 
-/// The worker's side of the binary hand-over: `traces` written to `path`.
-pub(crate) fn write_binary_traces(path: &Path, traces: &Traces) -> std::io::Result<()> {
-    write_columns(
-        std::fs::File::create(path)?,
-        &trace_columns(),
-        traces.len(),
-        |k, row| {
-            row[0] = traces.time[k];
-            for (v, col) in row[1..].iter_mut().zip(&traces.columns) {
-                *v = col[k];
-            }
-        },
-    )
+/// The worker's side of the binary hand-over: the traces written row by row to its standard
+/// output as the FMU produces them ([`crate::fmi::run::Sink`]), one row for each of the inputs'
+/// instants, while twincar reads them ([`TracesIn`]).
+pub(crate) struct TracesOut<W: Write>(ColumnWriter<W>);
+
+impl<W: Write> TracesOut<W> {
+    /// Starts the traces on `out` for `rows` instants.
+    pub(crate) fn new(out: W, rows: usize) -> std::io::Result<TracesOut<W>> {
+        Ok(TracesOut(ColumnWriter::new(out, &trace_columns(), rows)?))
+    }
+
+    /// Ends the file, every instant's row written.
+    pub(crate) fn finish(self) -> std::io::Result<()> {
+        self.0.finish()
+    }
 }
 
-/// Every input instant has its row: `rows` rows of traces for `inputs`.
-fn all_rows(rows: usize, inputs: &WheelInputs) -> Result<(), String> {
-    if rows == inputs.len() {
+impl<W: Write> crate::fmi::run::Sink for TracesOut<W> {
+    fn push(&mut self, time: f64, sample: &channels::Sample) -> std::io::Result<()> {
+        self.0
+            .row(std::iter::once(time).chain(sample.iter().copied()))
+    }
+}
+
+/// twincar's side of the binary hand-over: the worker's standard output read on a thread of its
+/// own while the worker runs, so that reading 300 s of traces (46 MB) overlaps the FMU's run
+/// instead of following it. Bounded: the header must announce one row per input instant before
+/// a row is read, and the traces must end after the last.
+struct TracesIn {
+    columns: std::sync::mpsc::Receiver<Result<Vec<Vec<f64>>, String>>,
+}
+
+impl TracesIn {
+    fn start(pipe: impl Read + Send + 'static, instants: usize) -> TracesIn {
+        let (tx, columns) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let read = || {
+                let pipe = std::io::BufReader::with_capacity(HANDOVER_BUFFER, pipe);
+                let columns = Columns::open(pipe, None, &trace_columns())?;
+                all_rows(columns.rows, instants)?;
+                columns.read_all()
+            };
+            let _ = tx.send(read());
+        });
+        TracesIn { columns }
+    }
+
+    /// The columns read, once the worker has exited and its group is killed (or after two
+    /// seconds, should a process outside the group still hold the pipe open).
+    fn finish(self) -> Result<Vec<Vec<f64>>, String> {
+        self.columns
+            .recv_timeout(Duration::from_secs(2))
+            .unwrap_or_else(|_| Err("the traces did not end when the worker did".into()))
+    }
+}
+
+/// Every input instant has its row: `rows` rows of traces for `instants` input instants.
+fn all_rows(rows: usize, instants: usize) -> Result<(), String> {
+    if rows == instants {
         return Ok(());
     }
     Err(format!(
-        "{rows} rows of traces for {} input instants",
-        inputs.len()
+        "{rows} rows of traces for {instants} input instants"
     ))
 }
 
@@ -735,7 +837,7 @@ impl External {
 
     /// twincar's own worker `name` (`twincar fmu worker`) under the same containment, its inputs
     /// and traces handed over as binary columns: the worker's side is [`read_binary_inputs`] and
-    /// [`write_binary_traces`].
+    /// [`TracesOut`].
     pub(crate) fn worker(name: &str, settings: ExternalSettings, base_dir: &Path) -> External {
         External {
             handover: Handover::Binary,
@@ -759,16 +861,13 @@ impl External {
         std::fs::write(dir.join("vehicle.toml"), vehicle.to_toml())?;
         let file = dir.join(self.handover.files().0);
         if self.handover == Handover::Binary {
-            return write_columns(
-                std::fs::File::create(file)?,
-                &input_columns(),
-                inputs.len(),
-                |k, row| {
-                    row[0] = inputs.time(k);
-                    row[1..5].copy_from_slice(&inputs.heights_at(k));
-                    row[5..].copy_from_slice(&inputs.rates_at(k));
-                },
-            );
+            let file = std::fs::File::create(file)?;
+            let mut w = ColumnWriter::new(file, &input_columns(), inputs.len())?;
+            for k in 0..inputs.len() {
+                let (h, r) = (inputs.heights_at(k), inputs.rates_at(k));
+                w.row(std::iter::once(inputs.time(k)).chain(h).chain(r))?;
+            }
+            return w.finish();
         }
         let mut w = csv::Writer::from_path(file)?;
         w.write_record(input_columns())?;
@@ -809,26 +908,35 @@ impl External {
             .collect();
         let (inputs, traces) = self.handover.files();
         for (k, file) in [
-            ("TWINCAR_VEHICLE", "vehicle.toml"),
-            ("TWINCAR_INPUTS", inputs),
+            ("TWINCAR_VEHICLE", Some("vehicle.toml")),
+            ("TWINCAR_INPUTS", Some(inputs)),
             ("TWINCAR_OUT", traces),
         ] {
             env.retain(|(name, _)| name != k);
-            env.push((k.into(), dir.join(file).into_os_string()));
+            if let Some(file) = file {
+                env.push((k.into(), dir.join(file).into_os_string()));
+            }
         }
         env
     }
 
-    fn run_command(&self, dir: &Path, samples: usize) -> Result<(), BuildError> {
+    /// Runs the command to its end in `dir` over `samples` input instants: for the worker, the
+    /// traces it handed over on its standard output.
+    fn run_command(&self, dir: &Path, samples: usize) -> Result<Option<TracesIn>, BuildError> {
         let shown = self.settings.command.join(" ");
         let mut command = Command::new(self.program()?);
+        let binary = self.handover == Handover::Binary;
         command
             .args(&self.settings.command[1..])
             .current_dir(dir)
             .env_clear()
             .envs(self.environment(dir))
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(if binary {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
             .stderr(Stdio::piped())
             // A group of its own: killed as a whole, and out of reach of the terminal's Ctrl-C,
             // which the interrupt handler forwards instead.
@@ -838,18 +946,35 @@ impl External {
             .map_err(|e| self.fail(format!("cannot start `{shown}`: {e}")))?;
         let pid = child.id() as i32;
         let tail = StderrTail::start(child.stderr.take().expect("stderr is piped"));
+        let traces = child.stdout.take().map(|out| {
+            // A pipe of 1 MiB (Linux's default limit for an unprivileged process) instead of
+            // 64 KiB: the worker blocks, and the reader wakes, once a megabyte instead of once
+            // 430 rows. A refusal leaves the default, which is only slower.
+            // SAFETY: fcntl on a descriptor this process owns.
+            unsafe { libc::fcntl(out.as_raw_fd(), libc::F_SETPIPE_SZ, HANDOVER_BUFFER as i32) };
+            TracesIn::start(out, samples)
+        });
         let timeout = self.settings.timeout_for(samples);
         let limit = Duration::from_secs_f64(timeout);
         let start = Instant::now();
-        // Polled from 1 ms, doubling up to 10 ms: a flat 10 ms poll kept a run that ends in a few
-        // milliseconds (the FMU worker of a 3 s record) waiting up to 10 ms, 5 on average.
+        // Polled from 1 ms, doubling up to 10 ms, and woken as soon as standard error closes,
+        // which it does when the command exits: a poll's last interval alone kept the FMU worker
+        // of a 3 s record (done in 14-18 ms) waiting up to 10 ms more (strace). A command that
+        // closes its standard error and runs on is polled.
         let mut pause = Duration::from_millis(1);
+        let mut stderr_open = true;
         let timed_out = loop {
             match exited(pid) {
                 Ok(true) => break false,
                 Ok(false) if start.elapsed() > limit => break true,
+                Ok(false) if stderr_open && tail.closed_within(pause) => {
+                    stderr_open = false;
+                    pause = Duration::from_millis(1);
+                }
                 Ok(false) => {
-                    std::thread::sleep(pause);
+                    if !stderr_open {
+                        std::thread::sleep(pause);
+                    }
                     pause = (2 * pause).min(Duration::from_millis(10));
                 }
                 Err(e) => return Err(self.fail(format!("waiting for `{shown}`: {e}"))),
@@ -874,7 +999,7 @@ impl External {
         if !status.success() {
             return Err(self.fail(format!("`{shown}` exited with {status}{quoted}")));
         }
-        Ok(())
+        Ok(traces)
     }
 
     /// The traces column of each channel: a header names the channel bare (`heave`) or with
@@ -955,33 +1080,35 @@ impl External {
             self.accept(&mut traces, inputs, t, &sample)
                 .map_err(|e| e.at(&bad, &format!("line {line}: ")))?;
         }
-        all_rows(traces.len(), inputs).map_err(bad)?;
+        all_rows(traces.len(), inputs.len()).map_err(bad)?;
         Ok(traces)
     }
 
-    /// Reads the worker's binary traces at `path`: as [`Self::read_traces`], the rows checked
-    /// one by one, the header and the file's length before any.
-    fn read_binary_traces(&self, path: &Path, inputs: &WheelInputs) -> Result<Traces, BuildError> {
-        let bad = |what: String| self.fail(format!("{}: {what}", path.display()));
-        let names = trace_columns();
-        let mut columns = open_columns(path, &names).map_err(bad)?;
-        // The header's row count, checked before any row is read.
-        all_rows(columns.rows, inputs).map_err(bad)?;
-        let mut traces = Traces::with_capacity(inputs.len());
-        let mut row = vec![0.0; names.len()];
-        for k in 0..columns.rows {
-            columns
-                .next(&mut row)
-                .map_err(|e| bad(format!("row {}: {e}", k + 1)))?;
-            let sample: [f64; N_CHANNELS] = row[1..].try_into().expect("the channels");
-            self.accept(&mut traces, inputs, row[0], &sample)
+    /// The worker's traces, its columns as [`TracesIn`] read them: as [`Self::read_traces`],
+    /// each row checked by [`Self::check_row`].
+    fn binary_traces(
+        &self,
+        columns: Result<Vec<Vec<f64>>, String>,
+        inputs: &WheelInputs,
+    ) -> Result<Traces, BuildError> {
+        let bad = |what: String| self.fail(format!("the worker's traces: {what}"));
+        let mut columns = columns.map_err(bad)?;
+        let channels = columns.split_off(1);
+        let time = columns.pop().expect("the time column");
+        for (k, &t) in time.iter().enumerate() {
+            let sample = std::array::from_fn(|j| channels[j][k]);
+            self.check_row(inputs, k, t, &sample)
                 .map_err(|e| e.at(&bad, &format!("row {}: ", k + 1)))?;
         }
-        Ok(traces)
+        Ok(Traces {
+            time,
+            columns: channels,
+            warnings: Vec::new(),
+        })
     }
 
     /// Appends the row at time `t` to `traces` if it is the next input instant and every value
-    /// is finite.
+    /// is finite ([`Self::check_row`]).
     fn accept(
         &self,
         traces: &mut Traces,
@@ -989,7 +1116,19 @@ impl External {
         t: f64,
         sample: &[f64; N_CHANNELS],
     ) -> Result<(), RowError> {
-        let k = traces.len();
+        self.check_row(inputs, traces.len(), t, sample)?;
+        traces.push(t, sample);
+        Ok(())
+    }
+
+    /// Row `k` of traces, at time `t`, is the `k`th input instant's and every value is finite.
+    fn check_row(
+        &self,
+        inputs: &WheelInputs,
+        k: usize,
+        t: f64,
+        sample: &[f64; N_CHANNELS],
+    ) -> Result<(), RowError> {
         if k >= inputs.len() || (t - inputs.time(k)).abs() > 1e-9 * inputs.time(k).abs().max(1.0) {
             return Err(RowError::Time(format!(
                 "time {t} is not the input instant {} (one row per row of the inputs)",
@@ -1008,7 +1147,6 @@ impl External {
                 quantity: format!("non-finite value {v}"),
             }));
         }
-        traces.push(t, sample);
         Ok(())
     }
 
@@ -1020,11 +1158,13 @@ impl External {
     ) -> Result<Traces, BuildError> {
         self.write_request(dir, vehicle, inputs)
             .map_err(|e| self.fail(format!("cannot write the request: {e}")))?;
-        self.run_command(dir, inputs.len())?;
-        let out = dir.join(self.handover.files().1);
-        let mut traces = match self.handover {
-            Handover::Csv => self.read_traces(&out, inputs)?,
-            Handover::Binary => self.read_binary_traces(&out, inputs)?,
+        let handed = self.run_command(dir, inputs.len())?;
+        let mut traces = match (handed, self.handover.files().1) {
+            (Some(handed), _) => self.binary_traces(handed.finish(), inputs)?,
+            (None, file) => {
+                let file = file.expect("the CSV hand-over's traces file");
+                self.read_traces(&dir.join(file), inputs)?
+            }
         };
         traces.warn_on_lift_off();
         Ok(traces)
@@ -1091,14 +1231,11 @@ mod tests {
     }
 
     fn read_all(bytes: &[u8], n: &[&str]) -> Result<Vec<Vec<f64>>, String> {
-        let mut c = Columns::open(bytes, bytes.len() as u64, &names(n))?;
-        let mut rows = Vec::new();
-        for _ in 0..c.rows {
-            let mut row = vec![0.0; n.len()];
-            c.next(&mut row)?;
-            rows.push(row);
-        }
-        Ok(rows)
+        let columns = Columns::open(bytes, Some(bytes.len() as u64), &names(n))?.read_all()?;
+        let rows = columns.first().map_or(0, Vec::len);
+        Ok((0..rows)
+            .map(|k| columns.iter().map(|c| c[k]).collect())
+            .collect())
     }
 
     #[test]
@@ -1106,10 +1243,11 @@ mod tests {
         // Values that text would round: a third, the smallest subnormal, a negative zero.
         let values = [0.0, 1.0 / 3.0, f64::from_bits(1), 1.0, -0.0, 1e300];
         let mut written = Vec::new();
-        write_columns(&mut written, &names(&["time", "x", "y"]), 2, |k, row| {
-            row.copy_from_slice(&values[3 * k..3 * k + 3]);
-        })
-        .unwrap();
+        let mut w = ColumnWriter::new(&mut written, &names(&["time", "x", "y"]), 2).unwrap();
+        for row in values.chunks(3) {
+            w.row(row.iter().copied()).unwrap();
+        }
+        w.finish().unwrap();
         assert_eq!(written, by_hand(2, "time\nx\ny", &values));
         let rows = read_all(&written, &["time", "x", "y"]).unwrap();
         let bits: Vec<u64> = rows.concat().iter().map(|v| v.to_bits()).collect();
@@ -1146,6 +1284,26 @@ mod tests {
         assert!(read_all(&huge, &["time", "x"]).is_err());
     }
 
+    #[test]
+    fn the_writer_refuses_to_end_short_of_or_past_the_rows_its_header_announces() {
+        // The header is written first, so a run that wrote fewer rows would otherwise hand over
+        // a file the reader refuses only as truncated.
+        let cols = names(&["time", "x"]);
+        let mut short = ColumnWriter::new(Vec::new(), &cols, 2).unwrap();
+        short.row([0.0, 1.0]).unwrap();
+        let e = short.finish().unwrap_err().to_string();
+        assert_eq!(e, "1 rows written, where the header announces 2");
+        let mut long = ColumnWriter::new(Vec::new(), &cols, 1).unwrap();
+        long.row([0.0, 1.0]).unwrap();
+        let e = long.row([0.5, 2.0]).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "row 2 of 2 values, where the header announces 1 rows of 2"
+        );
+        let mut narrow = ColumnWriter::new(Vec::new(), &cols, 1).unwrap();
+        assert!(narrow.row([0.0]).is_err());
+    }
+
     /// Two input instants 0.5 s apart, every height and rate zero.
     fn two_instants() -> WheelInputs {
         WheelInputs {
@@ -1156,16 +1314,16 @@ mod tests {
         }
     }
 
-    /// The worker's traces file holding `rows` rows of `time`s with every channel `value`.
-    fn worker_output(dir: &Path, times: &[f64], value: f64) -> PathBuf {
-        let path = dir.join("traces.bin");
-        let file = std::fs::File::create(&path).unwrap();
-        write_columns(file, &trace_columns(), times.len(), |k, row| {
-            row.fill(value);
-            row[0] = times[k];
-        })
-        .unwrap();
-        path
+    /// The worker's traces as it writes them on its standard output: a row at each of `times`
+    /// with every channel `value`.
+    fn worker_output(times: &[f64], value: f64) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        let mut out = TracesOut::new(&mut bytes, times.len()).unwrap();
+        for t in times {
+            crate::fmi::run::Sink::push(&mut out, *t, &[value; N_CHANNELS]).unwrap();
+        }
+        out.finish().unwrap();
+        bytes
     }
 
     fn failure(result: Result<Traces, BuildError>) -> String {
@@ -1193,35 +1351,46 @@ mod tests {
             dir.path(),
         );
         let inputs = two_instants();
-        let read = |path: &Path| build.read_binary_traces(path, &inputs);
-        let good = read(&worker_output(dir.path(), &[0.0, 0.5], 1.0)).unwrap();
+        // Through the reader twincar runs on the worker's standard output.
+        let read = |bytes: Vec<u8>| {
+            let pipe = TracesIn::start(std::io::Cursor::new(bytes), inputs.len());
+            build.binary_traces(pipe.finish(), &inputs)
+        };
+        let good = read(worker_output(&[0.0, 0.5], 1.0)).unwrap();
         assert_eq!(
             (good.time.clone(), good.columns[17].clone()),
             (vec![0.0, 0.5], vec![1.0, 1.0])
         );
-        let short = failure(read(&worker_output(dir.path(), &[0.0], 1.0)));
+        let short = failure(read(worker_output(&[0.0], 1.0)));
         assert!(
             short.ends_with("1 rows of traces for 2 input instants"),
             "{short}"
         );
-        let late = failure(read(&worker_output(dir.path(), &[0.0, 0.75], 1.0)));
+        let late = failure(read(worker_output(&[0.0, 0.75], 1.0)));
         assert!(
             late.ends_with(
                 "row 2: time 0.75 is not the input instant 0.5 (one row per row of the inputs)"
             ),
             "{late}"
         );
-        let path = worker_output(dir.path(), &[0.0, 0.5], 1.0);
-        let len = std::fs::metadata(&path).unwrap().len();
-        std::fs::OpenOptions::new()
-            .write(true)
-            .open(&path)
-            .unwrap()
-            .set_len(len - 8)
-            .unwrap();
-        let cut = failure(read(&path));
-        assert!(cut.contains("traces.bin: truncated"), "{cut}");
-        match read(&worker_output(dir.path(), &[0.0, 0.5], f64::NAN)) {
+        // A pipe's length is not known before it ends: cut short, or going on past its rows.
+        let mut cut = worker_output(&[0.0, 0.5], 1.0);
+        cut.truncate(cut.len() - 8);
+        let cut = failure(read(cut));
+        assert!(
+            cut.starts_with("the worker's traces: ends within rows 1–2"),
+            "{cut}"
+        );
+        let mut long = worker_output(&[0.0, 0.5], 1.0);
+        long.push(0);
+        let long = failure(read(long));
+        assert!(
+            long.ends_with("goes on past the last of the 2 rows its header announces"),
+            "{long}"
+        );
+        let header = failure(read(b"twincar\x01".to_vec()));
+        assert!(header.ends_with("ends within the header"), "{header}");
+        match read(worker_output(&[0.0, 0.5], f64::NAN)) {
             Err(BuildError::Diverged { body, time, .. }) => {
                 assert_eq!((body.as_str(), time), ("heave", 0.0))
             }
