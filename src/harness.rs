@@ -289,6 +289,11 @@ fn rotation_and_tilt(t: &Traces) -> (f64, f64) {
 /// derivation): each axle's static spring deflection δ = F/k (its static suspension load over its
 /// spring rate, the mean of its two corners), extended by Δ with the wheels held where they were.
 fn second_order(vehicle: &Vehicle, tilt: f64) -> compare::SecondOrder {
+    // A pair with no tilt to size (both builds with finite rotations or both without, or a failed
+    // run) pays for no static solve.
+    if tilt == 0.0 {
+        return compare::SecondOrder::default();
+    }
     let statics = crate::model::StaticState::solve(vehicle, &Model::new(vehicle), [0.0; 4]);
     let deflection = |front: bool| {
         Corner::ALL
