@@ -71,6 +71,10 @@ pub(crate) fn default_timeout(samples: usize) -> f64 {
 /// the error is. A program that writes gigabytes costs no more.
 pub(crate) const STDERR_KEPT: usize = 64 * 1024;
 
+/// How long a pipe's reader is waited for once the command has exited and its group is killed:
+/// a process outside the group may still hold the pipe open, and is not waited for longer.
+const ESCAPED_WAIT: Duration = Duration::from_secs(2);
+
 /// Characters of standard error quoted in the build's error (the last lines, up to this many).
 const STDERR_QUOTED: usize = 600;
 
@@ -425,10 +429,9 @@ impl StderrTail {
         matches!(self.done.recv_timeout(pause), Ok(()))
     }
 
-    /// What was kept, once the pipe closed (or after two seconds, should a process outside the
-    /// group still hold it open).
+    /// What was kept, once the pipe closed (or after [`ESCAPED_WAIT`]).
     fn finish(self) -> Vec<u8> {
-        let _ = self.done.recv_timeout(Duration::from_secs(2));
+        let _ = self.done.recv_timeout(ESCAPED_WAIT);
         let buf = self.kept.lock().unwrap_or_else(|e| e.into_inner());
         buf[buf.len().saturating_sub(STDERR_KEPT)..].to_vec()
     }
@@ -775,11 +778,11 @@ impl TracesIn {
         TracesIn { columns }
     }
 
-    /// The columns read, once the worker has exited and its group is killed (or after two
-    /// seconds, should a process outside the group still hold the pipe open).
+    /// The columns read, once the worker has exited and its group is killed (or after
+    /// [`ESCAPED_WAIT`]).
     fn finish(self) -> Result<Vec<Vec<f64>>, String> {
         self.columns
-            .recv_timeout(Duration::from_secs(2))
+            .recv_timeout(ESCAPED_WAIT)
             .unwrap_or_else(|_| Err("the traces did not end when the worker did".into()))
     }
 }
