@@ -413,10 +413,11 @@ impl Limits {
     /// deviation σ. The correlation is the cosine of the angle between the centred reference and
     /// the centred candidate, which differ by the centred error, of RMS at most r: the angle is
     /// at most arcsin(r/σ), so no error within the NRMSE limit gives a correlation below
-    /// √(1 − r²/σ²) (−1, any, when σ ≤ r ≠ 0; at most 1 − [`CORRELATION_ROUNDING`]). On a sine of amplitude A (σ = A/√2, range 2A) that is
-    /// √(1 − ε²) ≈ 1 − ε²/2; on a transient, whose σ is far below its range/(2√2), it is what
-    /// the NRMSE limit allows there, where a limit sized for a sine needed up to 11 times the
-    /// multibody build's NRMSE (a random car's left bump, docs/metrics.md).
+    /// √(1 − r²/σ²) (−1, any, when σ ≤ r ≠ 0; at most 1 − [`CORRELATION_ROUNDING`]). On a sine
+    /// of amplitude A (σ = A/√2, range 2A) that is √(1 − ε²) ≈ 1 − ε²/2; on a transient, whose σ
+    /// is far below its range/(2√2), it is what the NRMSE limit allows there, where a limit sized
+    /// for a sine needed up to 11 times the multibody build's NRMSE (a random car's left bump,
+    /// docs/metrics.md).
     pub fn measured(&self, metrics: &super::Metrics) -> Limits {
         let mut limits = self.clone();
         if let (true, Some(nrmse)) = (self.correlation_from_nrmse, self.nrmse) {
